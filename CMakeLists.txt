@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.25)
+project(occloop VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(OCCLOOP_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(OCCLOOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+# Debian's libzip CMake config references /usr/bin/zipcmp, which libzip-dev
+# does not ship; pkg-config is reliable.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+find_package(fcl REQUIRED)
+find_package(ompl REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# libsumo (Debian's sumo package ships libsumocpp.so and headers in /usr/include/libsumo).
+find_library(SUMOCPP_LIBRARY NAMES sumocpp REQUIRED)
+find_path(SUMO_INCLUDE_DIR NAMES libsumo/libsumo.h REQUIRED)
+add_library(libsumo::libsumo UNKNOWN IMPORTED)
+set_target_properties(libsumo::libsumo PROPERTIES
+  IMPORTED_LOCATION "${SUMOCPP_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${SUMO_INCLUDE_DIR}")
+
+# Warnings are errors in our own code only.
+add_library(occloop_warnings INTERFACE)
+target_compile_options(occloop_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+
+# Every folder includes as "folder/header.h" from the repository root.
+set(OCCLOOP_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(core)
+add_subdirectory(sim)
+add_subdirectory(scenarios)
+add_subdirectory(planner)
+add_subdirectory(metrics)
+foreach(dir render datasets model)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+add_subdirectory(runner)
+add_subdirectory(apps)
+
+if(OCCLOOP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(OCCLOOP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# Owned by the apps/ library; targets are added here as the folder gains code.

@@ -1,0 +1,1 @@
+# Owned by the metrics/ library; targets are added here as the folder gains code.

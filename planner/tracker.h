@@ -1,0 +1,48 @@
+// Turns a chosen trajectory (6 waypoints, ego frame at decision time) into an
+// ego pose every 0.1 s within kinematic limits (kinematic bicycle: bounded
+// acceleration, deceleration, steering curvature and yaw rate).
+#pragma once
+
+#include "core/trajectory.h"
+#include "core/world_state.h"
+
+namespace occloop {
+
+struct TrackerLimits {
+  double max_accel_mps2 = 3.0;
+  double max_decel_mps2 = 8.0;          ///< emergency braking
+  double max_curvature_per_m = 0.2;     ///< 1 / minimum turning radius (5 m)
+  double max_yaw_rate_rps = 1.0;
+  double max_speed_mps = 35.0;
+  double lookahead_min_m = 3.0;         ///< pure-pursuit look-ahead floor
+  double lookahead_time_s = 0.8;        ///< look-ahead = max(min, speed * time)
+};
+
+struct TrackerOutput {
+  Pose2 X_WE;                 ///< pose after the step
+  double speed_mps = 0.0;     ///< speed after the step
+  double accel_mps2 = 0.0;    ///< applied acceleration
+  double yaw_rate_rps = 0.0;  ///< applied yaw rate
+};
+
+class Tracker {
+ public:
+  explicit Tracker(TrackerLimits limits = {});
+
+  /// Sets the trajectory to follow from now on; X_WE_decision is the ego
+  /// pose the trajectory's frame refers to, t_decision_s the decision time.
+  void SetTrajectory(const Trajectory& trajectory, const Pose2& X_WE_decision, double t_decision_s);
+  /// One 0.1 s step from the current ego state at time t_s.
+  TrackerOutput Step(const EgoState& ego, double t_s) const;
+
+  const TrackerLimits& limits() const { return limits_; }
+
+ private:
+  TrackerLimits limits_;
+  Trajectory trajectory_;
+  Pose2 X_WE_decision_;
+  double t_decision_s_ = 0.0;
+  bool has_trajectory_ = false;
+};
+
+}  // namespace occloop

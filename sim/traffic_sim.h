@@ -1,0 +1,61 @@
+// TrafficSim: one SUMO simulation (libsumo, in process) for one episode.
+//
+// libsumo is process-global: at most one TrafficSim may exist per process
+// (Start throws otherwise). Parallelism is processes (runner/).
+//
+// Time: 0.1 s steps. Episode time t = 0 is the step at which the ego entered
+// the network; Start() advances SUMO until then.
+//
+// Ego: a SUMO vehicle "ego" of type nuScenes car (4.084 x 1.85 x 1.6 m).
+//   expert_drives_ego = true : SUMO drives it (Step()).
+//   expert_drives_ego = false: the harness places it every step with
+//     StepWithEgo() (moveToXY; SUMO's speed and lane-change safety off).
+// SUMO's own collision handling never removes or teleports anybody because
+// of the ego; collisions are detected by occloop (planner/, metrics/).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/static_map.h"
+#include "core/world_state.h"
+#include "sim/sim_setup.h"
+
+namespace occloop {
+
+class TrafficSim {
+ public:
+  /// Loads the network and demand, inserts the ego, extracts the static map.
+  /// @throws SimError naming setup.scenario_file and SUMO's message (bad net,
+  ///   unknown edge, unroutable ego, ego never inserted) or if another
+  ///   TrafficSim is alive in this process.
+  static std::unique_ptr<TrafficSim> Start(const SimSetup& setup);
+
+  ~TrafficSim();
+  TrafficSim(const TrafficSim&) = delete;
+  TrafficSim& operator=(const TrafficSim&) = delete;
+
+  const StaticMap& static_map() const;
+  const WorldState& state() const;
+  const SimSetup& setup() const;
+
+  /// Expert mode: SUMO advances 0.1 s and drives the ego.
+  /// @throws std::logic_error if the harness drives the ego.
+  const WorldState& Step();
+  /// Harness mode: places the ego at X_WE (rear axle, world) with the given
+  /// speed, then advances 0.1 s. @throws std::logic_error in expert mode.
+  const WorldState& StepWithEgo(const Pose2& X_WE, double speed_mps);
+
+  /// The episode is over: duration reached or the ego arrived.
+  bool Finished() const;
+  /// Warnings SUMO raised that the episode result should carry (teleports, ...).
+  const std::vector<std::string>& sim_warnings() const;
+
+  class Impl;
+
+ private:
+  explicit TrafficSim(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace occloop
