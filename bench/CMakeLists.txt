@@ -1,1 +1,7 @@
-# Owned by the bench/ library; targets are added here as the folder gains code.
+# Google Benchmark programs, one sub-folder per area (bench/<area>/CMakeLists.txt).
+file(GLOB bench_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${bench_dirs})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
