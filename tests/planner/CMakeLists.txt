@@ -1,0 +1,1 @@
+occloop_add_test(NAME planner_collision_test SOURCES collision_test.cc LIBS occloop_planner TIMEOUT 60)
