@@ -8,7 +8,8 @@
 find_library(OCCLOOP_OMPL_LIBRARY NAMES ompl.${OMPL_VERSION} ompl HINTS ${OMPL_LIBRARY_DIRS} REQUIRED)
 
 add_library(occloop_planner
-  collision.cc)
+  collision.cc
+  tracker.cc)
 target_include_directories(occloop_planner PUBLIC ${OCCLOOP_ROOT})
 target_include_directories(occloop_planner SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(occloop_planner

@@ -25,14 +25,27 @@ struct TrackerOutput {
   double yaw_rate_rps = 0.0;  ///< applied yaw rate
 };
 
+/// Longitudinal: the target speed for a step is the speed implied by the
+/// waypoint spacing of the 0.5 s segment holding the step's mid time, plus
+/// 1/s x the along-path position error (clipped to +-2 m/s; not applied when
+/// the segment speed is ~0, so a stop trajectory stops); acceleration clipped
+/// to [-max_decel, max_accel]; the ego never reverses.
+/// Lateral: pure pursuit on the waypoint polyline (starting at the decision
+/// pose, extended past the last waypoint along its heading), curvature
+/// clipped to max_curvature_per_m and to max_yaw_rate_rps / speed.
+/// After the 3 s horizon it keeps the last segment's speed and heading.
+/// Value type (copyable); Step is const, so one tracker serves one ego.
 class Tracker {
  public:
+  /// @throws std::invalid_argument when a limit is not positive (values in the message).
   explicit Tracker(TrackerLimits limits = {});
 
   /// Sets the trajectory to follow from now on; X_WE_decision is the ego
   /// pose the trajectory's frame refers to, t_decision_s the decision time.
+  /// @throws std::invalid_argument for a non-finite waypoint.
   void SetTrajectory(const Trajectory& trajectory, const Pose2& X_WE_decision, double t_decision_s);
-  /// One 0.1 s step from the current ego state at time t_s.
+  /// One 0.1 s step from the current ego state (X_WE, speed_mps) at time t_s;
+  /// returns the state at t_s + 0.1 s. @throws std::logic_error before SetTrajectory.
   TrackerOutput Step(const EgoState& ego, double t_s) const;
 
   const TrackerLimits& limits() const { return limits_; }
