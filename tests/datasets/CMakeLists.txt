@@ -1,0 +1,3 @@
+occloop_add_test(NAME datasets_test
+  SOURCES npz_test.cc
+  LIBS occloop_core)
