@@ -58,4 +58,13 @@ class TrafficSim {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The Occ3D class of a SUMO vehicle: the vType parameter "occ3d_class"
+/// (an Occ3D class name) when set, else "construction" in the type id gives
+/// construction_vehicle, else by vClass: truck -> truck, trailer -> trailer
+/// (TrafficSim reports a SUMO "trailer", a truck with a trailer, as a truck
+/// box plus a trailer box "<id>/trailer"), bus/coach/tram -> bus,
+/// motorcycle/moped -> motorcycle, bicycle -> bicycle, pedestrian ->
+/// pedestrian, rail/ship -> others, every other class -> car.
+Occ3dClass Occ3dClassFromSumo(const std::string& vclass, const std::string& type_id, const std::string& occ3d_param);
+
 }  // namespace occloop

@@ -1,0 +1,49 @@
+// A tiny generated network for the sim tests: a straight 2-lane road of two
+// 200 m edges along +x (A0B0: x 0..200, B0C0: x 200..400; lane 0 centre
+// y = -4.8, lane 1 y = -1.6), and a route file with a lead vehicle.
+#pragma once
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "tests/test_util.h"
+
+namespace occloop::testing {
+
+inline std::string SimTestDir() {
+  const std::string dir = BinaryDir() + "/sim_test_data";
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+/// Generates line.net.xml once per build tree.
+inline std::string LineNet() {
+  const std::string net = SimTestDir() + "/line.net.xml";
+  if (!std::filesystem::exists(net)) {
+    const std::string tmp = net + ".tmp.net.xml";
+    const std::string cmd =
+        "SUMO_HOME=/usr/share/sumo netgenerate --grid --grid.x-number 3 --grid.y-number 1 --grid.x-length 200 "
+        "--default.lanenumber 2 --no-turnarounds true --seed 0 -o " + tmp + " > /dev/null 2>&1";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("netgenerate failed: " + cmd);
+    std::filesystem::rename(tmp, net);
+  }
+  return net;
+}
+
+/// A lead vehicle "lead" (length 5 m, DEFAULT_VEHTYPE) on lane 0 at 60 m, 10 m/s.
+inline std::string LeadRoutes() {
+  const std::string f = SimTestDir() + "/lead.rou.xml";
+  std::ofstream(f) << R"(<routes>
+  <route id="r" edges="A0B0 B0C0"/>
+  <vehicle id="lead" route="r" depart="0" departLane="0" departPos="60" departSpeed="10">
+    <param key="has.driver" value="1"/>
+  </vehicle>
+</routes>
+)";
+  return f;
+}
+
+}  // namespace occloop::testing
