@@ -1,10 +1,64 @@
 // Closed-loop driving metrics of one scenario run (METRICS.md, "Closed loop").
 // Pure: fed core types (world states, the static map, decisions), it never
 // touches the simulator. Collisions are exact FCL OBB tests every 0.1 s.
+//
+// Definitions (METRICS.md is the authority; the choices it leaves open are
+// fixed here):
+// - collision: the ego box (EgoBox) overlapping or touching an agent's box or
+//   a StaticMap prop, tested with FCL at every recorded step. A contact episode
+//   with one party (consecutive steps in contact) counts once, at its first step.
+//   At fault unless, at first contact, the ego was stopped (|speed| <
+//   kStoppedSpeed_mps) or was hit from behind: the other party is an agent whose
+//   box centre lies behind the ego's rear-axle line and whose velocity along the
+//   ego heading exceeds the ego's (it is closing in from behind).
+// - off-road: a step is off-road when any ego box corner is outside
+//   StaticMap::IsDrivable. An off-road episode is a run of consecutive off-road
+//   steps lasting more than 0.5 s (more than 5 steps, each step stands for 0.1 s).
+//   When the map has no lane or junction polygon the check is not applied.
+// - progress: the rear axle projected on StaticMap::route_W() with a monotone
+//   hint (search window +-10 m around the previous arc length, so a route that
+//   passes near itself cannot make it jump); progress_m = s(last step) - s(first
+//   step). route_completion = progress_m / (route length - s(first step)),
+//   clamped to [0, 1], and 1 when the ego arrived (WorldState.ego_arrived). A run
+//   that ends early (timeout, stop) keeps what was driven.
+// - progress_ratio = progress_m / expert progress (NaN, written null, without an
+//   expert or when the expert made no progress).
+// - red-light violation: a rising edge of WorldState.ego_in_junction where the
+//   most recent step before it (looking back at most 1 s) that lists a signal
+//   within kRedLightDistance_m had its nearest such signal red.
+// - min TTC: every step, the ego (box, current velocity) and every agent and
+//   prop (box, velocity) are extrapolated at constant velocity (yaw held); the
+//   first time within 10 s their boxes collide (FCL, sampled every 0.05 s inside
+//   the window where the bounding circles overlap, refined by bisection to
+//   1 ms). Only parties ahead of the ego's rear axle, not already in contact,
+//   and only while the ego moves (|speed| >= kStoppedSpeed_mps). +inf (null)
+//   when never on a collision course.
+// - comfort, on nuPlan's smoothed signals: longitudinal acceleration
+//   (EgoState.accel_mps2) smoothed with a Savitzky-Golay filter (order 2,
+//   window 7 — nuPlan uses 8; an odd window keeps the fit centred); jerk = the
+//   Savitzky-Golay derivative (order 2, window 15) of the smoothed acceleration;
+//   yaw rate = the Savitzky-Golay derivative (order 2, window 15) of the
+//   unwrapped heading. Windows shrink to the series length (odd, >= 3); edges
+//   use the polynomial fitted to the first/last window (scipy's "interp" mode).
+//   Comfortable when every |a| <= 4 m/s^2, |jerk| <= 4 m/s^3, |yaw rate| <=
+//   0.95 rad/s.
+// - log divergence: ego rear-axle position at step time t against the expert
+//   log at index round(t / 0.1), over the times both exist; ADE mean, FDE at the
+//   last matched time. nullopt (null) without an expert.
+// - safety gate: from DecisionRecords. A rejection is gate_accepted == false; a
+//   fallback success is a rejection whose fallback_status is "exact" or
+//   "approximate"; emergency stops are counted from emergency_stop.
+// - driving score = route_completion x 0.5^(at-fault pedestrian collisions) x
+//   0.6^(at-fault vehicle/two-wheeler collisions) x 0.65^(at-fault static
+//   collisions) x 0.7^(red-light violations) x 0.7^(off-road episodes).
+// - at_fault_collisions_per_100km = at_fault_collisions / (distance_driven_m /
+//   1e5); 0 when nothing was driven and nothing hit, NaN (null) when an at-fault
+//   collision happened without driving.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,6 +68,20 @@
 #include "core/world_state.h"
 
 namespace occloop {
+
+constexpr double kStoppedSpeed_mps = 0.1;
+constexpr double kRedLightDistance_m = 5.0;
+constexpr double kOffroadMinDuration_s = 0.5;
+constexpr double kTtcHorizon_s = 10.0;
+constexpr double kComfortMaxAbsAccel_mps2 = 4.0;
+constexpr double kComfortMaxAbsJerk_mps3 = 4.0;
+constexpr double kComfortMaxAbsYawRate_rps = 0.95;
+// Bench2Drive's driving-score multipliers.
+constexpr double kPenaltyPedestrian = 0.5;
+constexpr double kPenaltyVehicle = 0.6;
+constexpr double kPenaltyStatic = 0.65;
+constexpr double kPenaltyRedLight = 0.7;
+constexpr double kPenaltyOffroad = 0.7;
 
 /// The expert's log: ego pose every 0.1 s (episode time t = 0.1 * index).
 struct ExpertLog {
@@ -40,8 +108,8 @@ struct DecisionRecord {
 struct CollisionEvent {
   double t_s = 0.0;              ///< first contact
   std::string other_id;
-  std::string other_class;       ///< Occ3D class name, or "static" kinds
-  bool is_static = false;
+  std::string other_class;       ///< Occ3D class name of the agent or prop
+  bool is_static = false;        ///< a StaticMap prop
   bool at_fault = true;
   double ego_speed_mps = 0.0;
   nlohmann::json ToJson() const;
@@ -50,12 +118,17 @@ struct CollisionEvent {
 struct ClosedLoopMetrics {
   std::vector<CollisionEvent> collisions;   ///< each contact episode once
   int at_fault_collisions = 0;
+  int at_fault_pedestrian_collisions = 0;
+  int at_fault_vehicle_collisions = 0;      ///< vehicles and two-wheelers
+  int at_fault_static_collisions = 0;
   double distance_driven_m = 0.0;
   double at_fault_collisions_per_100km = 0.0;
   bool offroad = false;                     ///< any corner off the drivable area > 0.5 s
-  double offroad_time_s = 0.0;
+  int offroad_events = 0;                   ///< off-road episodes longer than 0.5 s
+  double offroad_time_s = 0.0;              ///< total time with a corner off the drivable area
+  double route_length_m = 0.0;
   double progress_m = 0.0;                  ///< along the route
-  double progress_ratio = 0.0;              ///< progress over the expert's (1 for the expert)
+  double progress_ratio = 0.0;              ///< progress over the expert's (1 for the expert); NaN without one
   double route_completion = 0.0;            ///< share of the route driven
   int red_light_violations = 0;
   double min_ttc_s = 0.0;                   ///< +inf (written as null) when never on a collision course
@@ -66,23 +139,41 @@ struct ClosedLoopMetrics {
   std::optional<double> ade_m, fde_m;
   // Safety gate.
   int decisions = 0, gate_rejections = 0, fallback_successes = 0, emergency_stops = 0;
+  std::map<std::string, int> gate_rejection_reasons;  ///< reason -> count ("" is written "unspecified")
   double driving_score = 0.0;
   double duration_s = 0.0;
 
+  /// Deterministic: keys sorted, numbers rounded to 1e-6, non-finite as null.
   nlohmann::json ToJson() const;
 };
 
+/// Arc length of `p_W` on `route` near `hint_s_m` (monotone tracking); a
+/// negative hint searches the whole route.
+double RouteArcLength(const Polyline2& route, const Vec2& p_W, double hint_s_m);
+/// How far a pose sequence progressed along `route` (last minus first arc length).
+double RouteProgress(const Polyline2& route, const std::vector<Pose2>& X_WE);
+
+/// nuPlan-style Savitzky-Golay smoothing / differentiation of a uniformly
+/// sampled series: least-squares polynomial of `poly_order` over `window`
+/// samples (odd; shrunk to the series length), centred inside, the first/last
+/// window at the edges. deriv 0 smooths, 1 differentiates (per second, `dt_s`).
+/// @throws std::invalid_argument if window is even or poly_order >= window.
+std::vector<double> SavitzkyGolay(const std::vector<double>& y, int window, int poly_order, int deriv, double dt_s);
+
 /// Accumulates an episode step by step, then computes the metrics.
+/// Copyable (it holds a borrowed map and value data).
 class ClosedLoopRecorder {
  public:
   /// `map` is borrowed and must outlive the recorder.
   explicit ClosedLoopRecorder(const StaticMap& map);
 
   /// Every 0.1 s step, including t = 0.
+  /// @throws std::invalid_argument if t_s does not increase.
   void AddStep(const WorldState& world);
   void AddDecision(const DecisionRecord& decision);
 
-  /// The ego's path so far, one pose per step (the expert log in expert runs).
+  /// The ego's path so far, one pose per step (the expert log in expert runs),
+  /// with route_progress_m = RouteProgress of that path.
   ExpertLog EgoLog() const;
   const std::vector<DecisionRecord>& decisions() const { return decisions_; }
 

@@ -1,0 +1,531 @@
+#include "metrics/closed_loop.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/time_base.h"
+#include "metrics/json_number.h"
+#include "planner/collision.h"
+
+namespace occloop {
+
+using metrics_json::Num;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kProgressWindow_m = 10.0;
+constexpr double kTtcSample_s = 0.05;
+constexpr int kTtcBisections = 6;  // 0.05 s / 2^6 < 1 ms
+constexpr int kAccelWindow = 7;
+constexpr int kDerivWindow = 15;
+
+nlohmann::json TrajectoryJson(const Trajectory& t) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Vec2& p : t.p_E) a.push_back({Num(p.x()), Num(p.y())});
+  return a;
+}
+
+/// A footprint for the planar FCL test: same centre, yaw and size, a common z
+/// slab (SUMO has one ground level, so heights never separate two boxes).
+Box Footprint(const Box& b) {
+  Box f = b;
+  f.center.z() = 0.0;
+  f.height = 1.0;
+  return f;
+}
+
+double CircleRadius(const Box& b) { return 0.5 * std::hypot(b.length, b.width); }
+
+bool FootprintsCollide(const Box& a, const Box& b) {
+  const double dx = a.center.x() - b.center.x(), dy = a.center.y() - b.center.y();
+  const double r = CircleRadius(a) + CircleRadius(b) + 1e-6;
+  if (dx * dx + dy * dy > r * r) return false;
+  return BoxesCollide(a, b);
+}
+
+Vec2 Heading(double yaw) { return {std::cos(yaw), std::sin(yaw)}; }
+
+Vec2 AgentVelocity(const AgentState& a) {
+  if (a.v_W.squaredNorm() > 0.0 || a.speed_mps == 0.0) return a.v_W;
+  return a.speed_mps * Heading(a.box_W.yaw);
+}
+
+Vec2 EgoVelocity(const EgoState& e) {
+  if (e.v_WE.squaredNorm() > 0.0 || e.speed_mps == 0.0) return e.v_WE;
+  return e.speed_mps * Heading(e.X_WE.yaw);
+}
+
+/// A party the ego can collide with at one step.
+struct Party {
+  std::string key;  // "agent:<id>" or "static:<id>"
+  std::string id;
+  Occ3dClass cls = Occ3dClass::kCar;
+  bool is_static = false;
+  Box box;          // footprint
+  Vec2 v_W = Vec2::Zero();
+};
+
+std::vector<Party> PartiesAt(const WorldState& w, const StaticMap& map) {
+  std::vector<Party> out;
+  out.reserve(w.agents.size() + map.props().size());
+  for (const AgentState& a : w.agents) {
+    out.push_back({"agent:" + a.id, a.id, a.cls, false, Footprint(a.box_W), AgentVelocity(a)});
+  }
+  for (const StaticObstacle& s : map.props()) {
+    out.push_back({"static:" + s.id, s.id, s.cls, true, Footprint(s.box_W), Vec2::Zero()});
+  }
+  return out;
+}
+
+/// Separating-axis test of two rectangles translated by d_a and d_b (exact for
+/// rectangles; touching within kTouchTolerance_m counts, as BoxesCollide).
+/// Used for the many TTC samples, where an FCL distance query per free sample
+/// would dominate the run time.
+bool RectanglesOverlap(const Box& a, const Vec2& d_a, const Box& b, const Vec2& d_b) {
+  const Vec2 ca = Vec2(a.center.x(), a.center.y()) + d_a;
+  const Vec2 cb = Vec2(b.center.x(), b.center.y()) + d_b;
+  const Vec2 t = cb - ca;
+  const Vec2 ax[4] = {Heading(a.yaw), Heading(a.yaw + 0.5 * kPi), Heading(b.yaw), Heading(b.yaw + 0.5 * kPi)};
+  const Vec2 ua = ax[0], va = ax[1], ub = ax[2], vb = ax[3];
+  for (const Vec2& n : ax) {
+    const double ra = 0.5 * a.length * std::abs(ua.dot(n)) + 0.5 * a.width * std::abs(va.dot(n));
+    const double rb = 0.5 * b.length * std::abs(ub.dot(n)) + 0.5 * b.width * std::abs(vb.dot(n));
+    if (std::abs(t.dot(n)) > ra + rb + kTouchTolerance_m) return false;
+  }
+  return true;
+}
+
+/// First time in (0, kTtcHorizon_s] at which the two boxes, moving at constant
+/// velocity, collide; +inf if never. `upper_s` prunes: times beyond it are not
+/// searched. Assumes they do not collide at time 0.
+double TimeToCollision(const Box& ego, const Vec2& v_ego, const Box& other, const Vec2& v_other, double upper_s) {
+  const Vec2 d0(other.center.x() - ego.center.x(), other.center.y() - ego.center.y());
+  const Vec2 dv = v_other - v_ego;
+  const double r = CircleRadius(ego) + CircleRadius(other) + 1e-6;
+  const double a = dv.squaredNorm(), b = 2.0 * d0.dot(dv), c = d0.squaredNorm() - r * r;
+  double lo, hi;
+  if (a < 1e-12) {
+    if (c > 0) return kInf;  // bounding circles never meet
+    lo = 0.0;
+    hi = kTtcHorizon_s;
+  } else {
+    const double disc = b * b - 4 * a * c;
+    if (disc < 0) return kInf;
+    const double sq = std::sqrt(disc);
+    lo = std::max(0.0, (-b - sq) / (2 * a));
+    hi = std::min(kTtcHorizon_s, (-b + sq) / (2 * a));
+  }
+  hi = std::min(hi, upper_s);
+  if (lo > hi) return kInf;
+  auto collide_at = [&](double tau) { return RectanglesOverlap(ego, v_ego * tau, other, v_other * tau); };
+  double prev = lo;
+  const int n = static_cast<int>(std::ceil((hi - lo) / kTtcSample_s));
+  for (int i = 0; i <= n; ++i) {
+    const double tau = std::min(hi, lo + i * kTtcSample_s);
+    if (tau <= 0.0) { prev = tau; continue; }
+    if (collide_at(tau)) {
+      double free_t = prev, hit_t = tau;
+      for (int k = 0; k < kTtcBisections; ++k) {
+        const double mid = 0.5 * (free_t + hit_t);
+        if (mid > 0.0 && collide_at(mid)) hit_t = mid; else free_t = mid;
+      }
+      return hit_t;
+    }
+    prev = tau;
+  }
+  return kInf;
+}
+
+std::vector<double> Unwrap(const std::vector<double>& yaw) {
+  std::vector<double> out(yaw.size());
+  if (yaw.empty()) return out;
+  out[0] = yaw[0];
+  for (size_t i = 1; i < yaw.size(); ++i) out[i] = out[i - 1] + WrapAngle(yaw[i] - yaw[i - 1]);
+  return out;
+}
+
+double MaxAbs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+
+nlohmann::json ExpertLog::ToJson() const {
+  nlohmann::json poses = nlohmann::json::array();
+  for (const Pose2& p : X_WE) poses.push_back({Num(p.x), Num(p.y), Num(p.yaw)});
+  nlohmann::json j;
+  j["X_WE"] = std::move(poses);
+  j["route_progress_m"] = Num(route_progress_m);
+  return j;
+}
+
+ExpertLog ExpertLog::FromJson(const nlohmann::json& j, const std::string& file) {
+  if (!j.is_object()) throw InputError(file, "", "expected a JSON object with X_WE and route_progress_m");
+  ExpertLog log;
+  auto it = j.find("X_WE");
+  if (it == j.end()) throw InputError(file, "X_WE", "missing key");
+  if (!it->is_array()) throw InputError(file, "X_WE", "expected an array of [x, y, yaw] poses");
+  for (size_t i = 0; i < it->size(); ++i) {
+    const auto& p = (*it)[i];
+    if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number()) {
+      throw InputError(file, "X_WE[" + std::to_string(i) + "]", "expected [x, y, yaw] numbers");
+    }
+    log.X_WE.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+  }
+  auto rp = j.find("route_progress_m");
+  if (rp == j.end()) throw InputError(file, "route_progress_m", "missing key");
+  if (!rp->is_number()) throw InputError(file, "route_progress_m", "expected a number");
+  log.route_progress_m = rp->get<double>();
+  return log;
+}
+
+nlohmann::json DecisionRecord::ToJson() const {
+  nlohmann::json j;
+  j["t_s"] = Num(t_s);
+  j["candidate"] = TrajectoryJson(candidate);
+  j["chosen"] = TrajectoryJson(chosen);
+  j["gate_accepted"] = gate_accepted;
+  j["reject_reason"] = reject_reason;
+  j["fallback_status"] = fallback_status;
+  j["emergency_stop"] = emergency_stop;
+  j["planning_time_ms"] = Num(planning_time_ms);
+  return j;
+}
+
+nlohmann::json CollisionEvent::ToJson() const {
+  nlohmann::json j;
+  j["t_s"] = Num(t_s);
+  j["other_id"] = other_id;
+  j["other_class"] = other_class;
+  j["is_static"] = is_static;
+  j["at_fault"] = at_fault;
+  j["ego_speed_mps"] = Num(ego_speed_mps);
+  return j;
+}
+
+nlohmann::json ClosedLoopMetrics::ToJson() const {
+  nlohmann::json j;
+  nlohmann::json events = nlohmann::json::array();
+  for (const auto& e : collisions) events.push_back(e.ToJson());
+  j["collisions"] = std::move(events);
+  j["collision_count"] = static_cast<int>(collisions.size());
+  j["at_fault_collisions"] = at_fault_collisions;
+  j["at_fault_pedestrian_collisions"] = at_fault_pedestrian_collisions;
+  j["at_fault_vehicle_collisions"] = at_fault_vehicle_collisions;
+  j["at_fault_static_collisions"] = at_fault_static_collisions;
+  j["distance_driven_m"] = Num(distance_driven_m);
+  j["at_fault_collisions_per_100km"] = Num(at_fault_collisions_per_100km);
+  j["offroad"] = offroad;
+  j["offroad_events"] = offroad_events;
+  j["offroad_time_s"] = Num(offroad_time_s);
+  j["route_length_m"] = Num(route_length_m);
+  j["progress_m"] = Num(progress_m);
+  j["progress_ratio"] = Num(progress_ratio);
+  j["route_completion"] = Num(route_completion);
+  j["red_light_violations"] = red_light_violations;
+  j["min_ttc_s"] = Num(min_ttc_s);
+  j["comfortable"] = comfortable;
+  j["max_abs_accel_mps2"] = Num(max_abs_accel_mps2);
+  j["max_abs_jerk_mps3"] = Num(max_abs_jerk_mps3);
+  j["max_abs_yaw_rate_rps"] = Num(max_abs_yaw_rate_rps);
+  j["ade_m"] = ade_m ? Num(*ade_m) : nlohmann::json(nullptr);
+  j["fde_m"] = fde_m ? Num(*fde_m) : nlohmann::json(nullptr);
+  j["decisions"] = decisions;
+  j["gate_rejections"] = gate_rejections;
+  j["gate_rejection_rate"] = decisions > 0 ? Num(static_cast<double>(gate_rejections) / decisions) : nlohmann::json(nullptr);
+  nlohmann::json reasons = nlohmann::json::object();
+  for (const auto& [reason, n] : gate_rejection_reasons) reasons[reason.empty() ? "unspecified" : reason] = n;
+  j["gate_rejection_reasons"] = std::move(reasons);
+  j["fallback_successes"] = fallback_successes;
+  j["fallback_success_rate"] =
+      gate_rejections > 0 ? Num(static_cast<double>(fallback_successes) / gate_rejections) : nlohmann::json(nullptr);
+  j["emergency_stops"] = emergency_stops;
+  j["driving_score"] = Num(driving_score);
+  j["duration_s"] = Num(duration_s);
+  return j;
+}
+
+// ---------------------------------------------------------------------------
+
+double RouteArcLength(const Polyline2& route, const Vec2& p_W, double hint_s_m) {
+  if (route.empty()) return 0.0;
+  return route.Project(p_W, hint_s_m, kProgressWindow_m).s_m;
+}
+
+double RouteProgress(const Polyline2& route, const std::vector<Pose2>& X_WE) {
+  if (route.empty() || X_WE.empty()) return 0.0;
+  double s = RouteArcLength(route, X_WE.front().translation(), -1.0);
+  const double s0 = s;
+  for (size_t i = 1; i < X_WE.size(); ++i) s = RouteArcLength(route, X_WE[i].translation(), s);
+  return s - s0;
+}
+
+std::vector<double> SavitzkyGolay(const std::vector<double>& y, int window, int poly_order, int deriv, double dt_s) {
+  if (window % 2 == 0 || window < 1) {
+    throw std::invalid_argument("SavitzkyGolay: window must be odd and positive, got " + std::to_string(window));
+  }
+  if (poly_order >= window || poly_order < 0) {
+    throw std::invalid_argument("SavitzkyGolay: poly_order must be in [0, window), got " + std::to_string(poly_order) +
+                                " for window " + std::to_string(window));
+  }
+  if (deriv < 0 || deriv > poly_order) {
+    throw std::invalid_argument("SavitzkyGolay: deriv must be in [0, poly_order], got " + std::to_string(deriv));
+  }
+  if (!(dt_s > 0)) throw std::invalid_argument("SavitzkyGolay: dt_s must be > 0, got " + std::to_string(dt_s));
+  const int n = static_cast<int>(y.size());
+  std::vector<double> out(y.size(), 0.0);
+  if (n == 0) return out;
+  int w = std::min(window, n % 2 == 1 ? n : n - 1);
+  int order = std::min(poly_order, w - 1);
+  if (deriv > order) return out;  // too short to estimate this derivative: 0
+  const int half = w / 2;
+  double factorial = 1.0;
+  for (int k = 2; k <= deriv; ++k) factorial *= k;
+  for (int i = 0; i < n; ++i) {
+    const int lo = std::clamp(i - half, 0, n - w);
+    Eigen::MatrixXd A(w, order + 1);
+    Eigen::VectorXd b(w);
+    for (int r = 0; r < w; ++r) {
+      const double u = static_cast<double>(lo + r - i);
+      double pw = 1.0;
+      for (int c = 0; c <= order; ++c) { A(r, c) = pw; pw *= u; }
+      b(r) = y[lo + r];
+    }
+    const Eigen::VectorXd coef = A.colPivHouseholderQr().solve(b);
+    out[i] = coef(deriv) * factorial / std::pow(dt_s, deriv);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+
+ClosedLoopRecorder::ClosedLoopRecorder(const StaticMap& map) : map_(map) {}
+
+void ClosedLoopRecorder::AddStep(const WorldState& world) {
+  if (!steps_.empty() && !(world.t_s > steps_.back().t_s)) {
+    std::ostringstream os;
+    os << "ClosedLoopRecorder::AddStep: t_s must increase, got " << world.t_s << " after " << steps_.back().t_s;
+    throw std::invalid_argument(os.str());
+  }
+  steps_.push_back(world);
+}
+
+void ClosedLoopRecorder::AddDecision(const DecisionRecord& decision) { decisions_.push_back(decision); }
+
+ExpertLog ClosedLoopRecorder::EgoLog() const {
+  ExpertLog log;
+  log.X_WE.reserve(steps_.size());
+  for (const auto& s : steps_) log.X_WE.push_back(s.ego.X_WE);
+  log.route_progress_m = RouteProgress(map_.route_W(), log.X_WE);
+  return log;
+}
+
+ClosedLoopMetrics ClosedLoopRecorder::Finish(const ExpertLog* expert) const {
+  ClosedLoopMetrics m;
+  m.min_ttc_s = kInf;
+  m.route_length_m = map_.route_W().length_m();
+  m.progress_ratio = std::nan("");
+  if (steps_.empty()) {
+    m.driving_score = 0.0;
+    return m;
+  }
+  m.duration_s = steps_.back().t_s - steps_.front().t_s;
+
+  bool has_drivable = false;
+  for (const auto& a : map_.areas()) {
+    if (a.kind == MapAreaKind::kLane || a.kind == MapAreaKind::kJunction) has_drivable = true;
+  }
+  const int offroad_min_steps = static_cast<int>(std::lround(kOffroadMinDuration_s / kSimStep_s));
+
+  std::set<std::string> in_contact_prev;
+  int offroad_run = 0, offroad_steps = 0;
+  bool offroad_run_counted = false;
+  bool arrived = false;
+  const Polyline2& route = map_.route_W();
+  double s_first = 0.0, s = 0.0;
+
+  for (size_t k = 0; k < steps_.size(); ++k) {
+    const WorldState& w = steps_[k];
+    const EgoState& ego = w.ego;
+    const Box ego_box = Footprint(EgoBox(ego.X_WE));
+    const Vec2 heading = Heading(ego.X_WE.yaw);
+    const Vec2 p_rear = ego.X_WE.translation();
+    const Vec2 v_ego = EgoVelocity(ego);
+    const double ego_speed = std::abs(ego.speed_mps);
+    arrived = arrived || w.ego_arrived;
+
+    // Distance driven and progress.
+    if (k > 0) m.distance_driven_m += (p_rear - steps_[k - 1].ego.X_WE.translation()).norm();
+    if (!route.empty()) {
+      s = RouteArcLength(route, p_rear, k == 0 ? -1.0 : s);
+      if (k == 0) s_first = s;
+    }
+
+    // Collisions (each episode once) and TTC.
+    const std::vector<Party> parties = PartiesAt(w, map_);
+    std::set<std::string> in_contact;
+    for (const Party& p : parties) {
+      if (!FootprintsCollide(ego_box, p.box)) {
+        // Not in contact: a TTC candidate when ahead of the rear axle and the ego moves.
+        if (ego_speed >= kStoppedSpeed_mps) {
+          const Vec2 c(p.box.center.x(), p.box.center.y());
+          if ((c - p_rear).dot(heading) > 0.0) {
+            m.min_ttc_s = std::min(m.min_ttc_s, TimeToCollision(ego_box, v_ego, p.box, p.v_W, m.min_ttc_s));
+          }
+        }
+        continue;
+      }
+      in_contact.insert(p.key);
+      if (in_contact_prev.count(p.key)) continue;  // same episode
+      CollisionEvent e;
+      e.t_s = w.t_s;
+      e.other_id = p.id;
+      e.other_class = std::string(Occ3dClassName(p.cls));
+      e.is_static = p.is_static;
+      e.ego_speed_mps = ego.speed_mps;
+      const bool stopped = ego_speed < kStoppedSpeed_mps;
+      bool hit_from_behind = false;
+      if (!p.is_static) {
+        const Vec2 c(p.box.center.x(), p.box.center.y());
+        const bool behind = (c - p_rear).dot(heading) < 0.0;
+        const bool approaching = p.v_W.dot(heading) > v_ego.dot(heading);
+        hit_from_behind = behind && approaching;
+      }
+      e.at_fault = !stopped && !hit_from_behind;
+      if (e.at_fault) {
+        ++m.at_fault_collisions;
+        if (p.is_static) {
+          ++m.at_fault_static_collisions;
+        } else if (p.cls == Occ3dClass::kPedestrian) {
+          ++m.at_fault_pedestrian_collisions;
+        } else {
+          ++m.at_fault_vehicle_collisions;
+        }
+      }
+      m.collisions.push_back(std::move(e));
+    }
+    in_contact_prev = std::move(in_contact);
+
+    // Off-road.
+    if (has_drivable) {
+      bool off = false;
+      for (const Vec2& corner : EgoBox(ego.X_WE).Corners2()) off = off || !map_.IsDrivable(corner);
+      if (off) {
+        ++offroad_run;
+        ++offroad_steps;
+        if (offroad_run > offroad_min_steps && !offroad_run_counted) {
+          ++m.offroad_events;
+          offroad_run_counted = true;
+        }
+      } else {
+        offroad_run = 0;
+        offroad_run_counted = false;
+      }
+    }
+
+    // Red light: rising edge of ego_in_junction.
+    if (k > 0 && w.ego_in_junction && !steps_[k - 1].ego_in_junction) {
+      for (size_t j = k; j-- > 0;) {
+        if (w.t_s - steps_[j].t_s > 1.0 + 1e-9) break;
+        const SignalState* nearest = nullptr;
+        for (const SignalState& sig : steps_[j].signals) {
+          if (sig.distance_m <= kRedLightDistance_m && (!nearest || sig.distance_m < nearest->distance_m)) {
+            nearest = &sig;
+          }
+        }
+        if (nearest) {
+          if (nearest->IsRed()) ++m.red_light_violations;
+          break;
+        }
+      }
+    }
+  }
+  m.offroad = m.offroad_events > 0;
+  m.offroad_time_s = offroad_steps * kSimStep_s;
+
+  // Progress and route completion.
+  if (!route.empty()) {
+    m.progress_m = s - s_first;
+    const double remaining = m.route_length_m - s_first;
+    m.route_completion = remaining > 1e-9 ? std::clamp(m.progress_m / remaining, 0.0, 1.0) : 1.0;
+  }
+  if (arrived) m.route_completion = 1.0;
+
+  // Collisions per 100 km.
+  if (m.distance_driven_m > 1e-9) {
+    m.at_fault_collisions_per_100km = m.at_fault_collisions / (m.distance_driven_m / 1e5);
+  } else {
+    m.at_fault_collisions_per_100km = m.at_fault_collisions == 0 ? 0.0 : std::nan("");
+  }
+
+  // Comfort.
+  {
+    std::vector<double> accel, yaw;
+    accel.reserve(steps_.size());
+    yaw.reserve(steps_.size());
+    for (const auto& w : steps_) {
+      accel.push_back(w.ego.accel_mps2);
+      yaw.push_back(w.ego.X_WE.yaw);
+    }
+    const std::vector<double> a_s = SavitzkyGolay(accel, kAccelWindow, 2, 0, kSimStep_s);
+    const std::vector<double> jerk = SavitzkyGolay(a_s, kDerivWindow, 2, 1, kSimStep_s);
+    const std::vector<double> yaw_rate = SavitzkyGolay(Unwrap(yaw), kDerivWindow, 2, 1, kSimStep_s);
+    m.max_abs_accel_mps2 = MaxAbs(a_s);
+    m.max_abs_jerk_mps3 = MaxAbs(jerk);
+    m.max_abs_yaw_rate_rps = MaxAbs(yaw_rate);
+    m.comfortable = m.max_abs_accel_mps2 <= kComfortMaxAbsAccel_mps2 && m.max_abs_jerk_mps3 <= kComfortMaxAbsJerk_mps3 &&
+                    m.max_abs_yaw_rate_rps <= kComfortMaxAbsYawRate_rps;
+  }
+
+  // Against the expert.
+  if (expert) {
+    double expert_progress = expert->route_progress_m;
+    if (expert_progress <= 0.0 && !expert->X_WE.empty()) expert_progress = RouteProgress(route, expert->X_WE);
+    if (expert_progress > 1e-9) m.progress_ratio = m.progress_m / expert_progress;
+    double sum = 0.0, last = 0.0;
+    int matched = 0;
+    for (const auto& w : steps_) {
+      const long idx = TimeToStep(w.t_s);
+      if (idx < 0 || idx >= static_cast<long>(expert->X_WE.size())) continue;
+      last = (w.ego.X_WE.translation() - expert->X_WE[idx].translation()).norm();
+      sum += last;
+      ++matched;
+    }
+    if (matched > 0) {
+      m.ade_m = sum / matched;
+      m.fde_m = last;
+    }
+  }
+
+  // Safety gate.
+  m.decisions = static_cast<int>(decisions_.size());
+  for (const auto& d : decisions_) {
+    if (!d.gate_accepted) {
+      ++m.gate_rejections;
+      ++m.gate_rejection_reasons[d.reject_reason];
+      if (d.fallback_status == "exact" || d.fallback_status == "approximate") ++m.fallback_successes;
+    }
+    if (d.emergency_stop) ++m.emergency_stops;
+  }
+
+  // Driving score.
+  m.driving_score = m.route_completion * std::pow(kPenaltyPedestrian, m.at_fault_pedestrian_collisions) *
+                    std::pow(kPenaltyVehicle, m.at_fault_vehicle_collisions) *
+                    std::pow(kPenaltyStatic, m.at_fault_static_collisions) *
+                    std::pow(kPenaltyRedLight, m.red_light_violations) * std::pow(kPenaltyOffroad, m.offroad_events);
+  return m;
+}
+
+}  // namespace occloop
