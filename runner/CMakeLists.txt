@@ -1,1 +1,22 @@
-# Owned by the runner/ library; targets are added here as the folder gains code.
+# occloop_runner: the episode loop (sim -> perception -> planner -> tracker ->
+# metrics), results on disk, batch scheduling over worker processes, sharding,
+# resume, merge and the suite summary.
+foreach(dep occloop_scenarios occloop_sim occloop_planner occloop_metrics)
+  if(NOT TARGET ${dep})
+    message(STATUS "runner: ${dep} is not built yet; occloop_runner skipped")
+    return()
+  endif()
+endforeach()
+
+add_library(occloop_runner
+  episode.cc
+  results.cc
+  summary.cc
+  batch.cc
+  worker.cc
+  progress.cc)
+target_include_directories(occloop_runner PUBLIC ${OCCLOOP_ROOT})
+target_link_libraries(occloop_runner
+  PUBLIC occloop_core occloop_scenarios occloop_sim occloop_planner occloop_metrics
+  PRIVATE occloop_warnings)
+target_compile_definitions(occloop_runner PRIVATE OCCLOOP_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,483 @@
+#include "runner/batch.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/log.h"
+#include "runner/episode.h"
+#include "runner/results.h"
+#include "runner/summary.h"
+#include "runner/worker.h"
+#include "scenarios/scenario.h"
+
+#ifndef OCCLOOP_VERSION
+#define OCCLOOP_VERSION "unknown"
+#endif
+
+namespace occloop {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string SelfExe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot resolve /proc/self/exe: " + ec.message());
+  return p.string();
+}
+
+/// Ignores SIGPIPE while alive (a write to a worker that just died must not kill the batch).
+class ScopedIgnoreSigpipe {
+ public:
+  ScopedIgnoreSigpipe() {
+    struct sigaction ignore {};
+    ignore.sa_handler = SIG_IGN;
+    sigemptyset(&ignore.sa_mask);
+    sigaction(SIGPIPE, &ignore, &old_);
+  }
+  ~ScopedIgnoreSigpipe() { sigaction(SIGPIPE, &old_, nullptr); }
+  ScopedIgnoreSigpipe(const ScopedIgnoreSigpipe&) = delete;
+  ScopedIgnoreSigpipe& operator=(const ScopedIgnoreSigpipe&) = delete;
+
+ private:
+  struct sigaction old_ {};
+};
+
+struct Worker {
+  pid_t pid = -1;
+  int to_fd = -1;     ///< the worker's stdin
+  int from_fd = -1;   ///< the worker's reply channel (its stdout)
+  std::string buffer;
+  int task = -1;      ///< suite index in flight, -1 when idle
+  Clock::time_point task_started;
+  bool alive() const { return pid > 0; }
+};
+
+void CloseFd(int* fd) {
+  if (*fd >= 0) ::close(*fd);
+  *fd = -1;
+}
+
+Worker SpawnWorker(const std::vector<std::string>& args, const std::string& log_path) {
+  int to_pipe[2], from_pipe[2];
+  if (::pipe2(to_pipe, O_CLOEXEC) != 0 || ::pipe2(from_pipe, O_CLOEXEC) != 0) {
+    throw std::runtime_error(std::string("cannot create worker pipes: ") + std::strerror(errno));
+  }
+  const int log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (log_fd < 0) throw std::runtime_error("cannot open " + log_path + ": " + std::strerror(errno));
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("cannot fork a worker: ") + std::strerror(errno));
+  if (pid == 0) {
+    // Child: only async-signal-safe calls until exec.
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(1);
+    ::dup2(to_pipe[0], STDIN_FILENO);
+    ::dup2(from_pipe[1], STDOUT_FILENO);
+    ::dup2(log_fd, STDERR_FILENO);
+    ::execv(argv[0], argv.data());
+    const char msg[] = "occloop: cannot exec the worker binary\n";
+    ssize_t ignored = ::write(STDERR_FILENO, msg, sizeof(msg) - 1);
+    (void)ignored;
+    ::_exit(127);
+  }
+  ::close(to_pipe[0]);
+  ::close(from_pipe[1]);
+  ::close(log_fd);
+  Worker w;
+  w.pid = pid;
+  w.to_fd = to_pipe[1];
+  w.from_fd = from_pipe[0];
+  return w;
+}
+
+/// False when the worker's stdin is gone (it died; its EOF will follow).
+bool SendTask(Worker* w, int index) {
+  const std::string line = std::to_string(index) + "\n";
+  w->task = index;
+  w->task_started = Clock::now();
+  const ssize_t n = ::write(w->to_fd, line.data(), line.size());
+  return n == static_cast<ssize_t>(line.size());
+}
+
+std::string DescribeExit(int status) {
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    const char* name = ::strsignal(sig);
+    return "killed by signal " + std::to_string(sig) + " (" + (name ? name : "unknown") + ")";
+  }
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status)) + " before reporting a result";
+  return "ended with wait status " + std::to_string(status);
+}
+
+void CheckResumeMatches(const RunConfig& previous, const RunConfig& now, const std::string& out_dir) {
+  const std::string file = (fs::path(out_dir) / "run.yaml").string();
+  auto mismatch = [&](const std::string& key, const std::string& was, const std::string& is) {
+    throw InputError(file, key,
+                     "--resume needs the same batch: this folder holds " + key + " \"" + was + "\", the command asks for \"" +
+                         is + "\" (use another --out)");
+  };
+  if (previous.planner != now.planner) mismatch("planner", previous.planner, now.planner);
+  if (previous.suite_name != now.suite_name) mismatch("suite.name", previous.suite_name, now.suite_name);
+  const std::string shard_was = std::to_string(previous.shard_index) + "/" + std::to_string(previous.shard_count);
+  const std::string shard_is = std::to_string(now.shard_index) + "/" + std::to_string(now.shard_count);
+  if (shard_was != shard_is) mismatch("shard", shard_was, shard_is);
+}
+
+double SimulatedSeconds(const EpisodeResult& r) {
+  if (!r.ok || !r.metrics.is_object()) return 0.0;
+  auto it = r.metrics.find("duration_s");
+  return it != r.metrics.end() && it->is_number() ? it->get<double>() : 0.0;
+}
+
+}  // namespace
+
+Shard Shard::Parse(const std::string& text) {
+  const size_t slash = text.find('/');
+  auto fail = [&]() -> Shard {
+    throw std::invalid_argument("--shard: expected i/N with 0 <= i < N (e.g. 0/4), got \"" + text + "\"");
+  };
+  if (slash == std::string::npos || slash == 0 || slash + 1 >= text.size()) return fail();
+  const std::string a = text.substr(0, slash), b = text.substr(slash + 1);
+  if (a.find_first_not_of("0123456789") != std::string::npos || b.find_first_not_of("0123456789") != std::string::npos ||
+      a.size() > 6 || b.size() > 6) {
+    return fail();
+  }
+  Shard s;
+  s.index = std::stoi(a);
+  s.count = std::stoi(b);
+  if (s.count < 1 || s.index >= s.count) return fail();
+  return s;
+}
+
+std::string DefaultCacheDir(const std::string& out_dir) {
+  return (fs::absolute(fs::path(out_dir)).lexically_normal().parent_path() / ".cache").string();
+}
+
+BatchReport RunBatch(const BatchOptions& options) {
+  const Clock::time_point t0 = Clock::now();
+  if (options.jobs < 1) throw std::invalid_argument("-j must be >= 1, got " + std::to_string(options.jobs));
+  if (options.out_dir.empty()) throw std::invalid_argument("--out must name a folder");
+  ValidatePlannerName(options.planner);
+  const Suite suite = LoadSuite(options.suite_file);
+  const std::string cache_dir = options.cache_dir.empty() ? DefaultCacheDir(options.out_dir) : options.cache_dir;
+  const std::string worker_exe = options.worker_exe.empty() ? SelfExe() : options.worker_exe;
+
+  RunConfig config;
+  config.occloop_version = OCCLOOP_VERSION;
+  config.suite_file = options.suite_file;
+  config.suite_name = suite.name;
+  config.suite_entries = static_cast<int>(suite.entries.size());
+  config.planner = options.planner;
+  config.jobs = options.jobs;
+  config.shard_index = options.shard.index;
+  config.shard_count = options.shard.count;
+  config.resume = options.resume;
+  config.cache_dir = cache_dir;
+  std::vector<int> selected;
+  for (size_t i = 0; i < suite.entries.size(); ++i) {
+    if (!options.shard.Contains(i)) continue;
+    selected.push_back(static_cast<int>(i));
+    config.runs.push_back({static_cast<int>(i), suite.entries[i].run_id(), suite.entries[i].scenario_file,
+                           suite.entries[i].seed});
+  }
+  if (options.resume) {
+    if (std::optional<RunConfig> previous = ReadRunConfig(options.out_dir)) CheckResumeMatches(*previous, config, options.out_dir);
+  }
+  MakeDirs(options.out_dir);
+  MakeDirs(cache_dir);
+  MakeDirs((fs::path(options.out_dir) / "logs").string());
+  WriteRunConfig(options.out_dir, config);
+
+  BatchReport report;
+  report.selected = selected.size();
+  std::deque<int> pending;
+  for (int index : selected) {
+    const SuiteEntry& entry = suite.entries[static_cast<size_t>(index)];
+    const std::string run_dir = RunDir(options.out_dir, entry.run_id());
+    if (options.resume) {
+      try {
+        const std::optional<EpisodeResult> previous = ReadResult(run_dir);
+        if (previous && previous->ok && previous->id.planner == options.planner && previous->id.index == index) {
+          ++report.skipped;
+          continue;
+        }
+      } catch (const InputError& e) {
+        Log().warn("re-running {}: its result.json is unreadable: {}", entry.run_id(), e.what());
+      }
+    }
+    pending.push_back(index);
+  }
+
+  ProgressState progress;
+  progress.total = pending.size();
+  progress.skipped = report.skipped;
+  auto emit = [&](BatchEvent event) {
+    if (!options.on_event) return;
+    progress.elapsed_s = SecondsSince(t0);
+    event.progress = progress;
+    options.on_event(event);
+  };
+  emit({});
+
+  const std::vector<std::string> worker_args = {worker_exe,        "--log-level", options.log_level, "worker",
+                                                "--suite",         options.suite_file, "--planner", options.planner,
+                                                "--out",           options.out_dir,    "--cache",   cache_dir};
+  ScopedIgnoreSigpipe ignore_sigpipe;
+  const size_t slots = std::min(static_cast<size_t>(options.jobs), pending.size());
+  std::vector<Worker> workers(slots);
+
+  auto run_identity = [&](int index) {
+    return RunIdentity::FromEntry(suite.entries[static_cast<size_t>(index)], index, options.planner);
+  };
+  auto finish_run = [&](int index, bool ok, const std::string& error, double wall_s) {
+    ++progress.done;
+    if (!ok) ++progress.failed;
+    ++report.executed;
+    BatchEvent e;
+    e.run_finished = true;
+    e.run_id = suite.entries[static_cast<size_t>(index)].run_id();
+    e.ok = ok;
+    e.error = error;
+    e.run_wall_s = wall_s;
+    emit(e);
+  };
+  auto dispatch = [&](Worker* w) {
+    if (pending.empty()) {
+      CloseFd(&w->to_fd);  // no more work: the worker exits at end of input
+      return;
+    }
+    const int index = pending.front();
+    pending.pop_front();
+    // The run starts afresh: a stale result.json (a failure being retried) must not survive it.
+    std::error_code ec;
+    fs::remove(ResultPath(RunDir(options.out_dir, run_identity(index).run_id)), ec);
+    SendTask(w, index);  // on failure the worker's EOF follows and the run is recorded then
+  };
+  auto handle_crash = [&](Worker* w, int status) {
+    ++report.worker_crashes;
+    const int index = w->task;
+    const RunIdentity id = run_identity(index);
+    const std::string run_dir = RunDir(options.out_dir, id.run_id);
+    std::optional<EpisodeResult> written;
+    try {
+      written = ReadResult(run_dir);
+    } catch (const InputError&) {
+    }
+    const std::string reason = DescribeExit(status);
+    Log().warn("worker {} running {} {}; see {}", w->pid, id.run_id, reason,
+               (fs::path(options.out_dir) / "logs").string());
+    if (written && written->id.index == index) {
+      finish_run(index, written->ok, written->error, SecondsSince(w->task_started));
+      return;
+    }
+    const EpisodeResult failed = FailedResult(id, id.scenario_file + ": worker process " + reason + " while running " + id.run_id);
+    WriteResult(run_dir, failed);
+    finish_run(index, false, failed.error, SecondsSince(w->task_started));
+  };
+
+  while (true) {
+    // Fill empty slots while work remains (replacing crashed workers).
+    for (size_t k = 0; k < workers.size(); ++k) {
+      if (workers[k].alive() || pending.empty()) continue;
+      const std::string log_path = (fs::path(options.out_dir) / "logs" / ("worker-" + std::to_string(k) + ".log")).string();
+      workers[k] = SpawnWorker(worker_args, log_path);
+      dispatch(&workers[k]);
+    }
+    std::vector<pollfd> fds;
+    std::vector<size_t> owner;
+    for (size_t k = 0; k < workers.size(); ++k) {
+      if (!workers[k].alive()) continue;
+      fds.push_back({workers[k].from_fd, POLLIN, 0});
+      owner.push_back(k);
+    }
+    if (fds.empty()) break;
+    const int ready = ::poll(fds.data(), fds.size(), 1000);
+    if (ready < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error(std::string("poll on worker pipes failed: ") + std::strerror(errno));
+    }
+    if (ready == 0) {
+      emit({});  // refresh elapsed time / ETA
+      continue;
+    }
+    for (size_t f = 0; f < fds.size(); ++f) {
+      if (fds[f].revents == 0) continue;
+      Worker& w = workers[owner[f]];
+      char chunk[512];
+      const ssize_t n = ::read(w.from_fd, chunk, sizeof(chunk));
+      if (n < 0 && errno == EINTR) continue;
+      if (n > 0) {
+        w.buffer.append(chunk, static_cast<size_t>(n));
+        size_t nl;
+        while ((nl = w.buffer.find('\n')) != std::string::npos) {
+          const std::string line = w.buffer.substr(0, nl);
+          w.buffer.erase(0, nl + 1);
+          const size_t space = line.find(' ');
+          const int index = space == std::string::npos ? -1 : std::atoi(line.substr(0, space).c_str());
+          if (index != w.task || w.task < 0) {
+            throw std::runtime_error("worker " + std::to_string(w.pid) + " sent an unexpected reply \"" + line +
+                                     "\" (running suite index " + std::to_string(w.task) + ")");
+          }
+          const bool ok = line.substr(space + 1) == "ok";
+          std::string error;
+          if (!ok) {
+            try {
+              if (auto r = ReadResult(RunDir(options.out_dir, run_identity(index).run_id))) error = r->error;
+            } catch (const InputError& e) {
+              error = e.what();
+            }
+          }
+          const double wall_s = SecondsSince(w.task_started);
+          w.task = -1;
+          finish_run(index, ok, error, wall_s);
+          dispatch(&w);
+        }
+        continue;
+      }
+      // End of file (or a read error): the worker is gone.
+      CloseFd(&w.from_fd);
+      CloseFd(&w.to_fd);
+      int status = 0;
+      while (::waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
+      }
+      if (w.task >= 0) {
+        handle_crash(&w, status);
+      } else if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+        Log().warn("worker {} {} while idle", w.pid, DescribeExit(status));
+      }
+      w = Worker{};
+    }
+  }
+
+  // The summary comes from disk, in suite order, whatever ran now or before.
+  std::vector<EpisodeResult> results;
+  for (int index : selected) {
+    const RunIdentity id = run_identity(index);
+    std::optional<EpisodeResult> r;
+    try {
+      r = ReadResult(RunDir(options.out_dir, id.run_id));
+    } catch (const InputError& e) {
+      r = FailedResult(id, e.what());
+    }
+    if (!r) r = FailedResult(id, id.scenario_file + ": no result.json was written for " + id.run_id);
+    if (r->ok) ++report.ok; else ++report.failed;
+    results.push_back(*r);
+  }
+  for (const EpisodeResult& r : results) report.simulated_s += SimulatedSeconds(r);
+  report.summary = WriteSummaryFiles(options.out_dir, suite.name, options.planner, results);
+  report.wall_s = SecondsSince(t0);
+  // simulated_s above covers all selected runs; timing.json reports what this invocation ran.
+  WriteJsonFileAtomic((fs::path(options.out_dir) / "timing.json").string(),
+                      {{"wall_s", report.wall_s},
+                       {"jobs", options.jobs},
+                       {"runs_selected", report.selected},
+                       {"runs_skipped", report.skipped},
+                       {"runs_executed", report.executed},
+                       {"worker_crashes", report.worker_crashes},
+                       {"simulated_s", report.simulated_s},
+                       {"simulated_s_per_wall_s", report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0}});
+  return report;
+}
+
+MergeReport MergeRuns(const std::vector<std::string>& source_dirs, const std::string& out_dir) {
+  if (source_dirs.empty()) throw std::invalid_argument("merge needs at least one source folder");
+  std::optional<RunConfig> first;
+  std::map<int, EpisodeResult> by_index;
+  std::map<int, std::string> source_of;
+  RunConfig merged;
+  for (const std::string& dir : source_dirs) {
+    const std::string run_yaml = (fs::path(dir) / "run.yaml").string();
+    std::optional<RunConfig> c = ReadRunConfig(dir);
+    if (!c) throw InputError(run_yaml, "", "missing: not a run folder of `occloop run`");
+    if (!first) {
+      first = c;
+    } else {
+      if (c->planner != first->planner) {
+        throw InputError(run_yaml, "planner", "expected \"" + first->planner + "\" like " + source_dirs.front() + ", got \"" + c->planner + "\"");
+      }
+      if (c->suite_name != first->suite_name || c->suite_entries != first->suite_entries) {
+        throw InputError(run_yaml, "suite", "expected suite \"" + first->suite_name + "\" with " +
+                                                std::to_string(first->suite_entries) + " entries like " + source_dirs.front());
+      }
+    }
+    for (const RunConfig::Run& run : c->runs) {
+      const std::string run_dir = RunDir(dir, run.run_id);
+      std::optional<EpisodeResult> r = ReadResult(run_dir);
+      if (!r) continue;  // never ran there: reported as missing unless another source has it
+      auto it = by_index.find(run.index);
+      if (it != by_index.end()) {
+        if (it->second.ToJson() != r->ToJson()) {
+          throw InputError(ResultPath(run_dir), "", "differs from the result of the same run in " + source_of[run.index]);
+        }
+        continue;
+      }
+      by_index.emplace(run.index, *r);
+      source_of[run.index] = dir;
+      merged.runs.push_back(run);
+    }
+    merged.merged_from.push_back(dir);
+  }
+  merged.occloop_version = OCCLOOP_VERSION;
+  merged.suite_file = first->suite_file;
+  merged.suite_name = first->suite_name;
+  merged.suite_entries = first->suite_entries;
+  merged.planner = first->planner;
+  merged.perception = first->perception;
+  merged.jobs = first->jobs;
+  merged.cache_dir = first->cache_dir;
+  std::sort(merged.runs.begin(), merged.runs.end(), [](const RunConfig::Run& a, const RunConfig::Run& b) { return a.index < b.index; });
+
+  MakeDirs(out_dir);
+  for (const auto& [index, result] : by_index) {
+    const fs::path src = RunDir(source_of[index], result.id.run_id);
+    const fs::path dst = RunDir(out_dir, result.id.run_id);
+    if (fs::weakly_canonical(fs::absolute(src)) == fs::weakly_canonical(fs::absolute(dst))) continue;
+    MakeDirs(dst.string());
+    for (const fs::directory_entry& e : fs::directory_iterator(src)) {
+      if (!e.is_regular_file() || e.path().filename() == "result.json") continue;
+      fs::copy_file(e.path(), dst / e.path().filename(), fs::copy_options::overwrite_existing);
+    }
+    WriteResult(dst.string(), result);  // last, atomically: a half-copied folder has no result
+  }
+  WriteRunConfig(out_dir, merged);
+
+  MergeReport report;
+  std::vector<EpisodeResult> results;
+  for (const auto& [index, result] : by_index) {
+    results.push_back(result);
+    if (result.ok) ++report.ok; else ++report.failed;
+  }
+  report.runs = results.size();
+  for (int i = 0; i < merged.suite_entries; ++i)
+    if (by_index.count(i) == 0) report.missing.push_back(i);
+  report.summary = WriteSummaryFiles(out_dir, merged.suite_name, merged.planner, results);
+  return report;
+}
+
+}  // namespace occloop

@@ -1,0 +1,37 @@
+// The worker side of a batch (runner/batch.h). A worker is a separate
+// process (`occloop worker`, hidden) because libsumo is one simulation per
+// process; it loads the suite once and runs entries one after another.
+//
+// Protocol, one line per message:
+//   parent -> worker (worker's stdin):  "<suite index>\n"
+//   worker -> parent (reply fd):        "<suite index> ok\n" or "<suite index> failed\n"
+// written after the run's result.json is on disk. The worker exits 0 when its
+// input reaches end of file. Anything SUMO or the libraries print goes to the
+// worker's stderr, never into the reply channel.
+//
+// Test hook (for the crash-handling tests; documented in tests/runner):
+//   OCCLOOP_TEST_CRASH_RUN=<run id>  the worker calls std::abort() when it is
+//   asked to run that run id, before writing anything for it.
+#pragma once
+
+#include <string>
+
+namespace occloop {
+
+inline constexpr const char* kCrashTestHookEnv = "OCCLOOP_TEST_CRASH_RUN";
+
+struct WorkerOptions {
+  std::string suite_file;
+  std::string planner;
+  std::string out_dir;
+  std::string cache_dir;
+};
+
+/// Serves run requests from in_fd until end of file, replying on out_fd.
+/// Returns 0 at end of input.
+/// @throws InputError when the suite cannot be loaded; std::invalid_argument
+///   for an unknown planner or an index outside the suite; std::runtime_error
+///   when the reply channel fails.
+int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd);
+
+}  // namespace occloop
