@@ -3,7 +3,9 @@
 # confidence intervals, and the regression check behind `occloop check`.
 # Pure code over core types; FCL collision checks come from occloop_planner.
 add_library(occloop_metrics
-  closed_loop.cc)
+  aggregate.cc
+  closed_loop.cc
+  regression.cc)
 target_include_directories(occloop_metrics PUBLIC ${OCCLOOP_ROOT})
 target_link_libraries(occloop_metrics
   PUBLIC occloop_core occloop_planner nlohmann_json::nlohmann_json
