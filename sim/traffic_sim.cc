@@ -61,6 +61,7 @@ struct ActiveEvent {
   double v0_mps = 0.0;   ///< speed at start
   double release_s = 0.0;
   int saved_mode = 0;    ///< speed mode or lane-change mode to restore
+  double saved_decel = 0.0, saved_emergency_decel = 0.0;
 };
 
 bool IsDigits(const std::string& s) {
@@ -93,6 +94,7 @@ class TrafficSim::Impl {
  public:
   explicit Impl(SimSetup setup) : setup_(std::move(setup)) {}
   ~Impl() {
+    CaptureEnd();
     if (started_) {
       try {
         libsumo::Simulation::close();
@@ -100,9 +102,10 @@ class TrafficSim::Impl {
         Log().debug("libsumo close: {}", e.what());
       }
     }
-    if (!error_log_.empty()) {
+    if (capture_fd_ >= 0) close(capture_fd_);
+    if (!capture_path_.empty()) {
       std::error_code ec;
-      std::filesystem::remove(error_log_, ec);
+      std::filesystem::remove(capture_path_, ec);
     }
     g_sim_alive = false;
   }
@@ -117,7 +120,12 @@ class TrafficSim::Impl {
   bool started_ = false;
 
  private:
-  [[noreturn]] void Fail(const std::string& what) const;
+  [[noreturn]] void Fail(const std::string& what);
+  // SUMO writes its messages to stderr; while libsumo runs, stderr goes to a
+  // capture file that is read back after every call.
+  void CaptureBegin();
+  void CaptureEnd();
+  std::vector<std::string> TakeCaptured();
   std::string ReadErrorLog();
   void CollectSumoMessages();
   void AddProps(std::vector<StaticObstacle>* obstacles);
@@ -127,8 +135,11 @@ class TrafficSim::Impl {
   std::string ResolveVehicle(const std::string& id);
   const TypeInfo& Type(const std::string& type_id);
 
-  std::string error_log_;
-  std::streamoff error_log_read_ = 0;
+  std::string capture_path_;
+  int capture_fd_ = -1;
+  int saved_stderr_ = -1;
+  off_t capture_read_ = 0;
+  std::string capture_partial_;
   std::map<std::string, TypeInfo> types_;
   std::map<std::string, double> prev_person_speed_;
   std::vector<std::string> prop_vehicles_;
@@ -139,36 +150,62 @@ class TrafficSim::Impl {
   bool ego_gone_ = false;
 };
 
-void TrafficSim::Impl::Fail(const std::string& what) const {
+void TrafficSim::Impl::Fail(const std::string& what) {
+  CaptureEnd();
   throw SimError(setup_.scenario_file + ": " + what);
 }
 
-std::string TrafficSim::Impl::ReadErrorLog() {
-  std::ifstream in(error_log_);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  // One line: SUMO messages joined with "; ".
-  std::string out;
-  std::istringstream lines(text);
-  std::string line;
-  while (std::getline(lines, line)) {
+void TrafficSim::Impl::CaptureBegin() {
+  if (capture_fd_ < 0 || saved_stderr_ >= 0) return;
+  std::cerr.flush();
+  std::fflush(stderr);
+  saved_stderr_ = dup(2);
+  if (saved_stderr_ >= 0) dup2(capture_fd_, 2);
+}
+
+void TrafficSim::Impl::CaptureEnd() {
+  if (saved_stderr_ < 0) return;
+  std::cerr.flush();
+  std::fflush(stderr);
+  dup2(saved_stderr_, 2);
+  close(saved_stderr_);
+  saved_stderr_ = -1;
+}
+
+std::vector<std::string> TrafficSim::Impl::TakeCaptured() {
+  std::vector<std::string> out;
+  if (capture_fd_ < 0) return out;
+  char buf[4096];
+  for (;;) {
+    const ssize_t n = pread(capture_fd_, buf, sizeof(buf), capture_read_);
+    if (n <= 0) break;
+    capture_read_ += n;
+    capture_partial_.append(buf, static_cast<size_t>(n));
+  }
+  // Complete lines only; a line starting with a space continues the message before it.
+  size_t pos;
+  while ((pos = capture_partial_.find('\n')) != std::string::npos) {
+    std::string line = capture_partial_.substr(0, pos);
+    capture_partial_.erase(0, pos + 1);
     if (line.empty()) continue;
-    if (!out.empty()) out += "; ";
-    out += line;
+    if (line.rfind("Warning: Environment variable SUMO_HOME", 0) == 0) continue;
+    if (!out.empty() && line[0] == ' ') {
+      out.back() += line;
+    } else {
+      out.push_back(line);
+    }
   }
   return out;
 }
 
+std::string TrafficSim::Impl::ReadErrorLog() {
+  std::string out;
+  for (const auto& m : TakeCaptured()) out += (out.empty() ? "" : "; ") + m;
+  return out;
+}
+
 void TrafficSim::Impl::CollectSumoMessages() {
-  std::ifstream in(error_log_);
-  if (!in) return;
-  in.seekg(error_log_read_);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (in.eof()) break;  // partial line: read it next time
-    error_log_read_ = in.tellg();
-    if (line.empty()) continue;
+  for (const auto& line : TakeCaptured()) {
     Log().debug("sumo: {}", line);
     // Collisions involving the ego are occloop's to detect (planner/, metrics/).
     if (line.find("'" + std::string(kEgoId) + "'") != std::string::npos && line.find("ollision") != std::string::npos) {
@@ -193,9 +230,11 @@ void TrafficSim::Impl::Start() {
   if (!(setup_.duration_s > 0.0)) Fail("duration_s must be > 0, got " + Fmt(setup_.duration_s));
 
   static std::atomic<int> counter{0};
-  error_log_ = (fs::temp_directory_path() /
-                ("occloop-sumo-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + ".log"))
-                   .string();
+  capture_path_ = (fs::temp_directory_path() /
+                   ("occloop-sumo-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + ".log"))
+                      .string();
+  capture_fd_ = open(capture_path_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_APPEND, 0600);
+  if (capture_fd_ < 0) Fail("cannot create the SUMO message capture file '" + capture_path_ + "'");
   std::vector<std::string> args = {"sumo", "-n", setup_.net_file};
   auto join = [](const std::vector<std::string>& v) {
     std::string s;
@@ -213,53 +252,22 @@ void TrafficSim::Impl::Start() {
       "--time-to-teleport.highways", "-1",
       "--no-step-log", "true",
       "--duration-log.disable", "true",
-      "--error-log", error_log_,
       "--xml-validation", "never",
       "--xml-validation.net", "never",
       "--xml-validation.routes", "never",
       "--default.action-step-length", "0.1",
       "--device.rerouting.probability", "0"};
   args.insert(args.end(), opts.begin(), opts.end());
-  // SUMO prints load errors to stderr (the error log is not flushed when
-  // loading fails): capture stderr while loading so the message reaches the
-  // SimError instead of the terminal.
-  std::string load_error;
-  bool load_failed = false;
-  {
-    const std::string capture = error_log_ + ".load";
-    std::cerr.flush();
-    std::fflush(stderr);
-    const int saved = dup(2);
-    const int fd = open(capture.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    if (saved >= 0 && fd >= 0) dup2(fd, 2);
-    try {
-      libsumo::Simulation::start(args);
-    } catch (const std::exception& e) {
-      load_failed = true;
-      load_error = e.what();
-    }
-    std::cerr.flush();
-    std::fflush(stderr);
-    if (saved >= 0 && fd >= 0) dup2(saved, 2);
-    if (saved >= 0) close(saved);
-    if (fd >= 0) close(fd);
-    std::ifstream in(capture);
-    std::string line, text;
-    while (std::getline(in, line)) {
-      if (line.empty() || line.rfind("Warning: Environment variable SUMO_HOME", 0) == 0) continue;
-      if (load_failed) {
-        text += (text.empty() ? "" : " ") + line;
-      } else {
-        Log().debug("sumo: {}", line);
-      }
-    }
-    std::error_code ec;
-    std::filesystem::remove(capture, ec);
-    if (load_failed && !text.empty()) load_error = text;
+  CaptureBegin();
+  try {
+    libsumo::Simulation::start(args);
+  } catch (const std::exception& e) {
+    CaptureEnd();
+    const std::string msg = ReadErrorLog();
+    Fail("SUMO failed to load: " + (msg.empty() ? std::string(e.what()) : msg));
   }
-  if (load_failed) Fail("SUMO failed to load: " + load_error);
+  CaptureEnd();
   started_ = true;
-  error_log_read_ = 0;
   CollectSumoMessages();
 
   // The ego's route must exist and be connected (clear message before SUMO sees it).
@@ -273,6 +281,7 @@ void TrafficSim::Impl::Start() {
   }
 
   std::vector<StaticObstacle> obstacles;
+  CaptureBegin();
   try {
     libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
     libsumo::VehicleType::setVehicleClass(kEgoType, "passenger");
@@ -284,6 +293,7 @@ void TrafficSim::Impl::Start() {
     libsumo::Vehicle::add(kEgoId, "occloop_ego_route", kEgoType, Fmt(ego.depart_s), ego.depart_lane,
                           Fmt(ego.depart_pos_m), Fmt(ego.depart_speed_mps));
   } catch (const libsumo::TraCIException& e) {
+    CaptureEnd();
     const std::string log = ReadErrorLog();
     Fail(std::string("SUMO rejected the ego or a prop: ") + e.what() + (log.empty() ? "" : " (" + log + ")"));
   }
@@ -302,9 +312,11 @@ void TrafficSim::Impl::Start() {
       }
     }
   } catch (const std::exception& e) {
+    CaptureEnd();
     const std::string log = ReadErrorLog();
     Fail(std::string("SUMO failed while inserting the ego: ") + e.what() + (log.empty() ? "" : " (" + log + ")"));
   }
+  CaptureEnd();
   CollectSumoMessages();
   if (!inserted) {
     const std::string log = ReadErrorLog();
@@ -578,6 +590,13 @@ void TrafficSim::Impl::ApplyEvents() {
       a.v0_mps = libsumo::Vehicle::getSpeed(a.vehicle);
       a.saved_mode = libsumo::Vehicle::getSpeedMode(a.vehicle);
       libsumo::Vehicle::setSpeedMode(a.vehicle, kSpeedModeNoDecelLimit);
+      // The scripted deceleration is what the driver wishes (not an emergency).
+      a.saved_decel = libsumo::Vehicle::getDecel(a.vehicle);
+      a.saved_emergency_decel = libsumo::Vehicle::getEmergencyDecel(a.vehicle);
+      if (ev.decel_mps2 > a.saved_decel) {
+        libsumo::Vehicle::setEmergencyDecel(a.vehicle, std::max(a.saved_emergency_decel, ev.decel_mps2));
+        libsumo::Vehicle::setDecel(a.vehicle, ev.decel_mps2);
+      }
       const double target = ev.kind == SimEvent::Kind::kStop ? 0.0 : ev.speed_mps;
       const double rate = std::max(0.1, ev.decel_mps2);
       a.release_s = t + std::abs(a.v0_mps - target) / rate + ev.duration_s;
@@ -599,6 +618,8 @@ void TrafficSim::Impl::ApplyEvents() {
       } else {
         libsumo::Vehicle::setSpeed(a.vehicle, -1.0);
         libsumo::Vehicle::setSpeedMode(a.vehicle, a.saved_mode);
+        libsumo::Vehicle::setDecel(a.vehicle, a.saved_decel);
+        libsumo::Vehicle::setEmergencyDecel(a.vehicle, a.saved_emergency_decel);
       }
       it = active_events_.erase(it);
       continue;
@@ -624,7 +645,14 @@ void TrafficSim::Impl::Advance(const Pose2* X_WE, double speed_mps) {
     }
     prev_speed_ = state_.ego.speed_mps;
     prev_yaw_ = state_.ego.X_WE.yaw;
-    libsumo::Simulation::step();
+    CaptureBegin();
+    try {
+      libsumo::Simulation::step();
+    } catch (...) {
+      CaptureEnd();
+      throw;
+    }
+    CaptureEnd();
     CollectSumoMessages();
     state_.step += 1;
     state_.t_s = state_.step * kStepLength_s;
