@@ -9,7 +9,12 @@ find_library(OCCLOOP_OMPL_LIBRARY NAMES ompl.${OMPL_VERSION} ompl HINTS ${OMPL_L
 
 add_library(occloop_planner
   collision.cc
-  tracker.cc)
+  tracker.cc
+  planner.cc
+  idm_planner.cc
+  safety_gate.cc
+  fallback_planner.cc
+  gated_planner.cc)
 target_include_directories(occloop_planner PUBLIC ${OCCLOOP_ROOT})
 target_include_directories(occloop_planner SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(occloop_planner

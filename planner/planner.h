@@ -31,7 +31,8 @@ class Perception {
   virtual Perceived Perceive(const WorldState& world, const StaticMap& map) = 0;
 };
 
-/// Ground truth from the simulator: every agent within range, exact boxes.
+/// Ground truth from the simulator: every agent of the WorldState (sim/ already
+/// limits them to 100 m), exact boxes and velocities, as-is; no occupancy.
 class OraclePerception final : public Perception {
  public:
   std::string name() const override { return "oracle"; }
@@ -57,14 +58,21 @@ class Planner {
   virtual Trajectory Plan(const PlannerInput& input) = 0;
 };
 
-/// Holds the current speed and yaw rate for 3 s.
+/// Holds the current speed and yaw rate for 3 s (ConstantVelocityTrajectory).
 class ConstantVelocityPlanner final : public Planner {
  public:
   std::string name() const override { return "constant-velocity"; }
   Trajectory Plan(const PlannerInput& input) override;
 };
 
-/// Names accepted by MakePlanner (excluding "expert", which runner/ handles).
+/// Names accepted by MakePlanner (excluding "expert", which runner/ handles):
+///   "constant-velocity", "idm"          the bare planners;
+///   "constant-velocity+gate", "idm+gate" the same wrapped in GatedPlanner
+///                                        (planner/gated_planner.h: safety gate,
+///                                        OMPL fallback, emergency stop) with
+///                                        default GateConfig / FallbackConfig.
+/// A "+gate" planner returns a GatedPlanner, so the runner can
+/// dynamic_cast<GatedPlanner*> it to read the last DecisionRecord.
 std::vector<std::string> PlannerNames();
 /// @throws std::invalid_argument for an unknown name (message lists the known ones).
 std::unique_ptr<Planner> MakePlanner(const std::string& name);

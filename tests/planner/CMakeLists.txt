@@ -1,2 +1,5 @@
 occloop_add_test(NAME planner_collision_test SOURCES collision_test.cc LIBS occloop_planner TIMEOUT 60)
 occloop_add_test(NAME planner_tracker_test SOURCES tracker_test.cc LIBS occloop_planner TIMEOUT 60)
+occloop_add_test(NAME planner_safety_gate_test SOURCES safety_gate_test.cc LIBS occloop_planner TIMEOUT 60)
+occloop_add_test(NAME planner_planner_test SOURCES planner_test.cc LIBS occloop_planner TIMEOUT 60)
+occloop_add_test(NAME planner_idm_test SOURCES idm_planner_test.cc LIBS occloop_planner TIMEOUT 60)

@@ -1,0 +1,121 @@
+// The OMPL fallback: when the safety gate rejects the candidate, search a
+// car-like path (OMPL 1.5 DubinsStateSpace, forward only) from the ego pose
+// to a goal region ahead on the route, valid under the same checks as the
+// gate, within a time budget; then time-parameterise it into 6 waypoints.
+//
+// Problem (ego frame at the decision):
+//   state      SE(2) Dubins, turning radius max(1 / max_curvature_per_m,
+//              v_plan^2 / max_lateral_accel_mps2); v_plan = ego speed clamped
+//              to [min_speed_mps, max_speed_mps].
+//   validity   SafetyGate::CheckPose (occupancy, agents + props, drivable)
+//              at time tau = (Dubins distance from the start) / v_plan: a
+//              state at arc length s is taken to be reached at s / v_plan.
+//   sampling   route-aligned: arc length in [s_ego - behind_m, s_goal + ahead_m],
+//              lateral offset within +-sample_lateral_m, heading = route
+//              heading +- sample_heading_rad (own RNG, seeded per call).
+//   goal       route progress >= s_ego + max(goal_min_progress_m, v_plan * 3 s),
+//              |lateral| <= goal_lateral_m (the lane or an adjacent one),
+//              heading within goal_heading_rad of the route's.
+//   planner    geometric RRT (range range_m, linear nearest neighbours), then a
+//              deterministic greedy shortcut (furthest valid Dubins connection).
+//   budget     ompl::base::timedPlannerTerminationCondition(budget_ms), or'ed
+//              with an iteration cap when max_iterations > 0.
+// Time parameterisation: speed from the current speed towards v_plan at
+// accel_mps2 / decel_mps2; on an approximate path, also slowing to stop at the
+// path's end (v <= sqrt(2 decel (L - s))); past an exact path's end the
+// trajectory continues straight. The result must pass SafetyGate::Check, else
+// no trajectory is returned (status kInfeasible, detail says why).
+//
+// Statuses (values, never exceptions; OMPL's style):
+//   kExactSolution  a path reaching the goal region, trajectory accepted by the gate
+//   kApproximate    no goal reached; the closest path (>= min_approx_progress_m
+//                   of progress) stops at its end and passes the gate
+//   kTimeout        the budget (clock or iteration cap) ran out with no usable path
+//   kInfeasible     the start pose is invalid, or the path's trajectory fails the gate
+//
+// Determinism: OMPL 1.5 seeds every default-constructed ompl::RNG from one
+// process-wide generator (ompl::RNG::setSeed may only be called before the
+// first RNG exists); the planner therefore calls setSeed(kOmplProcessSeed)
+// once per process, and draws all samples from its own sampler whose RNG is
+// constructed with the per-call seed (FallbackConfig.seed). RRT's own RNG is
+// only used for goal biasing, which needs a sampleable goal; this goal region
+// is not sampleable, so it is never used. Hence the same inputs and seed give
+// the same path whenever the search ends by finding a solution or by the
+// iteration cap; a search cut off by the clock depends on machine speed.
+// OMPL's console messages go to occloop::Log() at debug level.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/trajectory.h"
+#include "planner/planner.h"
+#include "planner/safety_gate.h"
+
+namespace occloop {
+
+enum class FallbackStatus { kExactSolution, kApproximate, kTimeout, kInfeasible };
+/// "exact_solution", "approximate", "timeout", "infeasible".
+const char* FallbackStatusName(FallbackStatus status);
+
+/// The seed passed to ompl::RNG::setSeed once per process.
+constexpr uint32_t kOmplProcessSeed = 20240601;
+
+struct FallbackConfig {
+  double budget_ms = 50.0;
+  long max_iterations = 0;             ///< RRT iterations; 0 = only the clock
+  uint32_t seed = 1;                   ///< per-call sampler seed
+  double min_speed_mps = 2.0;
+  double max_speed_mps = 8.0;
+  double max_curvature_per_m = 0.2;    ///< keep <= GateConfig.max_curvature_per_m
+  double max_lateral_accel_mps2 = 3.0;
+  double accel_mps2 = 1.5;
+  double decel_mps2 = 3.0;
+  double goal_min_progress_m = 12.0;
+  double goal_lateral_m = 4.0;
+  double goal_heading_rad = 0.5;
+  double min_approx_progress_m = 2.0;
+  double behind_m = 2.0;
+  double ahead_m = 10.0;
+  double sample_lateral_m = 6.0;
+  double sample_heading_rad = 0.6;
+  double range_m = 8.0;
+  double validity_resolution_m = 0.25; ///< spacing of validity checks along motions
+
+  /// @throws std::invalid_argument naming the first bad field and its value.
+  void Validate() const;
+};
+
+struct FallbackResult {
+  FallbackStatus status = FallbackStatus::kInfeasible;
+  bool has_trajectory = false;   ///< true for kExactSolution and kApproximate
+  Trajectory trajectory;         ///< ego frame; meaningful when has_trajectory
+  double planning_time_ms = 0.0; ///< wall time including setup (not deterministic)
+  long iterations = 0;           ///< termination-condition evaluations (~RRT iterations)
+  double path_length_m = 0.0;
+  std::string detail;
+  GateResult gate;               ///< the gate's verdict on the trajectory, when one was made
+};
+
+/// Stateless apart from its config; copyable. Plan() is const and re-entrant.
+class FallbackPlanner {
+ public:
+  /// @throws std::invalid_argument when config does not validate.
+  explicit FallbackPlanner(FallbackConfig config = {});
+
+  /// `gate` must have been prepared with this decision's input (same ego
+  /// pose, map); `input.map` must have a route.
+  /// @throws std::invalid_argument for a null map or an empty route.
+  FallbackResult Plan(const SafetyGate& gate, const PlannerInput& input) const;
+
+  const FallbackConfig& config() const { return config_; }
+
+ private:
+  FallbackConfig config_;
+};
+
+/// Braking at decel_mps2 along the current heading until at rest (ego frame).
+/// @throws std::invalid_argument when decel_mps2 <= 0.
+Trajectory EmergencyStopTrajectory(double speed_mps, double decel_mps2);
+
+}  // namespace occloop

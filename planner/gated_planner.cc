@@ -1,0 +1,63 @@
+#include "planner/gated_planner.h"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace occloop {
+namespace {
+std::unique_ptr<Planner> NonNull(std::unique_ptr<Planner> p) {
+  if (!p) throw std::invalid_argument("GatedPlanner: inner planner is null");
+  return p;
+}
+}  // namespace
+
+GatedPlanner::GatedPlanner(std::unique_ptr<Planner> inner, GateConfig gate_config, FallbackConfig fallback_config)
+    : inner_(NonNull(std::move(inner))), gate_(gate_config), fallback_(fallback_config) {}
+
+std::string GatedPlanner::name() const { return inner_->name() + "+gate"; }
+
+void GatedPlanner::Reset() {
+  inner_->Reset();
+  last_ = DecisionRecord{};
+  decisions_ = rejected_ = fallback_used_ = emergency_stops_ = 0;
+}
+
+Trajectory GatedPlanner::Plan(const PlannerInput& input) {
+  const auto start = std::chrono::steady_clock::now();
+  DecisionRecord rec;
+  rec.t_s = input.t_s;
+  rec.candidate = inner_->Plan(input);
+  gate_.Prepare(input);
+  rec.gate = gate_.Check(rec.candidate);
+  rec.accepted = rec.gate.accepted;
+  rec.reason = rec.gate.reason;
+  rec.first_failure_s = rec.gate.first_failure_s;
+  rec.gate_time_us = rec.gate.check_time_us;
+  ++decisions_;
+  if (rec.accepted) {
+    rec.chosen = rec.candidate;
+    rec.source = "candidate";
+  } else {
+    ++rejected_;
+    rec.fallback_ran = true;
+    const FallbackResult fb = fallback_.Plan(gate_, input);
+    rec.fallback_status = fb.status;
+    rec.fallback_status_name = FallbackStatusName(fb.status);
+    rec.fallback_detail = fb.detail;
+    rec.fallback_time_ms = fb.planning_time_ms;
+    if (fb.has_trajectory) {
+      rec.chosen = fb.trajectory;
+      rec.source = "fallback";
+      ++fallback_used_;
+    } else {
+      rec.chosen = EmergencyStopTrajectory(input.ego.speed_mps, gate_.config().max_decel_mps2);
+      rec.source = "emergency_stop";
+      ++emergency_stops_;
+    }
+  }
+  rec.planning_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  last_ = rec;
+  return rec.chosen;
+}
+
+}  // namespace occloop

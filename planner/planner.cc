@@ -1,0 +1,53 @@
+#include "planner/planner.h"
+
+#include <stdexcept>
+
+#include "planner/gated_planner.h"
+#include "planner/idm_planner.h"
+
+namespace occloop {
+
+Perceived OraclePerception::Perceive(const WorldState& world, const StaticMap& /*map*/) {
+  Perceived p;
+  p.t_s = world.t_s;
+  p.agents = world.agents;
+  return p;
+}
+
+Trajectory ConstantVelocityPlanner::Plan(const PlannerInput& input) {
+  if (input.map == nullptr) throw std::invalid_argument("ConstantVelocityPlanner::Plan: PlannerInput.map is null");
+  return ConstantVelocityTrajectory(input.ego.speed_mps, input.ego.yaw_rate_rps);
+}
+
+namespace {
+constexpr const char* kGateSuffix = "+gate";
+
+std::unique_ptr<Planner> MakeBasePlanner(const std::string& name) {
+  if (name == "constant-velocity") return std::make_unique<ConstantVelocityPlanner>();
+  if (name == "idm") return std::make_unique<IdmPlanner>();
+  return nullptr;
+}
+}  // namespace
+
+std::vector<std::string> PlannerNames() {
+  return {"constant-velocity", "idm", std::string("constant-velocity") + kGateSuffix, std::string("idm") + kGateSuffix};
+}
+
+std::unique_ptr<Planner> MakePlanner(const std::string& name) {
+  const std::string suffix = kGateSuffix;
+  std::unique_ptr<Planner> planner;
+  if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    std::unique_ptr<Planner> base = MakeBasePlanner(name.substr(0, name.size() - suffix.size()));
+    if (base) planner = std::make_unique<GatedPlanner>(std::move(base));
+  } else {
+    planner = MakeBasePlanner(name);
+  }
+  if (!planner) {
+    std::string known;
+    for (const std::string& n : PlannerNames()) known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown planner '" + name + "'; known planners: " + known);
+  }
+  return planner;
+}
+
+}  // namespace occloop
