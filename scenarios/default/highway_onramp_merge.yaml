@@ -1,0 +1,19 @@
+name: highway_onramp_merge
+type: merge
+description: >
+  The ego enters a busy two-lane highway from an on-ramp that becomes the
+  highway's third (acceleration) lane and must merge left.
+seed: 0
+duration_s: 25
+network:
+  plain: {nodes: ../nets/onramp.nod.xml, edges: ../nets/onramp.edg.xml, connections: ../nets/onramp.con.xml}
+ego:
+  route: [ramp, hw_out]
+  depart_s: 20
+  depart_pos_m: 5
+  depart_speed_mps: 15
+demand:
+  vehicles_per_hour: 2400
+  class_mix: {passenger: 0.85, truck: 0.15}
+  flows: 4
+  near_ego: 0.0

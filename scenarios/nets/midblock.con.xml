@@ -1,0 +1,3 @@
+<connections>
+  <crossing node="x" edges="xe ex" priority="true"/>
+</connections>
