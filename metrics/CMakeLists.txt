@@ -5,6 +5,8 @@
 add_library(occloop_metrics
   aggregate.cc
   closed_loop.cc
+  occupancy.cc
+  ray_iou.cc
   regression.cc)
 target_include_directories(occloop_metrics PUBLIC ${OCCLOOP_ROOT})
 target_link_libraries(occloop_metrics
