@@ -108,7 +108,7 @@ class RouteGoal final : public ob::GoalRegion {
  public:
   RouteGoal(const ob::SpaceInformationPtr& si, const Region* region, double lateral_m, double heading_rad)
       : ob::GoalRegion(si), region_(region), lateral_m_(lateral_m), heading_rad_(heading_rad) {
-    setThreshold(0.0);
+    setThreshold(1e-6);  // OMPL tests distanceGoal < threshold (strict)
   }
   double distanceGoal(const ob::State* state) const override {
     const auto* st = state->as<SE2State>();
@@ -159,6 +159,7 @@ void FallbackConfig::Validate() const {
   Require(std::isfinite(range_m) && range_m > 0, "range_m", range_m, "> 0");
   Require(std::isfinite(validity_resolution_m) && validity_resolution_m > 0, "validity_resolution_m",
           validity_resolution_m, "> 0");
+  Require(std::isfinite(clearance_m) && clearance_m >= 0, "clearance_m", clearance_m, ">= 0");
 }
 
 FallbackPlanner::FallbackPlanner(FallbackConfig config) : config_(config) { config_.Validate(); }
@@ -236,7 +237,8 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
     if (!si->satisfiesBounds(state)) return false;
     const auto* st = state->as<SE2State>();
     const double tau = space->distance(start_state, state) / v_plan;
-    return gate.CheckPose(X_WE * Pose2(st->getX(), st->getY(), st->getYaw()), tau) == PoseVerdict::kFree;
+    return gate.CheckPose(X_WE * Pose2(st->getX(), st->getY(), st->getYaw()), tau, nullptr, c.clearance_m) ==
+           PoseVerdict::kFree;
   });
   si->setStateValidityCheckingResolution(c.validity_resolution_m / space->getMaximumExtent());
   si->setup();
@@ -277,9 +279,10 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
   result.iterations = iterations;
   const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION;
   const bool approx = status == ob::PlannerStatus::APPROXIMATE_SOLUTION;
-  const FallbackStatus no_path_status = FallbackStatus::kTimeout;
+  const FallbackStatus no_path_status =
+      clock_expired || (cap > 0 && iterations > cap) ? FallbackStatus::kTimeout : FallbackStatus::kInfeasible;
 
-  if (!exact && !approx) {
+  if (!exact && !(approx && c.use_approximate)) {
     result.status = no_path_status;
     result.detail = std::string("no path: OMPL status ") + status.asString();
     result.planning_time_ms = elapsed_ms();
@@ -316,7 +319,7 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
   result.path_length_m = path_E.length_m();
   const double end_progress = route::Project(region.route_E, dense.back(), region.s_ego).s_m - region.s_ego;
   if (!exact && end_progress < c.min_approx_progress_m) {
-    result.status = clock_expired || cap > 0 ? FallbackStatus::kTimeout : FallbackStatus::kInfeasible;
+    result.status = no_path_status;
     result.detail = "approximate path progresses only " + std::to_string(end_progress) + " m";
     result.planning_time_ms = elapsed_ms();
     return result;

@@ -8,6 +8,7 @@
 //              v_plan^2 / max_lateral_accel_mps2); v_plan = ego speed clamped
 //              to [min_speed_mps, max_speed_mps].
 //   validity   SafetyGate::CheckPose (occupancy, agents + props, drivable)
+//              with the ego box grown by clearance_m on every side,
 //              at time tau = (Dubins distance from the start) / v_plan: a
 //              state at arc length s is taken to be reached at s / v_plan.
 //   sampling   route-aligned: arc length in [s_ego - behind_m, s_goal + ahead_m],
@@ -28,9 +29,12 @@
 //
 // Statuses (values, never exceptions; OMPL's style):
 //   kExactSolution  a path reaching the goal region, trajectory accepted by the gate
-//   kApproximate    no goal reached; the closest path (>= min_approx_progress_m
-//                   of progress) stops at its end and passes the gate
-//   kTimeout        the budget (clock or iteration cap) ran out with no usable path
+//   kApproximate    only with use_approximate: no goal reached; the closest
+//                   path (>= min_approx_progress_m of progress) stops at its
+//                   end and passes the gate (a controlled stop short of the
+//                   blockage instead of an emergency stop)
+//   kTimeout        the budget (clock or iteration cap) ran out before the goal
+//                   was reached (and no approximate path was used)
 //   kInfeasible     the start pose is invalid, or the path's trajectory fails the gate
 //
 // Determinism: OMPL 1.5 seeds every default-constructed ompl::RNG from one
@@ -74,6 +78,7 @@ struct FallbackConfig {
   double goal_min_progress_m = 12.0;
   double goal_lateral_m = 4.0;
   double goal_heading_rad = 0.5;
+  bool use_approximate = false;        ///< accept OMPL's approximate path (kApproximate)
   double min_approx_progress_m = 2.0;
   double behind_m = 2.0;
   double ahead_m = 10.0;
@@ -81,6 +86,7 @@ struct FallbackConfig {
   double sample_heading_rad = 0.6;
   double range_m = 8.0;
   double validity_resolution_m = 0.25; ///< spacing of validity checks along motions
+  double clearance_m = 0.2;            ///< ego box inflation during the search
 
   /// @throws std::invalid_argument naming the first bad field and its value.
   void Validate() const;

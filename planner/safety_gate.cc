@@ -191,8 +191,10 @@ const HeightMap* SafetyGate::GridFor(double tau_s) const {
   return best;
 }
 
-PoseVerdict SafetyGate::CheckPose(const Pose2& X_WE, double tau_s, std::string* detail) const {
-  const Box ego = EgoBox(X_WE);
+PoseVerdict SafetyGate::CheckPose(const Pose2& X_WE, double tau_s, std::string* detail, double inflate_m) const {
+  Box ego = EgoBox(X_WE);
+  ego.length += 2.0 * inflate_m;
+  ego.width += 2.0 * inflate_m;
   if (config_.check_occupancy) {
     if (const HeightMap* hm = GridFor(tau_s)) {
       int i = 0, j = 0;

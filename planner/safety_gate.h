@@ -147,8 +147,10 @@ class SafetyGate {
   GateResult Check(const Trajectory& candidate) const;
 
   /// The per-sample test for one world pose of the rear axle at tau seconds
-  /// after the decision (occupancy, agents+props, drivable as configured).
-  PoseVerdict CheckPose(const Pose2& X_WE, double tau_s, std::string* detail = nullptr) const;
+  /// after the decision (occupancy, agents+props, drivable as configured),
+  /// with the ego box grown by inflate_m on every side (the fallback keeps a
+  /// clearance so that its sampled trajectory still passes Check).
+  PoseVerdict CheckPose(const Pose2& X_WE, double tau_s, std::string* detail = nullptr, double inflate_m = 0.0) const;
 
   /// Kinematic check alone (check 4); independent of Prepare except the current speed.
   GateCheck CheckKinematics(const Trajectory& candidate, double current_speed_mps) const;

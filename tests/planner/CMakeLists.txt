@@ -3,3 +3,4 @@ occloop_add_test(NAME planner_tracker_test SOURCES tracker_test.cc LIBS occloop_
 occloop_add_test(NAME planner_safety_gate_test SOURCES safety_gate_test.cc LIBS occloop_planner TIMEOUT 60)
 occloop_add_test(NAME planner_planner_test SOURCES planner_test.cc LIBS occloop_planner TIMEOUT 60)
 occloop_add_test(NAME planner_idm_test SOURCES idm_planner_test.cc LIBS occloop_planner TIMEOUT 60)
+occloop_add_test(NAME planner_fallback_test SOURCES fallback_planner_test.cc LIBS occloop_planner TIMEOUT 120)

@@ -1,0 +1,191 @@
+#include "planner/fallback_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "planner/gated_planner.h"
+#include "tests/planner/scene_util.h"
+
+namespace occloop {
+namespace {
+using testing::EgoAt;
+using testing::GroundBox;
+using testing::Input;
+using testing::StraightRoad;
+
+/// Two lanes; the ego's lane is blocked 25 m ahead by a construction vehicle.
+StaticMap BlockedLane() {
+  return StraightRoad(2, {{"digger", Occ3dClass::kConstructionVehicle, GroundBox(25, 0, 0, 6.0, 2.6, 3.0)}});
+}
+
+/// Both lanes closed by a barrier line 15 m ahead.
+StaticMap BoxedIn() {
+  return StraightRoad(2, {{"wall", Occ3dClass::kBarrier, GroundBox(15, 1.6, kPi / 2, 7.0, 0.6, 1.2)}});
+}
+
+TEST(EmergencyStop, BrakesAlongTheHeading) {
+  const Trajectory t = EmergencyStopTrajectory(10.0, 8.0);  // at rest after 1.25 s, 6.25 m
+  EXPECT_EQ(t.p_E[0], Vec2(10 * 0.5 - 4 * 0.25, 0));
+  EXPECT_EQ(t.p_E[1], Vec2(10.0 - 4.0, 0));
+  for (int k = 2; k < kHorizonWaypoints; ++k) EXPECT_EQ(t.p_E[k], Vec2(6.25, 0));
+  EXPECT_EQ(EmergencyStopTrajectory(0.0, 8.0).p_E[5], Vec2(0, 0));
+  EXPECT_THROW(EmergencyStopTrajectory(1.0, 0.0), std::invalid_argument);
+}
+
+TEST(FallbackPlanner, FindsAPathAroundABlockedLaneInAtLeast99Of100SeededRuns) {
+  const StaticMap map = BlockedLane();
+  const Perceived perceived;
+  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
+  SafetyGate gate;
+  gate.Prepare(in);
+  ASSERT_EQ(gate.Check(ConstantVelocityTrajectory(8.0)).reason, "collision");
+  int solved = 0;
+  std::vector<double> times;
+  for (uint32_t seed = 1; seed <= 100; ++seed) {
+    FallbackConfig config;
+    config.seed = seed;
+    const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
+    times.push_back(r.planning_time_ms);
+    if (r.status == FallbackStatus::kExactSolution && r.planning_time_ms <= config.budget_ms) {
+      ++solved;
+      // It passes the gate and swerves into the left lane to get by.
+      EXPECT_TRUE(r.has_trajectory);
+      EXPECT_TRUE(r.gate.accepted) << r.gate.reason;
+      double max_y = 0.0;
+      for (const Vec2& p : r.trajectory.p_E) max_y = std::max(max_y, p.y());
+      EXPECT_GT(max_y, 1.0) << r.trajectory.DebugString();
+    }
+  }
+  std::sort(times.begin(), times.end());
+  EXPECT_GE(solved, 99) << "median " << times[50] << " ms, max " << times.back() << " ms";
+}
+
+TEST(FallbackPlanner, SameSeedSameTrajectory) {
+  const StaticMap map = BlockedLane();
+  const Perceived perceived;
+  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
+  SafetyGate gate;
+  gate.Prepare(in);
+  FallbackConfig config;
+  config.seed = 7;
+  config.budget_ms = 1000.0;  // generous: the search ends by finding the goal, not by the clock
+  const FallbackResult a = FallbackPlanner(config).Plan(gate, in);
+  const FallbackResult b = FallbackPlanner(config).Plan(gate, in);
+  ASSERT_EQ(a.status, FallbackStatus::kExactSolution) << a.detail;
+  EXPECT_EQ(a.iterations, b.iterations);
+  for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_EQ(a.trajectory.p_E[k], b.trajectory.p_E[k]) << k;
+}
+
+TEST(FallbackPlanner, ReportsTimeoutWhenBoxedIn) {
+  const StaticMap map = BoxedIn();
+  const Perceived perceived;
+  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
+  SafetyGate gate;
+  gate.Prepare(in);
+  FallbackConfig config;
+  config.budget_ms = 20.0;
+  const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
+  EXPECT_EQ(r.status, FallbackStatus::kTimeout) << FallbackStatusName(r.status) << ": " << r.detail;
+  EXPECT_FALSE(r.has_trajectory);
+  EXPECT_GE(r.planning_time_ms, 20.0);
+  EXPECT_LT(r.planning_time_ms, 200.0);
+  // The same with an iteration cap instead of the clock: deterministic timeout.
+  config.budget_ms = 10000.0;
+  config.max_iterations = 300;
+  const FallbackResult capped = FallbackPlanner(config).Plan(gate, in);
+  EXPECT_EQ(capped.status, FallbackStatus::kTimeout) << capped.detail;
+  EXPECT_GT(capped.iterations, 300);
+  EXPECT_EQ(FallbackPlanner(config).Plan(gate, in).iterations, capped.iterations);
+}
+
+TEST(FallbackPlanner, ApproximatePathStopsShortOfTheBlockageWhenEnabled) {
+  const StaticMap map = BoxedIn();  // wall face at x = 14.7
+  const Perceived perceived;
+  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
+  SafetyGate gate;
+  gate.Prepare(in);
+  FallbackConfig config;
+  config.use_approximate = true;
+  config.max_iterations = 300;
+  config.budget_ms = 10000.0;
+  const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
+  ASSERT_EQ(r.status, FallbackStatus::kApproximate) << r.detail;
+  ASSERT_TRUE(r.has_trajectory);
+  EXPECT_TRUE(r.gate.accepted);
+  const Vec2 end = r.trajectory.p_E[5];
+  EXPECT_LT(end.x() + 2.542, 14.7);
+  EXPECT_GT(end.x(), 2.0);
+  // At rest at the end: the last two waypoints coincide.
+  EXPECT_LT((r.trajectory.p_E[5] - r.trajectory.p_E[4]).norm(), 1e-9);
+}
+
+TEST(FallbackPlanner, ReportsInfeasibleWhenTheStartIsInCollision) {
+  const StaticMap map = StraightRoad(2, {{"box", Occ3dClass::kBarrier, GroundBox(1, 0, 0, 1, 1, 1)}});
+  const Perceived perceived;
+  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
+  SafetyGate gate;
+  gate.Prepare(in);
+  const FallbackResult r = FallbackPlanner().Plan(gate, in);
+  EXPECT_EQ(r.status, FallbackStatus::kInfeasible);
+  EXPECT_NE(r.detail.find("prop box"), std::string::npos) << r.detail;
+}
+
+TEST(FallbackPlanner, ConfigIsValidated) {
+  FallbackConfig c;
+  c.budget_ms = 0.0;
+  try {
+    FallbackPlanner p(c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "FallbackConfig.budget_ms must be > 0, got 0");
+  }
+}
+
+TEST(GatedPlanner, AcceptsFallsBackAndStops) {
+  const Perceived perceived;
+  // Free road: the candidate passes.
+  {
+    const StaticMap map = StraightRoad(2);
+    GatedPlanner p(std::make_unique<ConstantVelocityPlanner>());
+    EXPECT_EQ(p.name(), "constant-velocity+gate");
+    p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
+    EXPECT_TRUE(p.last_record().accepted);
+    EXPECT_EQ(p.last_record().source, "candidate");
+    EXPECT_FALSE(p.last_record().fallback_ran);
+  }
+  // Blocked lane: constant velocity is rejected, the fallback drives around.
+  {
+    const StaticMap map = BlockedLane();
+    GatedPlanner p(std::make_unique<ConstantVelocityPlanner>());
+    const Trajectory chosen = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
+    const DecisionRecord& r = p.last_record();
+    EXPECT_FALSE(r.accepted);
+    EXPECT_EQ(r.reason, "collision");
+    EXPECT_TRUE(r.fallback_ran);
+    EXPECT_EQ(r.fallback_status_name, "exact_solution") << r.fallback_detail;
+    EXPECT_EQ(r.source, "fallback");
+    EXPECT_EQ(chosen.p_E[5], r.chosen.p_E[5]);
+    EXPECT_EQ(r.candidate.p_E[5], ConstantVelocityTrajectory(8.0).p_E[5]);
+    EXPECT_EQ(p.decisions(), 1);
+    EXPECT_EQ(p.fallback_used(), 1);
+  }
+  // Boxed in: emergency stop.
+  {
+    const StaticMap map = BoxedIn();
+    FallbackConfig fc;
+    fc.budget_ms = 10.0;
+    GatedPlanner p(std::make_unique<ConstantVelocityPlanner>(), GateConfig{}, fc);
+    const Trajectory chosen = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
+    EXPECT_EQ(p.last_record().source, "emergency_stop");
+    EXPECT_EQ(p.last_record().fallback_status, FallbackStatus::kTimeout);
+    EXPECT_EQ(chosen.p_E[5], EmergencyStopTrajectory(8.0, 8.0).p_E[5]);
+    EXPECT_EQ(p.emergency_stops(), 1);
+    p.Reset();
+    EXPECT_EQ(p.decisions(), 0);
+  }
+}
+
+}  // namespace
+}  // namespace occloop
