@@ -68,7 +68,6 @@ struct DemandSpec {
   std::vector<std::string> route_files;
   double vehicles_per_hour = 0.0;
   std::map<std::string, double> class_mix;  // ordered: deterministic
-  int flows = 6;
   double near_ego = 0.5;
   double pedestrians_per_hour = 0.0;
   std::vector<std::string> pedestrian_edges;
@@ -310,8 +309,6 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
     } else {
       p.demand.class_mix["passenger"] = 1.0;
     }
-    p.demand.flows = d.Optional<int>("flows", 6);
-    if (p.demand.flows < 1) d.Fail("flows", "expected >= 1");
     p.demand.near_ego = d.Optional<double>("near_ego", 0.5);
     if (!(p.demand.near_ego >= 0 && p.demand.near_ego <= 1)) d.Fail("near_ego", "expected a share in [0, 1]");
     p.demand.pedestrians_per_hour = d.Optional<double>("pedestrians_per_hour", 0.0);
@@ -519,6 +516,23 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
 struct NetEdges {
   std::vector<std::string> vehicle_edges;     // normal edges with a lane allowing passenger cars
   std::vector<std::string> pedestrian_edges;  // normal edges with a lane allowing pedestrians
+  std::map<std::string, std::vector<std::string>> next;  // edge -> edges it connects to
+
+  /// Vehicle edges reachable from `from` (excluding it), sorted.
+  std::vector<std::string> Reachable(const std::string& from) const {
+    std::set<std::string> seen = {from};
+    std::vector<std::string> stack = {from};
+    while (!stack.empty()) {
+      const std::string e = stack.back();
+      stack.pop_back();
+      auto it = next.find(e);
+      if (it == next.end()) continue;
+      for (const auto& n : it->second) if (seen.insert(n).second) stack.push_back(n);
+    }
+    std::vector<std::string> out;
+    for (const auto& e : vehicle_edges) if (e != from && seen.count(e)) out.push_back(e);
+    return out;
+  }
 };
 
 bool Allows(const std::string& lane_tag, const std::string& cls) {
@@ -557,6 +571,13 @@ NetEdges ReadNetEdges(const std::string& net_file) {
   }
   std::sort(out.vehicle_edges.begin(), out.vehicle_edges.end());
   std::sort(out.pedestrian_edges.begin(), out.pedestrian_edges.end());
+  static const std::regex conn_re("<connection from=\"([^\"]+)\" to=\"([^\"]+)\"");
+  for (auto c = std::sregex_iterator(text.begin(), text.end(), conn_re); c != std::sregex_iterator(); ++c) {
+    const std::string f = (*c)[1].str(), t = (*c)[2].str();
+    if (f[0] == ':' || t[0] == ':') continue;
+    auto& v = out.next[f];
+    if (std::find(v.begin(), v.end(), t) == v.end()) v.push_back(t);
+  }
   return out;
 }
 
@@ -653,25 +674,34 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
     struct Item { double t; std::string xml; };
     std::vector<Item> items;
     if (d.vehicles_per_hour > 0 && edges.vehicle_edges.size() >= 2) {
-      int k = 0;
-      for (const auto& [cls, share] : d.class_mix) {
-        if (share <= 0) continue;
-        for (int f = 0; f < d.flows; ++f, ++k) {
-          std::string from;
-          if (rng.Uniform() < d.near_ego) {
-            from = ego_route[rng.Index(std::max<size_t>(1, (ego_route.size() + 1) / 2))];
-          } else {
-            from = edges.vehicle_edges[rng.Index(edges.vehicle_edges.size())];
-          }
-          std::string to = from;
-          for (int guard = 0; to == from && guard < 20; ++guard) to = edges.vehicle_edges[rng.Index(edges.vehicle_edges.size())];
-          const double prob = std::min(1.0, d.vehicles_per_hour * share / d.flows / 3600.0);
-          std::ostringstream x;
-          x << "  <flow id=\"f" << k << "_" << cls << "\" type=\"" << cls << "\" begin=\"" << Fmt(d.begin_s) << "\" end=\""
-            << Fmt(end_s) << "\" probability=\"" << prob << "\" from=\"" << from << "\" to=\"" << to
-            << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"random_free\"/>\n";
-          items.push_back({d.begin_s, x.str()});
+      // Individual trips, Poisson arrivals at the requested rate; each picks a
+      // class from the mix, an origin (on the ego's route with probability
+      // near_ego) and a destination reachable from it.
+      std::vector<std::pair<std::string, double>> mix(d.class_mix.begin(), d.class_mix.end());
+      std::vector<std::string> origins_near(ego_route.begin(), ego_route.begin() + std::max<size_t>(1, (ego_route.size() + 1) / 2));
+      std::map<std::string, std::vector<std::string>> reach;
+      const double rate = d.vehicles_per_hour / 3600.0;
+      double t = d.begin_s;
+      for (int i = 0;; ++i) {
+        t += -std::log(1.0 - rng.Uniform()) / rate;
+        if (t >= end_s) break;
+        double u = rng.Uniform();
+        std::string cls = mix.back().first;
+        for (const auto& [c, share] : mix) {
+          if (u < share) { cls = c; break; }
+          u -= share;
         }
+        const bool near = rng.Uniform() < d.near_ego;
+        const std::string from = near ? origins_near[rng.Index(origins_near.size())]
+                                      : edges.vehicle_edges[rng.Index(edges.vehicle_edges.size())];
+        auto it = reach.find(from);
+        if (it == reach.end()) it = reach.emplace(from, edges.Reachable(from)).first;
+        if (it->second.empty()) continue;
+        const std::string to = it->second[rng.Index(it->second.size())];
+        std::ostringstream x;
+        x << "  <trip id=\"v" << i << "_" << cls << "\" type=\"" << cls << "\" depart=\"" << Fmt(t) << "\" from=\"" << from
+          << "\" to=\"" << to << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"random_free\"/>\n";
+        items.push_back({t, x.str()});
       }
     }
     if (d.pedestrians_per_hour > 0) {

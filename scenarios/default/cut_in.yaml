@@ -15,7 +15,6 @@ ego:
   lane: 1
 demand:
   vehicles_per_hour: 600
-  flows: 4
   near_ego: 0.5
   vehicles:
     - {id: cutter, route: [A0B0, B0C0], depart_s: 0, depart_pos_m: 22, depart_speed_mps: 19, lane: 2}

@@ -12,6 +12,5 @@ ego:
   depart_pos_m: 5
 demand:
   vehicles_per_hour: 5000
-  flows: 16
   near_ego: 0.3
   pedestrians_per_hour: 200

@@ -15,5 +15,4 @@ ego:
 demand:
   vehicles_per_hour: 2400
   class_mix: {passenger: 0.85, truck: 0.15}
-  flows: 4
   near_ego: 0.0

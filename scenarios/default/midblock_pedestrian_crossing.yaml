@@ -14,7 +14,6 @@ ego:
   depart_speed_mps: 12
 demand:
   vehicles_per_hour: 300
-  flows: 2
   near_ego: 0.5
   persons:
     - {id: walker1, from: xe, to: ex, depart_s: 4, depart_pos_m: 2, arrival_pos_m: 180}

@@ -15,7 +15,6 @@ ego:
 demand:
   vehicles_per_hour: 1800
   class_mix: {passenger: 0.4, bus: 0.12, trailer: 0.12, truck: 0.12, motorcycle: 0.12, bicycle: 0.12}
-  flows: 3
   near_ego: 0.8
   vehicles:
     - {id: bus_ahead, type: bus, route: [A0B0, B0C0, C0D0], depart_s: 25, depart_pos_m: 60, depart_speed_mps: 10, lane: 0}

@@ -12,5 +12,4 @@ ego:
   depart_speed_mps: 10
 demand:
   vehicles_per_hour: 1800
-  flows: 8
   near_ego: 0.4

@@ -8,18 +8,17 @@ duration_s: 30
 network:
   generate: {kind: grid, x_number: 3, y_number: 3, length_m: 150, attach_length_m: 100, lanes: 1, traffic_lights: true}
 ego:
-  route: [left1A1, A1B1, B1B2, B2top1]
-  depart_s: 15
+  route: [left1A1, A1A2, A2top0]
+  depart_s: 38
   depart_pos_m: 20
   depart_speed_mps: 10
 demand:
   vehicles_per_hour: 800
-  flows: 6
   near_ego: 0.3
   vehicles:
-    - {id: oncoming1, route: [C1B1, B1A1, A1left1], depart_s: 14, depart_pos_m: 10, depart_speed_mps: 10}
-    - {id: oncoming2, route: [C1B1, B1A1, A1left1], depart_s: 17, depart_pos_m: 10, depart_speed_mps: 10}
-    - {id: oncoming3, route: [C1B1, B1A1, A1left1], depart_s: 20, depart_pos_m: 10, depart_speed_mps: 10}
-    - {id: oncoming4, route: [C1B1, B1A1, A1left1], depart_s: 23, depart_pos_m: 10, depart_speed_mps: 10}
-    - {id: oncoming5, route: [C1B1, B1A1, A1left1], depart_s: 26, depart_pos_m: 10, depart_speed_mps: 10}
-    - {id: oncoming6, route: [C1B1, B1A1, A1left1], depart_s: 29, depart_pos_m: 10, depart_speed_mps: 10}
+    - {id: oncoming1, route: [B1A1, A1left1], depart_s: 39, depart_pos_m: 5, depart_speed_mps: 10}
+    - {id: oncoming2, route: [B1A1, A1left1], depart_s: 42, depart_pos_m: 10, depart_speed_mps: 10}
+    - {id: oncoming3, route: [B1A1, A1left1], depart_s: 45, depart_pos_m: 10, depart_speed_mps: 10}
+    - {id: oncoming4, route: [B1A1, A1left1], depart_s: 47, depart_pos_m: 10, depart_speed_mps: 10}
+    - {id: oncoming5, route: [B1A1, A1left1], depart_s: 50, depart_pos_m: 10, depart_speed_mps: 10}
+    - {id: oncoming6, route: [B1A1, A1left1], depart_s: 53, depart_pos_m: 10, depart_speed_mps: 10}

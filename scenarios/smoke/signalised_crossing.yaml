@@ -14,6 +14,9 @@ ego:
   depart_speed_mps: 8
 demand:
   vehicles_per_hour: 600
-  flows: 3
   near_ego: 0.3
   pedestrians_per_hour: 200
+  vehicles:
+    - {id: front, route: [left0A0, A0B0, B0right0], depart_s: 5, depart_pos_m: 30, depart_speed_mps: 8}
+    - {id: crossing1, route: [bottom0A0, A0A1, A1top0], depart_s: 4, depart_pos_m: 20, depart_speed_mps: 8}
+    - {id: oncoming1, route: [right0B0, B0A0, A0left0], depart_s: 5, depart_pos_m: 10, depart_speed_mps: 8}
