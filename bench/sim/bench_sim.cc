@@ -51,7 +51,7 @@ void BM_SumoStep(benchmark::State& state) {
   s.ego.depart_lane = "0";
   s.agent_radius_m = 1000.0;  // every vehicle goes through the WorldState
   auto sim = occloop::TrafficSim::Start(s);
-  for (int i = 0; i < 20; ++i) sim->Step();  // all inserted
+  for (int i = 0; i < 10; ++i) sim->Step();  // inserted
   long steps = 0;
   for (auto _ : state) {
     if (sim->Finished()) {
@@ -64,8 +64,8 @@ void BM_SumoStep(benchmark::State& state) {
   state.counters["agents"] = static_cast<double>(sim->state().agents.size());
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SumoStep)->Arg(0)->Arg(50)->Arg(200)->Iterations(1500)->Repetitions(5)->ReportAggregatesOnly(true)
-    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SumoStep)->Arg(0)->Arg(50)->Arg(200)->Iterations(250)->Repetitions(5)->ReportAggregatesOnly(true)
+    ->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
