@@ -1,0 +1,391 @@
+#include "render/voxeliser.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace occloop {
+namespace {
+
+bool IsGroundClass(Occ3dClass c) {
+  return c == Occ3dClass::kDriveableSurface || c == Occ3dClass::kSidewalk || c == Occ3dClass::kOtherFlat ||
+         c == Occ3dClass::kTerrain;
+}
+
+double Cross(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+std::vector<Vec2> ConvexHull(std::vector<Vec2> pts) {
+  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  if (pts.size() < 3) return pts;
+  std::vector<Vec2> h(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && Cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && Cross(h[k - 2], h[k - 1], pts[i - 1]) <= 0) --k;
+    h[k++] = pts[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+// Cells (in grid units: cell (i, j) spans [i, i+1) x [j, j+1)) that a
+// polygon overlaps: cells whose centre is inside (even-odd) plus every cell an
+// edge passes through. Writes 1 into `bitmap` over [i0, i1] x [j0, j1].
+struct CellRaster {
+  int i0 = 0, j0 = 0, i1 = -1, j1 = -1;
+  std::vector<uint8_t> bits;
+  bool empty() const { return i1 < i0 || j1 < j0; }
+  uint8_t& at(int i, int j) { return bits[static_cast<size_t>(j - j0) * (i1 - i0 + 1) + (i - i0)]; }
+};
+
+void MarkSegment(const Vec2& a_in, const Vec2& b_in, CellRaster* r) {
+  // Clip the segment to the raster rectangle (Liang-Barsky) so long edges far
+  // outside the grid cost nothing.
+  const double xmin = r->i0, xmax = r->i1 + 1.0, ymin = r->j0, ymax = r->j1 + 1.0;
+  double t0 = 0.0, t1 = 1.0;
+  const Vec2 d = b_in - a_in;
+  const double p[4] = {-d.x(), d.x(), -d.y(), d.y()};
+  const double q[4] = {a_in.x() - xmin, xmax - a_in.x(), a_in.y() - ymin, ymax - a_in.y()};
+  for (int k = 0; k < 4; ++k) {
+    if (p[k] == 0) {
+      if (q[k] < 0) return;
+    } else {
+      const double t = q[k] / p[k];
+      if (p[k] < 0) t0 = std::max(t0, t); else t1 = std::min(t1, t);
+    }
+  }
+  if (t0 > t1) return;
+  const Vec2 a = a_in + d * t0, b = a_in + d * t1;
+  int i = static_cast<int>(std::floor(a.x())), j = static_cast<int>(std::floor(a.y()));
+  const int ie = static_cast<int>(std::floor(b.x())), je = static_cast<int>(std::floor(b.y()));
+  const double dx = b.x() - a.x(), dy = b.y() - a.y();
+  const int si = dx > 0 ? 1 : -1, sj = dy > 0 ? 1 : -1;
+  const double tdx = dx != 0 ? std::abs(1.0 / dx) : 1e300, tdy = dy != 0 ? std::abs(1.0 / dy) : 1e300;
+  double tx = dx != 0 ? ((si > 0 ? (i + 1 - a.x()) : (a.x() - i)) * tdx) : 1e300;
+  double ty = dy != 0 ? ((sj > 0 ? (j + 1 - a.y()) : (a.y() - j)) * tdy) : 1e300;
+  for (int guard = 0; guard < 100000; ++guard) {
+    if (i >= r->i0 && i <= r->i1 && j >= r->j0 && j <= r->j1) r->at(i, j) = 1;
+    if (i == ie && j == je) break;
+    if (tx < ty) {
+      if (tx > 1.0) break;
+      i += si;
+      tx += tdx;
+    } else {
+      if (ty > 1.0) break;
+      j += sj;
+      ty += tdy;
+    }
+  }
+}
+
+// poly in grid units; the raster is clamped to [0, nx) x [0, ny).
+bool RasterisePolygon(const std::vector<Vec2>& poly, int nx, int ny, CellRaster* r) {
+  if (poly.size() < 2) return false;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const Vec2& p : poly) { x0 = std::min(x0, p.x()); y0 = std::min(y0, p.y()); x1 = std::max(x1, p.x()); y1 = std::max(y1, p.y()); }
+  r->i0 = std::max(0, static_cast<int>(std::floor(x0)));
+  r->j0 = std::max(0, static_cast<int>(std::floor(y0)));
+  r->i1 = std::min(nx - 1, static_cast<int>(std::floor(x1)));
+  r->j1 = std::min(ny - 1, static_cast<int>(std::floor(y1)));
+  if (r->empty()) return false;
+  r->bits.assign(static_cast<size_t>(r->i1 - r->i0 + 1) * (r->j1 - r->j0 + 1), 0);
+  std::vector<double> xs;
+  const size_t n = poly.size();
+  for (int j = r->j0; j <= r->j1; ++j) {
+    const double y = j + 0.5;
+    xs.clear();
+    for (size_t a = 0, b = n - 1; a < n; b = a++) {
+      const Vec2& p = poly[a];
+      const Vec2& q = poly[b];
+      if ((p.y() > y) != (q.y() > y)) xs.push_back((q.x() - p.x()) * (y - p.y()) / (q.y() - p.y()) + p.x());
+    }
+    std::sort(xs.begin(), xs.end());
+    for (size_t q = 0; q + 1 < xs.size(); q += 2) {
+      const int ia = std::max(r->i0, static_cast<int>(std::ceil(xs[q] - 0.5)));
+      const int ib = std::min(r->i1, static_cast<int>(std::floor(xs[q + 1] - 0.5)));
+      for (int i = ia; i <= ib; ++i) r->at(i, j) = 1;
+    }
+  }
+  // Edges, nudged a hair into the polygon so an edge lying exactly on a cell
+  // boundary marks only the cell on the polygon's side (touching is not overlapping).
+  double area2 = 0.0;
+  for (size_t a = 0; a < n; ++a) area2 += poly[a].x() * poly[(a + 1) % n].y() - poly[(a + 1) % n].x() * poly[a].y();
+  const double side = area2 >= 0 ? 1.0 : -1.0;
+  for (size_t a = 0; a < n; ++a) {
+    const Vec2& p = poly[a];
+    const Vec2& q = poly[(a + 1) % n];
+    const Vec2 d = q - p;
+    const double len = d.norm();
+    if (len <= 0) continue;
+    const Vec2 inward = Vec2(-d.y(), d.x()) * (side * 1e-6 / len);
+    MarkSegment(p + inward, q + inward, r);
+  }
+  return true;
+}
+
+struct GridWriter {
+  const OccGridSpec& spec;
+  std::vector<uint8_t>* labels;
+  std::vector<uint8_t>* ranks;
+  void Apply(const CellRaster& r, int k, Occ3dClass cls) {
+    const uint8_t rank = static_cast<uint8_t>(Occ3dVoxelRank(cls));
+    for (int j = r.j0; j <= r.j1; ++j) {
+      const uint8_t* row = &r.bits[static_cast<size_t>(j - r.j0) * (r.i1 - r.i0 + 1)];
+      for (int i = r.i0; i <= r.i1; ++i) {
+        if (!row[i - r.i0]) continue;
+        const size_t idx = spec.Index(i, j, k);
+        if ((*ranks)[idx] < rank) {
+          (*ranks)[idx] = rank;
+          (*labels)[idx] = static_cast<uint8_t>(cls);
+        }
+      }
+    }
+  }
+};
+
+void VoxelisePart(const Part& part_S, Occ3dClass cls, const Pose2& X_ES, GridWriter* w) {
+  const OccGridSpec& g = w->spec;
+  const double vs = g.voxel_size_m;
+  if (part_S.bottom.size() < 3 || part_S.top.size() != part_S.bottom.size()) return;
+  // Layers the part overlaps (ground: the layer its surface lies in).
+  int k_lo, k_hi;
+  double z0 = part_S.z0, z1 = part_S.z1;
+  if (IsGroundClass(cls)) z0 = z1;
+  if (z1 <= z0) {
+    k_lo = k_hi = static_cast<int>(std::floor((z1 - g.z_min_m) / vs));
+  } else {
+    k_lo = static_cast<int>(std::floor((z0 - g.z_min_m) / vs));
+    k_hi = static_cast<int>(std::ceil((z1 - g.z_min_m) / vs)) - 1;
+  }
+  k_lo = std::max(k_lo, 0);
+  k_hi = std::min(k_hi, g.nz - 1);
+  if (k_lo > k_hi) return;
+  auto to_grid = [&](const Vec2& p_S) {
+    const Vec2 p_E = X_ES * p_S;
+    return Vec2((p_E.x() - g.x_min_m) / vs, (p_E.y() - g.y_min_m) / vs);
+  };
+  std::vector<Vec2> bottom, top;
+  bottom.reserve(part_S.bottom.size());
+  for (const Vec2& p : part_S.bottom) bottom.push_back(to_grid(p));
+  bool prism = true;
+  for (size_t i = 0; i < part_S.top.size(); ++i) {
+    if ((part_S.top[i] - part_S.bottom[i]).squaredNorm() > 1e-12) { prism = false; break; }
+  }
+  CellRaster r;
+  if (prism || z1 <= z0) {
+    if (!RasterisePolygon(bottom, g.nx, g.ny, &r)) return;
+    for (int k = k_lo; k <= k_hi; ++k) w->Apply(r, k, cls);
+    return;
+  }
+  for (const Vec2& p : part_S.top) top.push_back(to_grid(p));
+  for (int k = k_lo; k <= k_hi; ++k) {
+    const double za = std::max(z0, g.z_min_m + k * vs), zb = std::min(z1, g.z_min_m + (k + 1) * vs);
+    const double ta = (za - z0) / (z1 - z0), tb = (zb - z0) / (z1 - z0);
+    std::vector<Vec2> pts;
+    for (size_t i = 0; i < bottom.size(); ++i) {
+      pts.push_back(bottom[i] + (top[i] - bottom[i]) * ta);
+      pts.push_back(bottom[i] + (top[i] - bottom[i]) * tb);
+    }
+    if (!RasterisePolygon(ConvexHull(pts), g.nx, g.ny, &r)) continue;
+    w->Apply(r, k, cls);
+  }
+}
+
+// Amanatides-Woo traversal from o (grid units, inside the grid) along d.
+// Marks traversed voxels up to and including the first occupied one. With
+// need_return, marks nothing when the ray leaves through the top unblocked.
+void CastRay(const OccGridSpec& g, const std::vector<uint8_t>& labels, const Vec3& o, const Vec3& d, bool need_return,
+             std::vector<uint8_t>* mask, std::vector<uint32_t>* scratch) {
+  int i = static_cast<int>(std::floor(o.x())), j = static_cast<int>(std::floor(o.y())), k = static_cast<int>(std::floor(o.z()));
+  if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) return;
+  const int si = d.x() > 0 ? 1 : -1, sj = d.y() > 0 ? 1 : -1, sk = d.z() > 0 ? 1 : -1;
+  const double inf = 1e300;
+  const double tdx = d.x() != 0 ? std::abs(1.0 / d.x()) : inf, tdy = d.y() != 0 ? std::abs(1.0 / d.y()) : inf,
+               tdz = d.z() != 0 ? std::abs(1.0 / d.z()) : inf;
+  double tx = d.x() != 0 ? (si > 0 ? (i + 1 - o.x()) : (o.x() - i)) * tdx : inf;
+  double ty = d.y() != 0 ? (sj > 0 ? (j + 1 - o.y()) : (o.y() - j)) * tdy : inf;
+  double tz = d.z() != 0 ? (sk > 0 ? (k + 1 - o.z()) : (o.z() - k)) * tdz : inf;
+  scratch->clear();
+  uint8_t* m = mask->data();
+  while (true) {
+    const uint32_t idx = static_cast<uint32_t>(g.Index(i, j, k));
+    if (need_return) scratch->push_back(idx); else m[idx] = 1;
+    if (labels[idx] != kFreeLabel) break;  // blocked (the hit voxel is observed)
+    if (tx <= ty && tx <= tz) {
+      i += si;
+      tx += tdx;
+      if (i < 0 || i >= g.nx) break;
+    } else if (ty <= tz) {
+      j += sj;
+      ty += tdy;
+      if (j < 0 || j >= g.ny) break;
+    } else {
+      k += sk;
+      tz += tdz;
+      if (k >= g.nz) {
+        if (need_return) scratch->clear();  // into the sky: no echo
+        break;
+      }
+      if (k < 0) break;
+    }
+  }
+  if (need_return) for (uint32_t idx : *scratch) m[idx] = 1;
+}
+
+Vec3 ToGrid(const OccGridSpec& g, const Vec3& p_E) {
+  return Vec3((p_E.x() - g.x_min_m) / g.voxel_size_m, (p_E.y() - g.y_min_m) / g.voxel_size_m,
+              (p_E.z() - g.z_min_m) / g.voxel_size_m);
+}
+
+// A ray job: a camera's block of rows, or a range of lidar azimuths.
+struct RayJob {
+  bool lidar = false;
+  int camera = 0, row0 = 0, row1 = 0;
+};
+
+}  // namespace
+
+int Occ3dVoxelRank(Occ3dClass c) {
+  switch (c) {
+    case Occ3dClass::kFree: return 0;
+    case Occ3dClass::kTerrain: return 1;
+    case Occ3dClass::kOtherFlat: return 2;
+    case Occ3dClass::kDriveableSurface: return 3;
+    case Occ3dClass::kSidewalk: return 4;  // the kerb face stands on the sidewalk's edge
+    case Occ3dClass::kVegetation: return 5;
+    case Occ3dClass::kManmade: return 6;
+    case Occ3dClass::kBarrier: case Occ3dClass::kTrafficCone: case Occ3dClass::kOthers: return 7;
+    default: return 8;  // agents
+  }
+}
+
+Voxeliser::Voxeliser(const VoxeliserConfig& config) : config_(config) {
+  if (config.camera_rays_width <= 0 || config.camera_rays_height <= 0 || config.lidar_beams <= 0 ||
+      config.lidar_azimuth_steps <= 0 || config.threads <= 0) {
+    throw std::invalid_argument("VoxeliserConfig: ray counts and threads must be > 0, got camera " +
+                                std::to_string(config.camera_rays_width) + "x" + std::to_string(config.camera_rays_height) +
+                                ", lidar " + std::to_string(config.lidar_beams) + "x" +
+                                std::to_string(config.lidar_azimuth_steps) + ", threads " + std::to_string(config.threads));
+  }
+}
+
+OccupancyGrid Voxeliser::Voxelise(const RenderScene& scene) const {
+  const Pose2& X_SE = scene.X_SE();
+  OccupancyGrid grid = OccupancyGrid::Free(Pose2(X_SE.x + scene.origin_W().x(), X_SE.y + scene.origin_W().y(), X_SE.yaw), 0.0);
+  std::vector<uint8_t> ranks(grid.labels.size(), 0);
+  GridWriter w{grid.spec, &grid.labels, &ranks};
+  const Pose2 X_ES = X_SE.Inverse();
+  const double reach = 0.5 * std::hypot(grid.spec.x_max_m - grid.spec.x_min_m, grid.spec.y_max_m - grid.spec.y_min_m);
+  for (const ClassLayer& layer : scene.static_layers()) {
+    for (const Part& p : layer.parts) VoxelisePart(p, layer.cls, X_ES, &w);
+  }
+  for (const Instance& inst : scene.instances()) {
+    const Box& b = inst.box_S;
+    const double r = 0.5 * std::hypot(b.length, b.width);
+    if (std::hypot(b.center.x() - X_SE.x, b.center.y() - X_SE.y) > reach + r) continue;
+    for (const Part& p : inst.PartsInScene()) VoxelisePart(p, inst.cls, X_ES, &w);
+  }
+  return grid;
+}
+
+namespace {
+void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const CameraRig* rig, const std::vector<RayJob>& jobs,
+             std::vector<uint8_t>* cam_mask, std::vector<uint8_t>* lidar_mask) {
+  const OccGridSpec& g = grid.spec;
+  const int nthreads = std::max(1, std::min<int>(cfg.threads, static_cast<int>(jobs.size())));
+  std::vector<std::vector<uint8_t>> cam(nthreads), lid(nthreads);
+  std::vector<PinholeIntrinsics> K;
+  if (rig) for (const CameraSpec& c : rig->cameras) K.push_back(c.intrinsics.Scaled(cfg.camera_rays_width, cfg.camera_rays_height));
+  auto worker = [&](int t) {
+    std::vector<uint32_t> scratch;
+    if (cam_mask) cam[t].assign(g.num_voxels(), 0);
+    if (lidar_mask) lid[t].assign(g.num_voxels(), 0);
+    for (size_t n = t; n < jobs.size(); n += nthreads) {
+      const RayJob& job = jobs[n];
+      if (!job.lidar) {
+        const CameraSpec& c = rig->cameras[job.camera];
+        const PinholeIntrinsics& k = K[job.camera];
+        const Vec3 o = ToGrid(g, c.X_EC.translation());
+        const Eigen::Matrix3d R = c.X_EC.linear();
+        for (int v = job.row0; v < job.row1; ++v) {
+          for (int u = 0; u < k.width; ++u) {
+            const Vec3 d_C((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+            CastRay(g, grid.labels, o, R * d_C, false, &cam[t], &scratch);
+          }
+        }
+      } else {
+        const Vec3 o = ToGrid(g, LidarTopInEgo().translation());
+        const Eigen::Matrix3d R = LidarTopInEgo().linear();
+        for (int a = job.row0; a < job.row1; ++a) {
+          const double az = 2.0 * kPi * a / cfg.lidar_azimuth_steps;
+          for (int b = 0; b < cfg.lidar_beams; ++b) {
+            const double el = (cfg.lidar_elevation_min_deg +
+                               (cfg.lidar_elevation_max_deg - cfg.lidar_elevation_min_deg) * b / std::max(1, cfg.lidar_beams - 1)) *
+                              kPi / 180.0;
+            const Vec3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+            CastRay(g, grid.labels, o, R * d, true, &lid[t], &scratch);
+          }
+        }
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < nthreads; ++t) threads.emplace_back(worker, t);
+  worker(0);
+  for (auto& th : threads) th.join();
+  if (cam_mask) {
+    cam_mask->assign(g.num_voxels(), 0);
+    for (const auto& m : cam) for (size_t i = 0; i < m.size(); ++i) (*cam_mask)[i] |= m[i];
+  }
+  if (lidar_mask) {
+    lidar_mask->assign(g.num_voxels(), 0);
+    for (const auto& m : lid) for (size_t i = 0; i < m.size(); ++i) (*lidar_mask)[i] |= m[i];
+  }
+}
+
+std::vector<RayJob> CameraJobs(const VoxeliserConfig& cfg, const CameraRig& rig) {
+  std::vector<RayJob> jobs;
+  const int block = std::max(1, cfg.camera_rays_height / 4);
+  for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
+    for (int r = 0; r < cfg.camera_rays_height; r += block) jobs.push_back({false, c, r, std::min(cfg.camera_rays_height, r + block)});
+  }
+  return jobs;
+}
+
+std::vector<RayJob> LidarJobs(const VoxeliserConfig& cfg) {
+  std::vector<RayJob> jobs;
+  const int block = std::max(1, cfg.lidar_azimuth_steps / 8);
+  for (int a = 0; a < cfg.lidar_azimuth_steps; a += block) jobs.push_back({true, 0, a, std::min(cfg.lidar_azimuth_steps, a + block)});
+  return jobs;
+}
+}  // namespace
+
+std::vector<uint8_t> Voxeliser::CameraMask(const OccupancyGrid& grid, const CameraRig& rig) const {
+  std::vector<uint8_t> mask;
+  RunJobs(config_, grid, &rig, CameraJobs(config_, rig), &mask, nullptr);
+  return mask;
+}
+
+std::vector<uint8_t> Voxeliser::LidarMask(const OccupancyGrid& grid) const {
+  std::vector<uint8_t> mask;
+  RunJobs(config_, grid, nullptr, LidarJobs(config_), nullptr, &mask);
+  return mask;
+}
+
+Occ3dLabels Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig) const {
+  Occ3dLabels out;
+  out.semantics = Voxelise(scene);
+  std::vector<RayJob> jobs = CameraJobs(config_, rig);
+  const std::vector<RayJob> lidar = LidarJobs(config_);
+  jobs.insert(jobs.end(), lidar.begin(), lidar.end());
+  RunJobs(config_, out.semantics, &rig, jobs, &out.mask_camera, &out.mask_lidar);
+  return out;
+}
+
+}  // namespace occloop

@@ -1,0 +1,71 @@
+// Ground-truth Occ3D occupancy from the render scene's Parts, with the
+// camera and lidar visibility masks (Occ3D-nuScenes definitions).
+//
+// Grid: core/occ3d.h Occ3dGrid(), ego-centred at the scene's ego pose
+// (RenderScene::X_SE()), [x][y][z] C order, uint8, 17 = free.
+//
+// Labelling: a voxel takes the class of a Part that overlaps it (boxes,
+// tapered cabins, extruded buildings; conservative: any overlap counts).
+// Ground classes (driveable_surface, sidewalk, other_flat, terrain) are
+// surfaces: they fill the voxel layer their surface lies in. When several
+// classes overlap a voxel the higher-ranked wins: moving agents > props
+// (barrier, cone, others) > manmade > vegetation > sidewalk (its kerb face
+// lies on its edge) > driveable_surface > other_flat > terrain.
+//
+// mask_camera: voxels traversed by a ray of at least one camera, from the
+// camera centre through a pixel, up to and including the first occupied
+// voxel (rays are cast at a reduced resolution, see VoxeliserConfig).
+// mask_lidar: the same for the rays of a simulated 32-beam roof lidar
+// (core/camera_rig.h LidarTopInEgo()); a beam that leaves the grid through its
+// top without hitting anything returned nothing and marks nothing.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/camera_rig.h"
+#include "core/occupancy.h"
+#include "render/scene.h"
+
+namespace occloop {
+
+struct VoxeliserConfig {
+  int camera_rays_width = 200;   ///< rays per camera row (the rig's intrinsics are scaled to this)
+  int camera_rays_height = 112;  ///< rays per camera column
+  int lidar_beams = 32;
+  double lidar_elevation_min_deg = -30.67;  ///< Velodyne HDL-32E, as nuScenes' LIDAR_TOP
+  double lidar_elevation_max_deg = 10.67;
+  int lidar_azimuth_steps = 1080;           ///< 1/3 degree
+  int threads = 2;                          ///< worker threads for the ray casts
+};
+
+struct Occ3dLabels {
+  OccupancyGrid semantics;            ///< class ids, 17 = free
+  std::vector<uint8_t> mask_camera;   ///< 0/1 per voxel, same layout
+  std::vector<uint8_t> mask_lidar;    ///< 0/1 per voxel
+};
+
+/// Rank of a class when several overlap a voxel (higher wins; free is 0).
+int Occ3dVoxelRank(Occ3dClass cls);
+
+class Voxeliser {
+ public:
+  /// @throws std::invalid_argument on a non-positive ray count or thread count.
+  explicit Voxeliser(const VoxeliserConfig& config = {});
+
+  /// Semantic occupancy at the scene's ego pose (t_s = 0; set it yourself).
+  OccupancyGrid Voxelise(const RenderScene& scene) const;
+  /// Camera visibility on a labelled grid.
+  std::vector<uint8_t> CameraMask(const OccupancyGrid& grid, const CameraRig& rig) const;
+  /// Lidar visibility on a labelled grid.
+  std::vector<uint8_t> LidarMask(const OccupancyGrid& grid) const;
+  /// All three, the two masks cast in parallel.
+  Occ3dLabels Compute(const RenderScene& scene, const CameraRig& rig) const;
+
+  const VoxeliserConfig& config() const { return config_; }
+
+ private:
+  VoxeliserConfig config_;
+};
+
+}  // namespace occloop
