@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "planner/collision.h"
 #include "planner/gated_planner.h"
+#include "planner/tracker.h"
 #include "tests/planner/scene_util.h"
 
 namespace occloop {
@@ -185,6 +187,44 @@ TEST(GatedPlanner, AcceptsFallsBackAndStops) {
     p.Reset();
     EXPECT_EQ(p.decisions(), 0);
   }
+}
+
+/// Closed loop on the blocked lane: decisions every 0.5 s, tracker every 0.1 s.
+struct Drive {
+  bool collided = false;
+  bool offroad = false;
+  double final_x = 0.0;
+  long fallback_decisions = 0;
+};
+
+Drive DriveBlockedLane(Planner* planner, double seconds) {
+  const StaticMap map = BlockedLane();
+  const Perceived perceived;
+  const Box digger = map.props()[0].box_W;
+  EgoState ego = EgoAt(Pose2(0, 0, 0), 8.0);
+  Tracker tracker;
+  Drive out;
+  for (int i = 0; i < static_cast<int>(std::lround(seconds / kSimStep_s)); ++i) {
+    const double t = StepToTime(i);
+    if (i % kStepsPerKeyframe == 0) tracker.SetTrajectory(planner->Plan(Input(ego, &perceived, &map, t)), ego.X_WE, t);
+    const TrackerOutput o = tracker.Step(ego, t);
+    ego = EgoAt(o.X_WE, o.speed_mps);
+    out.collided |= BoxesCollide(ego.box_W, digger);
+    for (const Vec2& c : ego.box_W.Corners2()) out.offroad |= !map.IsDrivable(c);
+  }
+  out.final_x = ego.X_WE.x;
+  return out;
+}
+
+TEST(GatedPlanner, ConstantVelocityCollidesInTheBlockedLaneAndTheGatedOneDrivesPast) {
+  ConstantVelocityPlanner cv;
+  EXPECT_TRUE(DriveBlockedLane(&cv, 6.0).collided);
+  GatedPlanner gated(std::make_unique<ConstantVelocityPlanner>());
+  const Drive d = DriveBlockedLane(&gated, 6.0);
+  EXPECT_FALSE(d.collided);
+  EXPECT_FALSE(d.offroad);
+  EXPECT_GT(d.final_x, 30.0) << "the ego should have passed the digger (x in [22, 28])";
+  EXPECT_GT(gated.fallback_used(), 0);
 }
 
 }  // namespace
