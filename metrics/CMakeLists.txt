@@ -6,6 +6,7 @@ add_library(occloop_metrics
   aggregate.cc
   closed_loop.cc
   occupancy.cc
+  open_loop.cc
   ray_iou.cc
   regression.cc)
 target_include_directories(occloop_metrics PUBLIC ${OCCLOOP_ROOT})
