@@ -1,0 +1,2 @@
+add_executable(bench_metrics bench_metrics.cc)
+target_link_libraries(bench_metrics PRIVATE occloop_metrics benchmark::benchmark occloop_warnings)
