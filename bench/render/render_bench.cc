@@ -1,0 +1,90 @@
+// Rendering and voxelisation throughput on the test street of
+// tests/render/test_scene.h:  build-*/bench/render/bench_render
+#include <benchmark/benchmark.h>
+
+#include "render/rasteriser.h"
+#include "render/voxeliser.h"
+#include "tests/render/test_scene.h"
+
+namespace occloop {
+namespace {
+
+struct Fixture {
+  StaticMap map = testing::TestStreet();
+  RenderScene scene{map, SceneConfig{}};
+  Fixture() { scene.Update(testing::TestState()); }
+};
+
+Fixture& F() {
+  static Fixture f;
+  return f;
+}
+
+Rasteriser& R() {
+  static Rasteriser r;
+  return r;
+}
+
+void BM_SixViews(benchmark::State& state) {
+  const CameraRig rig = NuScenesRig().Scaled(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  R().Render(F().scene, rig);  // upload
+  for (auto _ : state) benchmark::DoNotOptimize(R().Render(F().scene, rig));
+  state.counters["Mpix/s"] = benchmark::Counter(6.0 * state.range(0) * state.range(1) * state.iterations() / 1e6,
+                                                benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SixViews)->Args({352, 128})->Args({1600, 900})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_FillRate(benchmark::State& state) {
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+  double rate = 0;
+  for (auto _ : state) rate = R().MeasureFillRate(w, h, 20);
+  state.counters["Mpix/s"] = rate / 1e6;
+}
+BENCHMARK(BM_FillRate)->Args({352, 128})->Args({1600, 900})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SceneUpdate(benchmark::State& state) {
+  WorldState s = testing::TestState();
+  for (int i = 0; i < 40; ++i) {
+    s.agents.push_back(testing::Agent("extra_" + std::to_string(i), Occ3dClass::kCar, -60.0 + 3.0 * i, (i % 2) ? 1.8 : -1.8, 0, 4.4, 1.8, 1.5));
+  }
+  std::sort(s.agents.begin(), s.agents.end(), [](const AgentState& a, const AgentState& b) { return a.id < b.id; });
+  RenderScene& scene = F().scene;
+  int step = 0;
+  for (auto _ : state) {
+    for (auto& a : s.agents) a.box_W.center.x() += 0.1;  // everyone moves
+    benchmark::DoNotOptimize(scene.Update(s));
+    ++step;
+  }
+  scene.Update(testing::TestState());
+  state.counters["agents"] = static_cast<double>(s.agents.size());
+}
+BENCHMARK(BM_SceneUpdate)->Unit(benchmark::kMicrosecond);
+
+void BM_Voxelise(benchmark::State& state) {
+  const Voxeliser v;
+  for (auto _ : state) benchmark::DoNotOptimize(v.Voxelise(F().scene));
+}
+BENCHMARK(BM_Voxelise)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_VoxeliseWithBothMasks(benchmark::State& state) {
+  const Voxeliser v;
+  const CameraRig rig = NuScenesRig();
+  for (auto _ : state) benchmark::DoNotOptimize(v.Compute(F().scene, rig));
+}
+BENCHMARK(BM_VoxeliseWithBothMasks)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The closed-loop budget: six views at model resolution plus GT with masks.
+void BM_ModelFrame(benchmark::State& state) {
+  const Voxeliser v;
+  const CameraRig rig = NuScenesRig().Scaled(352, 128);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(R().Render(F().scene, rig));
+    benchmark::DoNotOptimize(v.Compute(F().scene, NuScenesRig()));
+  }
+}
+BENCHMARK(BM_ModelFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace occloop
+
+BENCHMARK_MAIN();
