@@ -28,17 +28,17 @@ struct RouteExtent {
   double s_min, s_max, lat_min, lat_max, s_center;
 };
 
-RouteExtent Extent(const Polyline2& route, const Box& box, double hint_s) {
+RouteExtent Extent(const Polyline2& route, const Box& box, double hint_s, double window_m) {
   RouteExtent e{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
                 std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(), 0.0};
   for (const Vec2& c : box.Corners2()) {
-    const auto pr = route::Project(route, c, hint_s);
+    const auto pr = route::Project(route, c, hint_s, window_m);
     e.s_min = std::min(e.s_min, pr.s_m);
     e.s_max = std::max(e.s_max, pr.s_m);
     e.lat_min = std::min(e.lat_min, pr.lateral_m);
     e.lat_max = std::max(e.lat_max, pr.lateral_m);
   }
-  e.s_center = route::Project(route, Vec2(box.center.x(), box.center.y()), hint_s).s_m;
+  e.s_center = route::Project(route, Vec2(box.center.x(), box.center.y()), hint_s, window_m).s_m;
   return e;
 }
 
@@ -80,12 +80,13 @@ IdmLead IdmPlanner::FindLead(const PlannerInput& input) const {
   if (route.empty()) throw std::invalid_argument("IdmPlanner: the map has no route (route_W() is empty)");
   const double s_ego = route::Project(route, input.ego.X_WE.translation(), input.route_progress_m).s_m;
   const double s_front = s_ego + kEgoFront_m;
+  const double window = params_.lookahead_m + 20.0;  // projection search window around the ego
   const double half_width = 0.5 * kEgoWidth_m + params_.corridor_margin_m;
 
   IdmLead lead;
   lead.gap_m = std::numeric_limits<double>::infinity();
   auto consider = [&](const Box& box, double speed_along, const std::string& what) {
-    const RouteExtent e = Extent(route, box, s_ego);
+    const RouteExtent e = Extent(route, box, s_ego, window);
     if (e.lat_min > half_width || e.lat_max < -half_width) return;     // beside the corridor
     if (e.s_center <= s_ego || e.s_max < s_ego - kEgoRear_m) return;    // behind the ego
     if (e.s_min > s_front + params_.lookahead_m) return;                // too far ahead
@@ -99,7 +100,7 @@ IdmLead IdmPlanner::FindLead(const PlannerInput& input) const {
   };
   if (input.perceived != nullptr) {
     for (const AgentState& a : input.perceived->agents) {
-      const RouteExtent e = Extent(route, a.box_W, s_ego);
+      const RouteExtent e = Extent(route, a.box_W, s_ego, window);
       const double h = route.HeadingAt(0.5 * (e.s_min + e.s_max));
       consider(a.box_W, a.v_W.dot(Vec2(std::cos(h), std::sin(h))), "agent " + a.id);
     }

@@ -20,8 +20,9 @@ inline Vec2 PointAt(const Polyline2& route, double s_m) {
 }
 
 /// Projection that also covers the straight extensions past both ends.
-inline Polyline2::Projection Project(const Polyline2& route, const Vec2& p, double hint_s_m = -1.0) {
-  Polyline2::Projection pr = route.Project(p, hint_s_m);
+inline Polyline2::Projection Project(const Polyline2& route, const Vec2& p, double hint_s_m = -1.0,
+                                     double window_m = 50.0) {
+  Polyline2::Projection pr = route.Project(p, hint_s_m, window_m);
   const double len = route.length_m();
   const double edge_s = pr.s_m >= len - 1e-9 ? len : (pr.s_m <= 1e-9 ? 0.0 : -1.0);
   if (edge_s >= 0.0) {
