@@ -5,7 +5,8 @@ add_library(occloop_render
   scene.cc
   rasteriser_osmesa.cc
   image_io.cc
-  voxeliser.cc)
+  voxeliser.cc
+  contact_sheet.cc)
 target_include_directories(occloop_render PUBLIC ${OCCLOOP_ROOT})
 target_link_libraries(occloop_render
   PUBLIC occloop_core

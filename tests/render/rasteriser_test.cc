@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <set>
 
+#include "render/contact_sheet.h"
+#include "render/voxeliser.h"
 #include "tests/render/test_scene.h"
 
 namespace occloop {
@@ -78,7 +80,16 @@ TEST(Rasteriser, DeterministicBytesAndShading) {
                        Occ3dClass::kSidewalk, Occ3dClass::kTerrain, Occ3dClass::kManmade, Occ3dClass::kVegetation}) {
     EXPECT_TRUE(seen.count(static_cast<int>(c))) << Occ3dClassName(c) << " never rendered";
   }
+  // The contact sheet: three views, the BEV, three views.
+  const Occ3dLabels labels = Voxeliser().Compute(scene, NuScenesRig());
+  const RgbImage sheet = ContactSheet(first, labels.semantics, &labels.mask_camera);
+  EXPECT_EQ(sheet.width, 3 * 352);
+  EXPECT_EQ(sheet.height, 2 * 198 + 400);
+  const std::string sheet_path = ::testing::TempDir() + "/occloop_sheet.png";
+  WritePng(sheet_path, sheet);
+  EXPECT_TRUE(std::filesystem::file_size(sheet_path) > 10000);
   if (const char* dir = std::getenv("OCCLOOP_RENDER_TEST_OUT")) {
+    WritePng(std::string(dir) + "/sheet.png", sheet);
     for (const auto& im : first) {
       WriteRgbImage(std::string(dir) + "/" + im.camera_name + ".png", im);
       WriteSemanticPng(std::string(dir) + "/" + im.camera_name + "_sem.png", im);
