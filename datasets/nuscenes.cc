@@ -1,0 +1,392 @@
+#include "datasets/nuscenes.h"
+
+#include <cstdio>
+#include <set>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/npz.h"
+
+namespace occloop {
+namespace {
+
+using nlohmann::json;
+
+std::string TablePath(const std::string& root, const std::string& version, const std::string& table) {
+  return root + "/" + version + "/" + table + ".json";
+}
+
+struct TableReader {
+  std::string file;
+  json rows;
+  size_t row = 0;
+  std::string Key(const std::string& field) const { return "[" + std::to_string(row) + "]." + field; }
+  template <class T>
+  T Get(const json& r, const std::string& field) const {
+    if (!r.is_object()) throw InputError(file, "[" + std::to_string(row) + "]", "expected a JSON object");
+    auto it = r.find(field);
+    if (it == r.end()) throw InputError(file, Key(field), "missing field");
+    try {
+      return it->template get<T>();
+    } catch (const json::exception&) {
+      throw InputError(file, Key(field), std::string("wrong type: got ") + it->dump());
+    }
+  }
+  std::string Token(const json& r, const std::string& field, bool allow_empty) const {
+    const std::string t = Get<std::string>(r, field);
+    if (t.empty() && allow_empty) return t;
+    if (t.size() != 32 || t.find_first_not_of("0123456789abcdef") != std::string::npos) {
+      throw InputError(file, Key(field), "expected a 32-hex-digit token, got '" + t + "'");
+    }
+    return t;
+  }
+};
+
+TableReader Open(const std::string& root, const std::string& version, const std::string& table) {
+  TableReader r;
+  r.file = TablePath(root, version, table);
+  if (!FileExists(r.file)) throw InputError(r.file, "", "missing table " + table + ".json");
+  r.rows = ReadJsonFile(r.file);
+  if (!r.rows.is_array()) throw InputError(r.file, "", "expected a JSON array of rows");
+  return r;
+}
+
+template <class Row, class F>
+std::vector<Row> ReadTable(const std::string& root, const std::string& version, const std::string& table, F parse) {
+  TableReader r = Open(root, version, table);
+  std::vector<Row> out;
+  out.reserve(r.rows.size());
+  for (r.row = 0; r.row < r.rows.size(); ++r.row) out.push_back(parse(r, r.rows[r.row]));
+  return out;
+}
+
+void CheckRefs(const std::string& file, const std::string& field, const std::vector<std::string>& refs,
+               const std::set<std::string>& targets, const std::string& target_table, bool allow_empty) {
+  for (size_t i = 0; i < refs.size(); ++i) {
+    if (refs[i].empty() && allow_empty) continue;
+    if (!targets.count(refs[i])) {
+      throw InputError(file, "[" + std::to_string(i) + "]." + field, "no " + target_table + " with token " + refs[i]);
+    }
+  }
+}
+
+template <class Row>
+std::set<std::string> Tokens(const std::vector<Row>& rows) {
+  std::set<std::string> s;
+  for (const Row& r : rows) s.insert(r.token);
+  return s;
+}
+
+template <class Row, class F>
+std::vector<std::string> Field(const std::vector<Row>& rows, F f) {
+  std::vector<std::string> out;
+  for (const Row& r : rows) out.push_back(f(r));
+  return out;
+}
+
+uint64_t Mix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+std::string NuToken(uint64_t seed, const std::string& key) {
+  uint64_t a = Mix64(seed ^ 0x6e755363656e6573ULL), b = Mix64(seed + 0x746f6b656eULL);
+  for (unsigned char c : key) {
+    a = Mix64(a ^ c);
+    b = Mix64(b + c * 0x100000001b3ULL);
+  }
+  char buf[33];
+  std::snprintf(buf, sizeof(buf), "%016llx%016llx", static_cast<unsigned long long>(a), static_cast<unsigned long long>(b));
+  return buf;
+}
+
+std::array<double, 4> QuaternionWxyz(const Eigen::Matrix3d& R) {
+  Eigen::Quaterniond q(R);
+  q.normalize();
+  if (q.w() < 0) q.coeffs() *= -1;
+  return {q.w(), q.x(), q.y(), q.z()};
+}
+
+Eigen::Matrix3d RotationFromWxyz(const std::array<double, 4>& q) {
+  return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+}
+
+NuScenesTables ReadNuScenes(const std::string& root, const std::string& version) {
+  NuScenesTables t;
+  t.log = ReadTable<NuLog>(root, version, "log", [](const TableReader& r, const json& j) {
+    return NuLog{r.Token(j, "token", false), r.Get<std::string>(j, "logfile"), r.Get<std::string>(j, "vehicle"),
+                 r.Get<std::string>(j, "date_captured"), r.Get<std::string>(j, "location")};
+  });
+  t.scene = ReadTable<NuScene>(root, version, "scene", [](const TableReader& r, const json& j) {
+    NuScene s;
+    s.token = r.Token(j, "token", false);
+    s.log_token = r.Token(j, "log_token", false);
+    s.name = r.Get<std::string>(j, "name");
+    s.description = r.Get<std::string>(j, "description");
+    s.first_sample_token = r.Token(j, "first_sample_token", false);
+    s.last_sample_token = r.Token(j, "last_sample_token", false);
+    s.nbr_samples = r.Get<int>(j, "nbr_samples");
+    return s;
+  });
+  t.sample = ReadTable<NuSample>(root, version, "sample", [](const TableReader& r, const json& j) {
+    return NuSample{r.Token(j, "token", false), r.Token(j, "scene_token", false), r.Token(j, "prev", true),
+                    r.Token(j, "next", true), r.Get<int64_t>(j, "timestamp")};
+  });
+  t.sample_data = ReadTable<NuSampleData>(root, version, "sample_data", [](const TableReader& r, const json& j) {
+    NuSampleData d;
+    d.token = r.Token(j, "token", false);
+    d.sample_token = r.Token(j, "sample_token", false);
+    d.ego_pose_token = r.Token(j, "ego_pose_token", false);
+    d.calibrated_sensor_token = r.Token(j, "calibrated_sensor_token", false);
+    d.filename = r.Get<std::string>(j, "filename");
+    d.fileformat = r.Get<std::string>(j, "fileformat");
+    d.prev = r.Token(j, "prev", true);
+    d.next = r.Token(j, "next", true);
+    d.timestamp = r.Get<int64_t>(j, "timestamp");
+    d.is_key_frame = r.Get<bool>(j, "is_key_frame");
+    d.width = r.Get<int>(j, "width");
+    d.height = r.Get<int>(j, "height");
+    const std::string want = d.is_key_frame ? "samples/" : "sweeps/";
+    if (d.filename.compare(0, want.size(), want) != 0) {
+      throw InputError(r.file, r.Key("filename"), "a " + std::string(d.is_key_frame ? "keyframe" : "sweep") +
+                                                     " file must lie under " + want + ", got '" + d.filename + "'");
+    }
+    return d;
+  });
+  t.ego_pose = ReadTable<NuEgoPose>(root, version, "ego_pose", [](const TableReader& r, const json& j) {
+    NuEgoPose e;
+    e.token = r.Token(j, "token", false);
+    e.timestamp = r.Get<int64_t>(j, "timestamp");
+    e.translation = r.Get<std::array<double, 3>>(j, "translation");
+    e.rotation = r.Get<std::array<double, 4>>(j, "rotation");
+    return e;
+  });
+  t.calibrated_sensor = ReadTable<NuCalibratedSensor>(root, version, "calibrated_sensor", [](const TableReader& r, const json& j) {
+    NuCalibratedSensor c;
+    c.token = r.Token(j, "token", false);
+    c.sensor_token = r.Token(j, "sensor_token", false);
+    c.translation = r.Get<std::array<double, 3>>(j, "translation");
+    c.rotation = r.Get<std::array<double, 4>>(j, "rotation");
+    c.camera_intrinsic = r.Get<std::vector<std::array<double, 3>>>(j, "camera_intrinsic");
+    if (!c.camera_intrinsic.empty() && c.camera_intrinsic.size() != 3) {
+      throw InputError(r.file, r.Key("camera_intrinsic"), "expected [] or a 3x3 matrix");
+    }
+    return c;
+  });
+  t.sensor = ReadTable<NuSensor>(root, version, "sensor", [](const TableReader& r, const json& j) {
+    return NuSensor{r.Token(j, "token", false), r.Get<std::string>(j, "channel"), r.Get<std::string>(j, "modality")};
+  });
+  t.category = ReadTable<NuCategory>(root, version, "category", [](const TableReader& r, const json& j) {
+    return NuCategory{r.Token(j, "token", false), r.Get<std::string>(j, "name"), r.Get<std::string>(j, "description")};
+  });
+  t.attribute = ReadTable<NuAttribute>(root, version, "attribute", [](const TableReader& r, const json& j) {
+    return NuAttribute{r.Token(j, "token", false), r.Get<std::string>(j, "name"), r.Get<std::string>(j, "description")};
+  });
+  // nuScenes visibility tokens are "1".."4", not hex.
+  t.visibility = ReadTable<NuVisibility>(root, version, "visibility", [](const TableReader& r, const json& j) {
+    return NuVisibility{r.Get<std::string>(j, "token"), r.Get<std::string>(j, "level"), r.Get<std::string>(j, "description")};
+  });
+  t.map = ReadTable<NuMap>(root, version, "map", [](const TableReader& r, const json& j) {
+    return NuMap{r.Token(j, "token", false), r.Get<std::string>(j, "category"), r.Get<std::string>(j, "filename"),
+                 r.Get<std::vector<std::string>>(j, "log_tokens")};
+  });
+  t.instance = ReadTable<NuInstance>(root, version, "instance", [](const TableReader& r, const json& j) {
+    NuInstance i;
+    i.token = r.Token(j, "token", false);
+    i.category_token = r.Token(j, "category_token", false);
+    i.first_annotation_token = r.Token(j, "first_annotation_token", false);
+    i.last_annotation_token = r.Token(j, "last_annotation_token", false);
+    i.nbr_annotations = r.Get<int>(j, "nbr_annotations");
+    return i;
+  });
+  t.sample_annotation = ReadTable<NuSampleAnnotation>(root, version, "sample_annotation", [](const TableReader& r, const json& j) {
+    NuSampleAnnotation a;
+    a.token = r.Token(j, "token", false);
+    a.sample_token = r.Token(j, "sample_token", false);
+    a.instance_token = r.Token(j, "instance_token", false);
+    a.visibility_token = r.Get<std::string>(j, "visibility_token");
+    a.prev = r.Token(j, "prev", true);
+    a.next = r.Token(j, "next", true);
+    a.attribute_tokens = r.Get<std::vector<std::string>>(j, "attribute_tokens");
+    a.translation = r.Get<std::array<double, 3>>(j, "translation");
+    a.size = r.Get<std::array<double, 3>>(j, "size");
+    a.rotation = r.Get<std::array<double, 4>>(j, "rotation");
+    a.num_lidar_pts = r.Get<int>(j, "num_lidar_pts");
+    a.num_radar_pts = r.Get<int>(j, "num_radar_pts");
+    return a;
+  });
+  // References.
+  const auto file = [&](const char* table) { return TablePath(root, version, table); };
+  const auto scenes = Tokens(t.scene), samples = Tokens(t.sample), data = Tokens(t.sample_data),
+             poses = Tokens(t.ego_pose), calibs = Tokens(t.calibrated_sensor), sensors = Tokens(t.sensor),
+             logs = Tokens(t.log), cats = Tokens(t.category), insts = Tokens(t.instance),
+             anns = Tokens(t.sample_annotation), attrs = Tokens(t.attribute), vis = Tokens(t.visibility);
+  CheckRefs(file("scene"), "log_token", Field(t.scene, [](auto& r) { return r.log_token; }), logs, "log", false);
+  CheckRefs(file("scene"), "first_sample_token", Field(t.scene, [](auto& r) { return r.first_sample_token; }), samples, "sample", false);
+  CheckRefs(file("scene"), "last_sample_token", Field(t.scene, [](auto& r) { return r.last_sample_token; }), samples, "sample", false);
+  CheckRefs(file("sample"), "scene_token", Field(t.sample, [](auto& r) { return r.scene_token; }), scenes, "scene", false);
+  CheckRefs(file("sample"), "prev", Field(t.sample, [](auto& r) { return r.prev; }), samples, "sample", true);
+  CheckRefs(file("sample"), "next", Field(t.sample, [](auto& r) { return r.next; }), samples, "sample", true);
+  CheckRefs(file("sample_data"), "sample_token", Field(t.sample_data, [](auto& r) { return r.sample_token; }), samples, "sample", false);
+  CheckRefs(file("sample_data"), "ego_pose_token", Field(t.sample_data, [](auto& r) { return r.ego_pose_token; }), poses, "ego_pose", false);
+  CheckRefs(file("sample_data"), "calibrated_sensor_token", Field(t.sample_data, [](auto& r) { return r.calibrated_sensor_token; }), calibs, "calibrated_sensor", false);
+  CheckRefs(file("sample_data"), "prev", Field(t.sample_data, [](auto& r) { return r.prev; }), data, "sample_data", true);
+  CheckRefs(file("sample_data"), "next", Field(t.sample_data, [](auto& r) { return r.next; }), data, "sample_data", true);
+  CheckRefs(file("calibrated_sensor"), "sensor_token", Field(t.calibrated_sensor, [](auto& r) { return r.sensor_token; }), sensors, "sensor", false);
+  CheckRefs(file("instance"), "category_token", Field(t.instance, [](auto& r) { return r.category_token; }), cats, "category", false);
+  CheckRefs(file("instance"), "first_annotation_token", Field(t.instance, [](auto& r) { return r.first_annotation_token; }), anns, "sample_annotation", false);
+  CheckRefs(file("instance"), "last_annotation_token", Field(t.instance, [](auto& r) { return r.last_annotation_token; }), anns, "sample_annotation", false);
+  CheckRefs(file("sample_annotation"), "sample_token", Field(t.sample_annotation, [](auto& r) { return r.sample_token; }), samples, "sample", false);
+  CheckRefs(file("sample_annotation"), "instance_token", Field(t.sample_annotation, [](auto& r) { return r.instance_token; }), insts, "instance", false);
+  CheckRefs(file("sample_annotation"), "visibility_token", Field(t.sample_annotation, [](auto& r) { return r.visibility_token; }), vis, "visibility", true);
+  CheckRefs(file("sample_annotation"), "prev", Field(t.sample_annotation, [](auto& r) { return r.prev; }), anns, "sample_annotation", true);
+  CheckRefs(file("sample_annotation"), "next", Field(t.sample_annotation, [](auto& r) { return r.next; }), anns, "sample_annotation", true);
+  for (size_t i = 0; i < t.sample_annotation.size(); ++i) {
+    for (const std::string& a : t.sample_annotation[i].attribute_tokens) {
+      if (!attrs.count(a)) throw InputError(file("sample_annotation"), "[" + std::to_string(i) + "].attribute_tokens", "no attribute with token " + a);
+    }
+  }
+  return t;
+}
+
+void WriteNuScenes(const std::string& root, const std::string& version, const NuScenesTables& t) {
+  const std::string dir = root + "/" + version;
+  MakeDirs(dir);
+  auto write = [&](const std::string& table, const json& rows) { WriteFileAtomic(dir + "/" + table + ".json", rows.dump(0) + "\n"); };
+  json j = json::array();
+  for (const auto& r : t.log) j.push_back({{"token", r.token}, {"logfile", r.logfile}, {"vehicle", r.vehicle}, {"date_captured", r.date_captured}, {"location", r.location}});
+  write("log", j);
+  j = json::array();
+  for (const auto& r : t.scene) j.push_back({{"token", r.token}, {"log_token", r.log_token}, {"nbr_samples", r.nbr_samples}, {"first_sample_token", r.first_sample_token}, {"last_sample_token", r.last_sample_token}, {"name", r.name}, {"description", r.description}});
+  write("scene", j);
+  j = json::array();
+  for (const auto& r : t.sample) j.push_back({{"token", r.token}, {"timestamp", r.timestamp}, {"prev", r.prev}, {"next", r.next}, {"scene_token", r.scene_token}});
+  write("sample", j);
+  j = json::array();
+  for (const auto& r : t.sample_data) j.push_back({{"token", r.token}, {"sample_token", r.sample_token}, {"ego_pose_token", r.ego_pose_token}, {"calibrated_sensor_token", r.calibrated_sensor_token}, {"timestamp", r.timestamp}, {"fileformat", r.fileformat}, {"is_key_frame", r.is_key_frame}, {"height", r.height}, {"width", r.width}, {"filename", r.filename}, {"prev", r.prev}, {"next", r.next}});
+  write("sample_data", j);
+  j = json::array();
+  for (const auto& r : t.ego_pose) j.push_back({{"token", r.token}, {"timestamp", r.timestamp}, {"rotation", r.rotation}, {"translation", r.translation}});
+  write("ego_pose", j);
+  j = json::array();
+  for (const auto& r : t.calibrated_sensor) j.push_back({{"token", r.token}, {"sensor_token", r.sensor_token}, {"translation", r.translation}, {"rotation", r.rotation}, {"camera_intrinsic", r.camera_intrinsic.empty() ? json::array() : json(r.camera_intrinsic)}});
+  write("calibrated_sensor", j);
+  j = json::array();
+  for (const auto& r : t.sensor) j.push_back({{"token", r.token}, {"channel", r.channel}, {"modality", r.modality}});
+  write("sensor", j);
+  j = json::array();
+  for (const auto& r : t.category) j.push_back({{"token", r.token}, {"name", r.name}, {"description", r.description}});
+  write("category", j);
+  j = json::array();
+  for (const auto& r : t.attribute) j.push_back({{"token", r.token}, {"name", r.name}, {"description", r.description}});
+  write("attribute", j);
+  j = json::array();
+  for (const auto& r : t.visibility) j.push_back({{"description", r.description}, {"token", r.token}, {"level", r.level}});
+  write("visibility", j);
+  j = json::array();
+  for (const auto& r : t.map) j.push_back({{"category", r.category}, {"token", r.token}, {"filename", r.filename}, {"log_tokens", r.log_tokens}});
+  write("map", j);
+  j = json::array();
+  for (const auto& r : t.instance) j.push_back({{"token", r.token}, {"category_token", r.category_token}, {"nbr_annotations", r.nbr_annotations}, {"first_annotation_token", r.first_annotation_token}, {"last_annotation_token", r.last_annotation_token}});
+  write("instance", j);
+  j = json::array();
+  for (const auto& r : t.sample_annotation) j.push_back({{"token", r.token}, {"sample_token", r.sample_token}, {"instance_token", r.instance_token}, {"visibility_token", r.visibility_token}, {"attribute_tokens", r.attribute_tokens}, {"translation", r.translation}, {"size", r.size}, {"rotation", r.rotation}, {"prev", r.prev}, {"next", r.next}, {"num_lidar_pts", r.num_lidar_pts}, {"num_radar_pts", r.num_radar_pts}});
+  write("sample_annotation", j);
+}
+
+NuScenesIndex::NuScenesIndex(const NuScenesTables& t) : t_(t) {
+  for (size_t i = 0; i < t.sample.size(); ++i) sample_[t.sample[i].token] = i;
+  for (size_t i = 0; i < t.ego_pose.size(); ++i) ego_pose_[t.ego_pose[i].token] = i;
+  for (size_t i = 0; i < t.calibrated_sensor.size(); ++i) calib_[t.calibrated_sensor[i].token] = i;
+  for (size_t i = 0; i < t.sensor.size(); ++i) sensor_[t.sensor[i].token] = i;
+  for (size_t i = 0; i < t.sample_data.size(); ++i) data_by_sample_[t.sample_data[i].sample_token].push_back(i);
+  for (size_t i = 0; i < t.sample_annotation.size(); ++i) ann_by_sample_[t.sample_annotation[i].sample_token].push_back(i);
+}
+
+namespace {
+template <class Row>
+const Row& Lookup(const std::map<std::string, size_t>& idx, const std::vector<Row>& rows, const std::string& token, const char* table) {
+  auto it = idx.find(token);
+  if (it == idx.end()) throw std::out_of_range(std::string("no ") + table + " with token " + token);
+  return rows[it->second];
+}
+}  // namespace
+
+const NuSample& NuScenesIndex::sample(const std::string& tk) const { return Lookup(sample_, t_.sample, tk, "sample"); }
+const NuEgoPose& NuScenesIndex::ego_pose(const std::string& tk) const { return Lookup(ego_pose_, t_.ego_pose, tk, "ego_pose"); }
+const NuCalibratedSensor& NuScenesIndex::calibrated_sensor(const std::string& tk) const { return Lookup(calib_, t_.calibrated_sensor, tk, "calibrated_sensor"); }
+const NuSensor& NuScenesIndex::sensor(const std::string& tk) const { return Lookup(sensor_, t_.sensor, tk, "sensor"); }
+
+std::vector<const NuSample*> NuScenesIndex::SceneSamples(const std::string& scene_token) const {
+  std::vector<const NuSample*> out;
+  for (const NuScene& s : t_.scene) {
+    if (s.token != scene_token) continue;
+    std::string tk = s.first_sample_token;
+    std::set<std::string> seen;
+    while (!tk.empty() && seen.insert(tk).second) {
+      const NuSample& smp = sample(tk);
+      out.push_back(&smp);
+      tk = smp.next;
+    }
+  }
+  return out;
+}
+
+std::map<std::string, const NuSampleData*> NuScenesIndex::KeyframeData(const std::string& sample_token) const {
+  std::map<std::string, const NuSampleData*> out;
+  auto it = data_by_sample_.find(sample_token);
+  if (it == data_by_sample_.end()) return out;
+  for (size_t i : it->second) {
+    const NuSampleData& d = t_.sample_data[i];
+    if (!d.is_key_frame) continue;
+    out[sensor(calibrated_sensor(d.calibrated_sensor_token).sensor_token).channel] = &d;
+  }
+  return out;
+}
+
+std::vector<const NuSampleAnnotation*> NuScenesIndex::Annotations(const std::string& sample_token) const {
+  std::vector<const NuSampleAnnotation*> out;
+  auto it = ann_by_sample_.find(sample_token);
+  if (it != ann_by_sample_.end()) for (size_t i : it->second) out.push_back(&t_.sample_annotation[i]);
+  return out;
+}
+
+void WriteOcc3dLabels(const std::string& path, const Occ3dLabelArrays& l) {
+  const size_t n = Occ3dGrid().num_voxels();
+  if (l.semantics.size() != n || l.mask_lidar.size() != n || l.mask_camera.size() != n) {
+    throw std::invalid_argument("WriteOcc3dLabels " + path + ": arrays must hold " + std::to_string(n) + " values, got " +
+                                std::to_string(l.semantics.size()) + "/" + std::to_string(l.mask_lidar.size()) + "/" +
+                                std::to_string(l.mask_camera.size()));
+  }
+  const std::vector<size_t> shape = {200, 200, 16};
+  WriteNpz(path, {{"semantics", NpyArray::From<uint8_t>(shape, l.semantics)},
+                  {"mask_lidar", NpyArray::From<uint8_t>(shape, l.mask_lidar)},
+                  {"mask_camera", NpyArray::From<uint8_t>(shape, l.mask_camera)}},
+           /*compress=*/true);
+}
+
+Occ3dLabelArrays ReadOcc3dLabels(const std::string& path) {
+  const NpzFile f = NpzFile::Open(path);
+  const std::vector<size_t> shape = {200, 200, 16};
+  Occ3dLabelArrays out;
+  out.semantics = f.Require("semantics", NpyDtype::kUint8, shape).Values<uint8_t>();
+  for (uint8_t v : out.semantics) {
+    if (v > kFreeLabel) throw InputError(path, "semantics", "class id " + std::to_string(v) + " out of range 0..17");
+  }
+  auto mask = [&](const std::string& key) {
+    const NpyArray& a = f.Get(key);
+    const NpyArray& checked = f.Require(key, a.dtype == NpyDtype::kBool ? NpyDtype::kBool : NpyDtype::kUint8, shape);
+    std::vector<uint8_t> m(checked.bytes.begin(), checked.bytes.end());
+    for (auto& v : m) v = v ? 1 : 0;
+    return m;
+  };
+  out.mask_lidar = mask("mask_lidar");
+  out.mask_camera = mask("mask_camera");
+  return out;
+}
+
+}  // namespace occloop

@@ -1,0 +1,136 @@
+// nuScenes v1.0 tables (reader and writer) and Occ3D-nuScenes labels.
+//
+// A tree is DATAROOT/<version>/*.json (scene, sample, sample_data, ego_pose,
+// calibrated_sensor, sensor, log, instance, sample_annotation, category,
+// attribute, visibility, map), images under DATAROOT/samples/ (keyframes) and
+// DATAROOT/sweeps/ (the rest), Occ3D labels under
+// DATAROOT/gts/<scene name>/<sample token>/labels.npz.
+//
+// Conventions, as nuScenes: quaternions w, x, y, z; translations in metres in
+// the global frame (ego_pose, sample_annotation) or the ego frame
+// (calibrated_sensor); size is width, length, height; timestamps are
+// microseconds; tokens are 32 lowercase hex digits; prev/next are "" at the
+// ends. The reader reads only the JSON tables, never an image.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/occupancy.h"
+
+namespace occloop {
+
+struct NuLog { std::string token, logfile, vehicle, date_captured, location; };
+struct NuScene {
+  std::string token, log_token, name, description, first_sample_token, last_sample_token;
+  int nbr_samples = 0;
+};
+struct NuSample { std::string token, scene_token, prev, next; int64_t timestamp = 0; };
+struct NuSampleData {
+  std::string token, sample_token, ego_pose_token, calibrated_sensor_token, filename, fileformat, prev, next;
+  int64_t timestamp = 0;
+  bool is_key_frame = false;
+  int width = 0, height = 0;  ///< 0 for lidar and radar
+};
+struct NuEgoPose {
+  std::string token;
+  int64_t timestamp = 0;
+  std::array<double, 3> translation{};
+  std::array<double, 4> rotation{1, 0, 0, 0};  ///< w, x, y, z
+};
+struct NuCalibratedSensor {
+  std::string token, sensor_token;
+  std::array<double, 3> translation{};
+  std::array<double, 4> rotation{1, 0, 0, 0};
+  std::vector<std::array<double, 3>> camera_intrinsic;  ///< 3 rows for cameras, empty otherwise
+};
+struct NuSensor { std::string token, channel, modality; };
+struct NuCategory { std::string token, name, description; };
+struct NuAttribute { std::string token, name, description; };
+struct NuVisibility { std::string token, level, description; };
+struct NuMap { std::string token, category, filename; std::vector<std::string> log_tokens; };
+struct NuInstance {
+  std::string token, category_token, first_annotation_token, last_annotation_token;
+  int nbr_annotations = 0;
+};
+struct NuSampleAnnotation {
+  std::string token, sample_token, instance_token, visibility_token, prev, next;
+  std::vector<std::string> attribute_tokens;
+  std::array<double, 3> translation{};
+  std::array<double, 3> size{};  ///< width, length, height
+  std::array<double, 4> rotation{1, 0, 0, 0};
+  int num_lidar_pts = 0, num_radar_pts = 0;
+};
+
+struct NuScenesTables {
+  std::vector<NuLog> log;
+  std::vector<NuScene> scene;
+  std::vector<NuSample> sample;
+  std::vector<NuSampleData> sample_data;
+  std::vector<NuEgoPose> ego_pose;
+  std::vector<NuCalibratedSensor> calibrated_sensor;
+  std::vector<NuSensor> sensor;
+  std::vector<NuCategory> category;
+  std::vector<NuAttribute> attribute;
+  std::vector<NuVisibility> visibility;
+  std::vector<NuMap> map;
+  std::vector<NuInstance> instance;
+  std::vector<NuSampleAnnotation> sample_annotation;
+};
+
+/// Reads DATAROOT/<version>/*.json and checks every token reference.
+/// @throws InputError naming the table file and the field: a missing table,
+///   broken JSON, a missing or mistyped field, a malformed token, or a
+///   dangling reference ("sample[3].scene_token: no scene with token ...").
+NuScenesTables ReadNuScenes(const std::string& dataroot, const std::string& version);
+
+/// Writes the tables (atomically, one file each, 0-indent-free JSON as nuScenes ships).
+void WriteNuScenes(const std::string& dataroot, const std::string& version, const NuScenesTables& tables);
+
+/// Index helpers over a read tree.
+class NuScenesIndex {
+ public:
+  explicit NuScenesIndex(const NuScenesTables& t);
+  const NuSample& sample(const std::string& token) const;
+  const NuEgoPose& ego_pose(const std::string& token) const;
+  const NuCalibratedSensor& calibrated_sensor(const std::string& token) const;
+  const NuSensor& sensor(const std::string& token) const;
+  /// Keyframe samples of a scene, in time order (following next links).
+  std::vector<const NuSample*> SceneSamples(const std::string& scene_token) const;
+  /// The keyframe sample_data of a sample, by channel ("CAM_FRONT" -> row).
+  std::map<std::string, const NuSampleData*> KeyframeData(const std::string& sample_token) const;
+  /// Annotations of a sample.
+  std::vector<const NuSampleAnnotation*> Annotations(const std::string& sample_token) const;
+
+ private:
+  const NuScenesTables& t_;
+  std::map<std::string, size_t> sample_, ego_pose_, calib_, sensor_;
+  std::map<std::string, std::vector<size_t>> data_by_sample_, ann_by_sample_;
+};
+
+/// A deterministic 32-hex token for `key` under `seed`.
+std::string NuToken(uint64_t seed, const std::string& key);
+
+/// Quaternion (w, x, y, z) of a rotation and back.
+std::array<double, 4> QuaternionWxyz(const Eigen::Matrix3d& R);
+Eigen::Matrix3d RotationFromWxyz(const std::array<double, 4>& q);
+
+/// The arrays of an Occ3D labels.npz.
+struct Occ3dLabelArrays {
+  std::vector<uint8_t> semantics;    ///< class ids, [x][y][z], 17 = free
+  std::vector<uint8_t> mask_lidar;   ///< 0/1
+  std::vector<uint8_t> mask_camera;  ///< 0/1
+};
+
+/// Writes labels.npz (numpy.savez_compressed layout): semantics, mask_lidar,
+/// mask_camera, each uint8 (200, 200, 16) as Occ3D ships them.
+/// @throws std::invalid_argument if an array is not 640000 values.
+void WriteOcc3dLabels(const std::string& path, const Occ3dLabelArrays& labels);
+/// @throws InputError naming the file and key on a missing key, wrong dtype
+///   (masks may be uint8 or bool) or shape, or a truncated archive.
+Occ3dLabelArrays ReadOcc3dLabels(const std::string& path);
+
+}  // namespace occloop
