@@ -1,8 +1,10 @@
 name: midblock_pedestrian_crossing
 type: pedestrian_crossing
 description: >
-  A zebra crossing in the middle of a block (pedestrians have priority);
-  several pedestrians cross in front of the approaching ego.
+  A zebra crossing in the middle of a block (pedestrians have priority). A
+  group of pedestrians starts crossing while the ego is still ~90 m away and
+  keeps the crossing busy for ~12 s: the ego must slow down, stop before the
+  crossing and go once it is clear (a lead car may do the same).
 seed: 0
 duration_s: 30
 network:
@@ -15,8 +17,17 @@ ego:
 demand:
   vehicles_per_hour: 300
   near_ego: 0.5
+  # The crossing is at x = 200 m (lanes end at 198 m); walkers depart on the
+  # sidewalk a few metres from it. The first steps onto the crossing at
+  # ~8.5 s (the ego reaches it at ~14.5 s at full speed); the others follow
+  # every ~2 s, most from the far (north) side so that they walk towards the
+  # ego's lane.
   persons:
-    - {id: walker1, from: xe, to: ex, depart_s: 4, depart_pos_m: 2, arrival_pos_m: 180}
-    - {id: walker2, from: ex, to: xe, depart_s: 7, depart_pos_m: 195, arrival_pos_m: 20}
-    - {id: walker3, from: xe, to: ex, depart_s: 11, depart_pos_m: 3, arrival_pos_m: 150}
-    - {id: walker4, from: ex, to: xe, depart_s: 13, depart_pos_m: 196, arrival_pos_m: 50}
+    - {id: walker1, from: ex, to: xe, depart_s: 3, depart_pos_m: 195, arrival_pos_m: 40}
+    - {id: walker2, from: ex, to: xe, depart_s: 4.5, depart_pos_m: 195, arrival_pos_m: 30}
+    - {id: walker3, from: ex, to: xe, depart_s: 6, depart_pos_m: 194, arrival_pos_m: 60}
+    - {id: walker4, from: ex, to: xe, depart_s: 7.5, depart_pos_m: 195, arrival_pos_m: 50}
+    - {id: walker5, from: ex, to: xe, depart_s: 9, depart_pos_m: 195, arrival_pos_m: 20}
+    - {id: walker6, from: ex, to: xe, depart_s: 10.5, depart_pos_m: 194, arrival_pos_m: 70}
+    - {id: walker7, from: ex, to: xe, depart_s: 12, depart_pos_m: 195, arrival_pos_m: 45}
+    - {id: walker8, from: xe, to: ex, depart_s: 14, depart_pos_m: 4, arrival_pos_m: 170}
