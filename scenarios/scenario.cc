@@ -445,6 +445,21 @@ void RunTool(const std::string& scenario_file, const std::string& what, const st
   }
 }
 
+/// SUMO tools start their XML output with a comment holding the date and
+/// the command line (temporary paths): removed so that the same inputs give
+/// the same bytes. Rewrites the file in place; a file without it is unchanged.
+void StripGeneratorComment(const std::string& path) {
+  std::string text = ReadText(path);
+  const size_t begin = text.find("<!-- generated on");
+  if (begin == std::string::npos) return;
+  size_t end = text.find("-->", begin);
+  if (end == std::string::npos) return;
+  end += 3;
+  while (end < text.size() && (text[end] == '\n' || text[end] == '\r')) ++end;
+  text.erase(begin, end - begin);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+}
+
 std::string Fmt(double v) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.3f", v);
@@ -509,6 +524,7 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   cmd << " --no-warnings true -o " << Quote(tmp);
   RunTool(p.spec.file, tool, cmd.str(), tmp + ".log");
   fs::remove(tmp + ".log");
+  StripGeneratorComment(tmp);
   fs::rename(tmp, out);
   return out;
 }
@@ -732,6 +748,9 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
                 Quote(tmp + "/vtypes.out.xml") + " --ignore-errors true --no-step-log true --no-warnings true --seed " +
                 std::to_string(seed % 2147483647ULL) + " --xml-validation never --write-license false",
             tmp + "/duarouter.log");
+    for (const char* f : {"/random.rou.xml", "/random.rou.alt.xml", "/vtypes.out.xml"}) {
+      if (fs::is_regular_file(tmp + f)) StripGeneratorComment(tmp + f);
+    }
     // Named vehicles and persons, with their routes as given.
     std::vector<Item> named;
     for (const auto& v : d.vehicles) {

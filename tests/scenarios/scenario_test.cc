@@ -119,10 +119,16 @@ TEST(Materialise, GenerationIsCachedAndDeterministic) {
   ASSERT_EQ(a.route_files.size(), 2u);
   auto read = [](const std::string& f) { std::ifstream in(f); std::stringstream ss; ss << in.rdbuf(); return ss.str(); };
   const std::string routes_a = read(a.route_files[0]);
-  fs::remove_all(cache);  // regenerate from scratch: same bytes (ignoring duarouter's header comment)
+  const std::string net_a = read(a.net_file);
+  // SUMO's header comment (date, temporary paths) is stripped.
+  EXPECT_EQ(routes_a.find("generated on"), std::string::npos);
+  EXPECT_EQ(net_a.find("generated on"), std::string::npos);
+  EXPECT_EQ(routes_a.find(".tmp."), std::string::npos);
+  EXPECT_NE(routes_a.find("<routes"), std::string::npos);
+  fs::remove_all(cache);  // regenerate from scratch: the very same bytes
   const SimSetup c = MaterialiseScenario(spec, 4, cache);
-  auto body = [](const std::string& t) { return t.substr(t.find("<routes")); };
-  EXPECT_EQ(body(routes_a), body(read(c.route_files[0])));
+  EXPECT_EQ(routes_a, read(c.route_files[0]));
+  EXPECT_EQ(net_a, read(c.net_file));
   EXPECT_EQ(a.ego.route_edges, (std::vector<std::string>{"left0A0", "A0B0", "B0right0"}));
   EXPECT_EQ(a.seed, 4u);
 }
