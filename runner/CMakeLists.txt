@@ -10,6 +10,7 @@ endforeach()
 
 add_library(occloop_runner
   episode.cc
+  gate_record.cc
   results.cc
   summary.cc
   batch.cc

@@ -14,8 +14,10 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "core/time_base.h"
+#include "planner/fallback_planner.h"
 #include "planner/planner.h"
 #include "planner/tracker.h"
+#include "runner/gate_record.h"
 #include "sim/traffic_sim.h"
 
 #ifndef OCCLOOP_VERSION
@@ -38,13 +40,6 @@ nlohmann::json EgoJson(const EgoState& ego) {
   nlohmann::json j = PoseJson(ego.X_WE);
   j["speed_mps"] = ego.speed_mps;
   return j;
-}
-
-/// A trajectory that stays where the ego is: the tracker brakes to a stop.
-Trajectory StopTrajectory() {
-  Trajectory t;
-  for (Vec2& p : t.p_E) p = Vec2::Zero();
-  return t;
 }
 
 struct LoopOutput {
@@ -109,12 +104,21 @@ LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const
         record.t_s = state->t_s;
         record.candidate = planner->Plan(input);
         record.chosen = record.candidate;
-        if (!record.candidate.AllFinite()) {
+        const runner_internal::GateOutcome gate = runner_internal::ReadGateOutcome(*planner);
+        if (gate.gated) {
+          // The gate already chose (candidate, fallback or emergency stop).
+          record.candidate = gate.candidate;
+          record.chosen = gate.chosen;
+          record.gate_accepted = gate.accepted;
+          record.reject_reason = gate.reason;
+          record.fallback_status = gate.fallback_status;
+          record.emergency_stop = gate.emergency_stop;
+        } else if (!record.candidate.AllFinite()) {
           // An expected outcome (a model's NaN), not a crash: stop the ego.
           record.gate_accepted = false;
           record.reject_reason = "nan";
           record.emergency_stop = true;
-          record.chosen = StopTrajectory();
+          record.chosen = EmergencyStopTrajectory(state->ego.speed_mps, tracker.limits().max_decel_mps2);
         }
         record.planning_time_ms = 1e3 * SecondsSince(t0);
         tracker.SetTrajectory(record.chosen, state->ego.X_WE, state->t_s);

@@ -1,0 +1,93 @@
+// `occloop run SUITE --planner NAME -j N --out DIR [--resume] [--shard i/N] [--cache DIR]`:
+// runs a suite closed loop in N worker processes (runner/batch.h).
+#include <unistd.h>
+
+#include <iostream>
+
+#include "apps/command_registry.h"
+#include "core/log.h"
+#include "runner/batch.h"
+#include "runner/episode.h"
+#include "runner/summary.h"
+
+namespace occloop::apps {
+namespace {
+
+/// --planner must name a runnable planner (a usage error, exit 2).
+CLI::Validator PlannerCheck() {
+  return CLI::Validator(
+      [](std::string& name) -> std::string {
+        try {
+          ValidatePlannerName(name);
+          return "";
+        } catch (const std::invalid_argument& e) {
+          return e.what();
+        }
+      },
+      "PLANNER");
+}
+
+/// Prints progress to stderr: a redrawn bar on a terminal, one line per finished run otherwise.
+class ProgressPrinter {
+ public:
+  ProgressPrinter() : tty_(::isatty(STDERR_FILENO) != 0) {}
+  void operator()(const BatchEvent& e) {
+    if (tty_) {
+      if (e.run_finished && !e.ok) std::cerr << "\r\033[K" << ProgressLine(e.progress, e.run_id, e.ok, e.error, e.run_wall_s) << "\n";
+      std::cerr << "\r\033[K" << ProgressBar(e.progress) << std::flush;
+      drawn_ = true;
+    } else if (e.run_finished) {
+      std::cerr << ProgressLine(e.progress, e.run_id, e.ok, e.error, e.run_wall_s) << "\n";
+    }
+  }
+  void Done() {
+    if (tty_ && drawn_) std::cerr << "\n";
+  }
+
+ private:
+  bool tty_;
+  bool drawn_ = false;
+};
+
+const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
+  auto options = std::make_shared<BatchOptions>();
+  auto shard = std::make_shared<std::string>("0/1");
+  CLI::App* cmd = app.add_subcommand("run", "Run a scenario suite closed loop in worker processes");
+  cmd->add_option("suite", options->suite_file, "Suite YAML (scenarios/suites/*.yaml)")->required();
+  cmd->add_option("--planner", options->planner, "expert, or a planner name")->capture_default_str()->check(PlannerCheck());
+  cmd->add_option("-j,--jobs", options->jobs, "Worker processes")->capture_default_str();
+  cmd->add_option("--out", options->out_dir, "Output folder of this run")->required();
+  cmd->add_flag("--resume", options->resume, "Skip runs whose result.json has status ok");
+  cmd->add_option("--shard", *shard, "Run the entries with index % N == i")
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            try {
+              Shard::Parse(text);
+              return "";
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+          },
+          "i/N"));
+  cmd->add_option("--cache", options->cache_dir, "Generated networks and expert logs (default: OUT/../.cache)");
+  cmd->callback([&app, options, shard, exit_code] {
+    options->log_level = app.get_option("--log-level")->as<std::string>();
+    SetLogLevel(options->log_level);
+    options->shard = Shard::Parse(*shard);
+    ProgressPrinter printer;
+    options->on_event = [&printer](const BatchEvent& e) { printer(e); };
+    const BatchReport report = RunBatch(*options);
+    printer.Done();
+    std::cout << SummaryTable(report.summary);
+    std::cout << report.executed << " runs executed";
+    if (report.skipped > 0) std::cout << ", " << report.skipped << " resumed";
+    std::cout << " in " << FormatDuration(report.wall_s) << " with -j " << options->jobs << "; results in "
+              << options->out_dir << "/summary.json\n";
+    *exit_code = report.failed > 0 ? 1 : 0;
+  });
+  return cmd;
+});
+
+}  // namespace
+}  // namespace occloop::apps

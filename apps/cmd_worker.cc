@@ -1,0 +1,44 @@
+// `occloop worker` (hidden): the worker process of `occloop run`
+// (runner/worker.h has the protocol). Not meant to be run by hand.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "apps/command_registry.h"
+#include "core/log.h"
+#include "runner/worker.h"
+
+namespace occloop::apps {
+namespace {
+const CommandRegistrar kRegistrar("worker", [](CLI::App& app, int* exit_code) {
+  auto options = std::make_shared<WorkerOptions>();
+  CLI::App* cmd = app.add_subcommand("worker", "Worker process of `occloop run` (internal)");
+  cmd->group("");  // hidden from --help
+  cmd->add_option("--suite", options->suite_file, "Suite YAML")->required();
+  cmd->add_option("--planner", options->planner, "Planner name")->required();
+  cmd->add_option("--out", options->out_dir, "Batch output folder")->required();
+  cmd->add_option("--cache", options->cache_dir, "Cache folder")->required();
+  cmd->callback([&app, options, exit_code] {
+    SetLogLevel(app.get_option("--log-level")->as<std::string>());
+    // Replies go to the original stdout; everything else printed to stdout
+    // (SUMO's messages) is sent to stderr so it cannot corrupt the protocol.
+    // Both channels move to close-on-exec descriptors, and stdin becomes
+    // /dev/null, so tools the scenario generation runs never see them.
+    std::fflush(stdout);
+    const int request_fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 3);
+    const int reply_fd = ::fcntl(STDOUT_FILENO, F_DUPFD_CLOEXEC, 3);
+    ::dup2(STDERR_FILENO, STDOUT_FILENO);
+    const int null_fd = ::open("/dev/null", O_RDONLY);
+    if (null_fd >= 0) {
+      ::dup2(null_fd, STDIN_FILENO);
+      ::close(null_fd);
+    }
+    *exit_code = ServeWorker(*options, request_fd, reply_fd);
+    ::close(request_fd);
+    ::close(reply_fd);
+  });
+  return cmd;
+});
+}  // namespace
+}  // namespace occloop::apps

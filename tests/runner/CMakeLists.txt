@@ -1,0 +1,19 @@
+if(NOT TARGET occloop_runner)
+  return()
+endif()
+
+occloop_add_test(NAME runner_unit_test SOURCES runner_unit_test.cc LIBS occloop_runner TIMEOUT 60)
+
+# Runs the built `occloop` binary on scenarios/suites/smoke.yaml (batches,
+# workers, crashes, resume, shards). One ctest entry for the whole binary (not
+# one per test case) so the batch outputs its cases share are computed once.
+# Test hook used: OCCLOOP_TEST_CRASH_RUN (runner/worker.h) makes a worker
+# abort when it is handed that run id.
+add_executable(runner_batch_test runner_batch_test.cc)
+target_link_libraries(runner_batch_test PRIVATE occloop_test_main occloop_runner occloop_warnings)
+target_compile_definitions(runner_batch_test PRIVATE
+  OCCLOOP_BIN="$<TARGET_FILE:occloop>"
+  RUNNER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+add_dependencies(runner_batch_test occloop)
+add_test(NAME runner_batch_test COMMAND runner_batch_test WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(runner_batch_test PROPERTIES TIMEOUT 400 ENVIRONMENT "SUMO_HOME=/usr/share/sumo" LABELS "slow")

@@ -1,0 +1,313 @@
+// End-to-end batch runs of the built `occloop` binary on the smoke suite:
+// closed-loop outcome (constant velocity hits the hard-braking lead, the
+// expert does not), determinism across -j, resume after a killed batch, a
+// crashing worker, a scenario with a bad file, shards + merge, and the
+// episode command.
+//
+// Test hook: OCCLOOP_TEST_CRASH_RUN=<run id> (runner/worker.h) makes the
+// worker abort when it is handed that run.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "core/io.h"
+#include "runner/results.h"
+#include "tests/test_util.h"
+
+namespace occloop {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSmokeSuite = testing::SourceDir() + "/scenarios/suites/smoke.yaml";
+
+std::string BaseDir() { return testing::BinaryDir() + "/runner_batch_test"; }
+std::string Cache() { return BaseDir() + "/.cache"; }
+
+/// Starts occloop with `args`; stdout+stderr to `log_file`. With new_group the
+/// child leads its own process group (so the test can kill it and its workers).
+pid_t StartOccloop(const std::vector<std::string>& args, const std::string& log_file,
+                   const std::vector<std::pair<std::string, std::string>>& env = {}, bool new_group = false) {
+  std::vector<std::string> all = {OCCLOOP_BIN};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (new_group) setpgid(0, 0);
+    FILE* f = std::fopen(log_file.c_str(), "w");
+    if (f != nullptr) {
+      dup2(fileno(f), 1);
+      dup2(fileno(f), 2);
+    }
+    for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int Wait(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/// Runs occloop to completion; returns its exit code, output in *output.
+int RunOccloop(const std::vector<std::string>& args, std::string* output,
+               const std::vector<std::pair<std::string, std::string>>& env = {}) {
+  static int counter = 0;
+  const std::string log = BaseDir() + "/cmd-" + std::to_string(counter++) + ".log";
+  const int code = Wait(StartOccloop(args, log, env));
+  if (output != nullptr) *output = ReadFileToString(log);
+  return code;
+}
+
+std::string Slurp(const std::string& path) { return ReadFileToString(path); }
+
+nlohmann::json Summary(const std::string& out) { return ReadJsonFile(out + "/summary.json"); }
+
+std::vector<std::string> RunIds(const std::string& out) {
+  std::vector<std::string> ids;
+  const nlohmann::json summary = Summary(out);  // (a temporary would dangle in the loop)
+  for (const auto& row : summary.at("runs")) ids.push_back(row.at("run_id").get<std::string>());
+  return ids;
+}
+
+nlohmann::json Result(const std::string& out, const std::string& run_id) {
+  return ReadJsonFile(out + "/scenarios/" + run_id + "/result.json");
+}
+
+/// The run id of the hard-braking scenario of the smoke suite.
+std::string HardBrakingRun(const std::string& out) {
+  const nlohmann::json summary = Summary(out);
+  for (const auto& row : summary.at("runs")) {
+    if (row.at("scenario_type") == "hard_braking") return row.at("run_id");
+  }
+  ADD_FAILURE() << "the smoke suite has no scenario of type hard_braking";
+  return "";
+}
+
+class BatchTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::remove_all(BaseDir());
+    fs::create_directories(BaseDir());
+    // -j 2 and -j 1 expert batches, and a constant-velocity batch that takes its
+    // expert logs from the cache the first one filled.
+    expert_j2_ = BaseDir() + "/expert-j2";
+    expert_j1_ = BaseDir() + "/expert-j1";
+    cv_ = BaseDir() + "/cv-j2";
+    std::string out;
+    code_expert_j2_ = RunOccloop({"run", kSmokeSuite, "--planner", "expert", "-j", "2", "--out", expert_j2_, "--cache", Cache()}, &out);
+    log_expert_j2_ = out;
+    code_expert_j1_ = RunOccloop({"run", kSmokeSuite, "--planner", "expert", "-j", "1", "--out", expert_j1_, "--cache", Cache()}, &out);
+    code_cv_ = RunOccloop({"run", kSmokeSuite, "--planner", "constant-velocity", "-j", "2", "--out", cv_, "--cache", Cache()}, &out);
+    log_cv_ = out;
+  }
+
+  static inline std::string expert_j2_, expert_j1_, cv_, log_expert_j2_, log_cv_;
+  static inline int code_expert_j2_ = -1, code_expert_j1_ = -1, code_cv_ = -1;
+};
+
+TEST_F(BatchTest, ExpertBatchWritesTheDesignLayout) {
+  ASSERT_EQ(code_expert_j2_, 0) << log_expert_j2_;
+  for (const char* f : {"run.yaml", "summary.json", "summary.csv", "timing.json"}) {
+    EXPECT_TRUE(fs::exists(expert_j2_ + "/" + f)) << f;
+  }
+  const std::vector<std::string> ids = RunIds(expert_j2_);
+  ASSERT_EQ(ids.size(), 3u);
+  for (const std::string& id : ids) {
+    const nlohmann::json r = Result(expert_j2_, id);
+    EXPECT_EQ(r.at("status"), "ok") << r.dump();
+    EXPECT_EQ(r.at("planner"), "expert");
+    EXPECT_TRUE(r.at("metrics").is_object());
+    // The expert is its own reference.
+    EXPECT_EQ(r.at("metrics").at("progress_ratio"), 1.0) << id;
+    for (const char* f : {"steps.jsonl", "timing.json", "expert_log.json"}) {
+      EXPECT_TRUE(fs::exists(expert_j2_ + "/scenarios/" + id + "/" + f)) << id << "/" << f;
+    }
+  }
+  // The table printed at the end names every run.
+  for (const std::string& id : ids) EXPECT_NE(log_expert_j2_.find(id), std::string::npos) << log_expert_j2_;
+  EXPECT_NE(log_expert_j2_.find("3 of 3 runs ok, 0 failed"), std::string::npos) << log_expert_j2_;
+}
+
+TEST_F(BatchTest, ConstantVelocityHitsTheBrakingLeadAndTheExpertDoesNot) {
+  ASSERT_EQ(code_expert_j2_, 0) << log_expert_j2_;
+  ASSERT_EQ(code_cv_, 0) << log_cv_;
+  const std::string run = HardBrakingRun(expert_j2_);
+  const nlohmann::json expert = Result(expert_j2_, run).at("metrics");
+  const nlohmann::json cv = Result(cv_, run).at("metrics");
+  EXPECT_EQ(expert.at("at_fault_collisions"), 0) << expert.dump();
+  EXPECT_GE(cv.at("at_fault_collisions").get<int>(), 1) << cv.dump();
+  // The constant-velocity run is scored against the expert's log.
+  EXPECT_TRUE(cv.at("ade_m").is_number()) << cv.dump();
+  EXPECT_GT(cv.at("decisions").get<int>(), 0);
+  const nlohmann::json cv_summary = Summary(cv_);
+  EXPECT_EQ(cv_summary.at("planner"), "constant-velocity");
+  EXPECT_GT(cv_summary.at("overall").at("metrics").at("collision_rate").at("mean").get<double>(), 0.0);
+  EXPECT_EQ(Summary(expert_j2_).at("overall").at("metrics").at("collision_rate").at("mean"), 0.0);
+}
+
+TEST_F(BatchTest, SummaryAndResultsAreByteIdenticalForJ1AndJ2) {
+  ASSERT_EQ(code_expert_j2_, 0);
+  ASSERT_EQ(code_expert_j1_, 0);
+  EXPECT_EQ(Slurp(expert_j1_ + "/summary.json"), Slurp(expert_j2_ + "/summary.json"));
+  EXPECT_EQ(Slurp(expert_j1_ + "/summary.csv"), Slurp(expert_j2_ + "/summary.csv"));
+  for (const std::string& id : RunIds(expert_j2_)) {
+    EXPECT_EQ(Slurp(expert_j1_ + "/scenarios/" + id + "/result.json"), Slurp(expert_j2_ + "/scenarios/" + id + "/result.json")) << id;
+    EXPECT_EQ(Slurp(expert_j1_ + "/scenarios/" + id + "/expert_log.json"),
+              Slurp(expert_j2_ + "/scenarios/" + id + "/expert_log.json")) << id;
+  }
+}
+
+TEST_F(BatchTest, KilledBatchResumesToTheSameSummary) {
+  ASSERT_EQ(code_expert_j2_, 0);
+  const std::string out = BaseDir() + "/resume";
+  const pid_t pid = StartOccloop({"run", kSmokeSuite, "--planner", "expert", "-j", "2", "--out", out, "--cache", Cache()},
+                                 BaseDir() + "/resume-killed.log", {}, /*new_group=*/true);
+  // Kill the parent and its workers as soon as the first result is on disk.
+  const std::vector<std::string> ids = RunIds(expert_j2_);
+  bool any = false;
+  for (int i = 0; i < 6000 && !any; ++i) {
+    for (const std::string& id : ids) any = any || fs::exists(out + "/scenarios/" + id + "/result.json");
+    if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(any) << "no result appeared within 60 s";
+  kill(-pid, SIGKILL);
+  EXPECT_EQ(Wait(pid), 128 + SIGKILL);
+  EXPECT_FALSE(fs::exists(out + "/summary.json")) << "the batch finished before it was killed";
+
+  std::string log;
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "expert", "-j", "2", "--out", out, "--cache", Cache(), "--resume"}, &log), 0) << log;
+  const nlohmann::json timing = ReadJsonFile(out + "/timing.json");
+  EXPECT_GE(timing.at("runs_skipped").get<int>(), 1) << timing.dump();
+  EXPECT_EQ(timing.at("runs_skipped").get<int>() + timing.at("runs_executed").get<int>(), 3);
+  EXPECT_EQ(Slurp(out + "/summary.json"), Slurp(expert_j2_ + "/summary.json"));
+
+  // A second --resume has nothing left to do and changes nothing.
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "expert", "-j", "2", "--out", out, "--cache", Cache(), "--resume"}, &log), 0) << log;
+  EXPECT_EQ(ReadJsonFile(out + "/timing.json").at("runs_executed"), 0);
+  EXPECT_EQ(Slurp(out + "/summary.json"), Slurp(expert_j2_ + "/summary.json"));
+
+  // Resuming into a folder of another planner is refused with the file named.
+  EXPECT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "constant-velocity", "--out", out, "--cache", Cache(), "--resume"}, &log), 2);
+  EXPECT_NE(log.find(out + "/run.yaml: planner"), std::string::npos) << log;
+}
+
+TEST_F(BatchTest, CrashedWorkerIsRecordedAsFailedAndTheBatchCompletes) {
+  ASSERT_EQ(code_cv_, 0) << log_cv_;
+  const std::vector<std::string> ids = RunIds(cv_);
+  const std::string crash = ids[1];
+  const std::string out = BaseDir() + "/crash";
+  // A fresh cache: these workers run the expert themselves before each run.
+  std::string log;
+  const int code = RunOccloop({"run", kSmokeSuite, "--planner", "constant-velocity", "-j", "2", "--out", out, "--cache",
+                               BaseDir() + "/crash-cache"},
+                              &log, {{"OCCLOOP_TEST_CRASH_RUN", crash}});
+  EXPECT_EQ(code, 1) << log;
+  const nlohmann::json crashed = Result(out, crash);
+  EXPECT_EQ(crashed.at("status"), "failed");
+  const std::string error = crashed.at("error");
+  EXPECT_NE(error.find("worker process killed by signal " + std::to_string(SIGABRT)), std::string::npos) << error;
+  EXPECT_NE(error.find(crash), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+  EXPECT_TRUE(crashed.at("metrics").is_null());
+  // The other runs finished, with the same bytes as the batch that took its
+  // expert logs from the cache.
+  for (const std::string& id : ids) {
+    if (id == crash) continue;
+    EXPECT_EQ(Slurp(out + "/scenarios/" + id + "/result.json"), Slurp(cv_ + "/scenarios/" + id + "/result.json")) << id;
+  }
+  const nlohmann::json s = Summary(out);
+  EXPECT_EQ(s.at("overall").at("failed"), 1);
+  EXPECT_EQ(s.at("overall").at("ok"), 2);
+  ASSERT_EQ(s.at("failed_runs").size(), 1u);
+  EXPECT_EQ(s.at("failed_runs")[0].at("run_id"), crash);
+  EXPECT_EQ(ReadJsonFile(out + "/timing.json").at("worker_crashes"), 1);
+
+  // --resume re-runs only the failed run (the hook is gone) and heals the batch.
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "constant-velocity", "-j", "2", "--out", out, "--cache",
+                        BaseDir() + "/crash-cache", "--resume"},
+                       &log), 0) << log;
+  EXPECT_EQ(ReadJsonFile(out + "/timing.json").at("runs_executed"), 1);
+  EXPECT_EQ(Slurp(out + "/summary.json"), Slurp(cv_ + "/summary.json"));
+}
+
+TEST_F(BatchTest, ShardsMergeToTheUnshardedSummary) {
+  ASSERT_EQ(code_expert_j2_, 0);
+  const std::string s0 = BaseDir() + "/shard0", s1 = BaseDir() + "/shard1", merged = BaseDir() + "/merged";
+  std::string log;
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--shard", "0/2", "--out", s0, "--cache", Cache()}, &log), 0) << log;
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--shard", "1/2", "--out", s1, "--cache", Cache()}, &log), 0) << log;
+  // Entries 0 and 2 in shard 0/2, entry 1 in shard 1/2.
+  const std::vector<std::string> ids = RunIds(expert_j2_);
+  EXPECT_EQ(RunIds(s0), (std::vector<std::string>{ids[0], ids[2]}));
+  EXPECT_EQ(RunIds(s1), (std::vector<std::string>{ids[1]}));
+  ASSERT_EQ(RunOccloop({"merge", s0, s1, "--out", merged}, &log), 0) << log;
+  EXPECT_EQ(Slurp(merged + "/summary.json"), Slurp(expert_j2_ + "/summary.json"));
+  EXPECT_EQ(Slurp(merged + "/summary.csv"), Slurp(expert_j2_ + "/summary.csv"));
+  for (const std::string& id : ids) EXPECT_TRUE(fs::exists(merged + "/scenarios/" + id + "/steps.jsonl")) << id;
+  // One shard alone is incomplete: merge says so and exits 1.
+  EXPECT_EQ(RunOccloop({"merge", s0, "--out", BaseDir() + "/merged-partial"}, &log), 1);
+  EXPECT_NE(log.find("1 suite entries have no result"), std::string::npos) << log;
+}
+
+TEST_F(BatchTest, EpisodeCommandMatchesTheBatchRun) {
+  ASSERT_EQ(code_cv_, 0);
+  const std::string run = HardBrakingRun(cv_);
+  const nlohmann::json batch = Result(cv_, run);
+  // The scenario file as the suite resolved it (run.yaml lists it).
+  std::string path;
+  const std::optional<RunConfig> config = ReadRunConfig(cv_);
+  ASSERT_TRUE(config.has_value());
+  for (const RunConfig::Run& r : config->runs)
+    if (r.run_id == run) path = r.scenario_file;
+  ASSERT_FALSE(path.empty());
+  const std::string out = BaseDir() + "/episode";
+  std::string log;
+  ASSERT_EQ(RunOccloop({"episode", path, "--seed", std::to_string(batch.at("seed").get<uint64_t>()), "--planner",
+                        "constant-velocity", "--out", out, "--cache", Cache()},
+                       &log), 0) << log;
+  const nlohmann::json lone = ReadJsonFile(out + "/result.json");
+  EXPECT_EQ(lone.at("index"), -1);
+  EXPECT_EQ(lone.at("run_id"), run);
+  EXPECT_EQ(lone.at("metrics"), batch.at("metrics"));
+  // One line per decision (2 Hz) in steps.jsonl.
+  const std::string steps = Slurp(out + "/steps.jsonl");
+  EXPECT_EQ(static_cast<int>(std::count(steps.begin(), steps.end(), '\n')), lone.at("metrics").at("decisions").get<int>());
+}
+
+TEST(BatchInputTest, ScenarioWithABadFileIsRecordedAsFailedWithItsName) {
+  fs::create_directories(BaseDir());
+  const std::string out = BaseDir() + "/bad-file";
+  std::string log;
+  const int code = RunOccloop({"run", RUNNER_TEST_DATA_DIR "/bad_file_suite.yaml", "-j", "2", "--out", out, "--cache", Cache()}, &log);
+  EXPECT_EQ(code, 1) << log;
+  const nlohmann::json s = Summary(out);
+  EXPECT_EQ(s.at("overall").at("ok"), 1) << s.dump(2);
+  ASSERT_EQ(s.at("failed_runs").size(), 1u) << s.dump(2);
+  const std::string error = s.at("failed_runs")[0].at("error");
+  EXPECT_NE(error.find("broken.net.xml"), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
+TEST(BatchInputTest, UnknownPlannerAndBadShardExitWithUsageErrors) {
+  fs::create_directories(BaseDir());
+  std::string log;
+  EXPECT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "nope", "--out", BaseDir() + "/nope"}, &log), 2);
+  EXPECT_NE(log.find("unknown planner \"nope\""), std::string::npos) << log;
+  EXPECT_NE(log.find("constant-velocity"), std::string::npos) << log;
+  EXPECT_EQ(RunOccloop({"run", kSmokeSuite, "--shard", "2/2", "--out", BaseDir() + "/nope"}, &log), 2);
+  EXPECT_NE(log.find("\"2/2\""), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace occloop

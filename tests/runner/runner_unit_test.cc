@@ -1,0 +1,195 @@
+// Runner pieces that need no simulator: shards, result files, run.yaml,
+// summaries and progress text.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "runner/batch.h"
+#include "runner/progress.h"
+#include "runner/results.h"
+#include "runner/summary.h"
+#include "tests/test_util.h"
+
+namespace occloop {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string FreshDir(const std::string& name) {
+  const std::string dir = testing::BinaryDir() + "/runner_unit_test/" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+RunIdentity Id(int index, const std::string& scenario, const std::string& type, uint64_t seed) {
+  RunIdentity id;
+  id.index = index;
+  id.scenario = scenario;
+  id.scenario_type = type;
+  id.seed = seed;
+  id.run_id = scenario + "-s" + std::to_string(seed);
+  id.scenario_file = "/somewhere/scenarios/" + scenario + ".yaml";
+  id.planner = "constant-velocity";
+  return id;
+}
+
+EpisodeResult Ok(int index, const std::string& scenario, const std::string& type, int at_fault, double progress_ratio,
+                 double distance_m) {
+  EpisodeResult r;
+  r.id = Id(index, scenario, type, 1);
+  r.ok = true;
+  r.metrics = {{"at_fault_collisions", at_fault},
+               {"progress_ratio", progress_ratio},
+               {"distance_driven_m", distance_m},
+               {"duration_s", 10.0},
+               {"offroad", false},
+               {"comfortable", true},
+               {"ade_m", nullptr}};
+  return r;
+}
+
+TEST(ShardTest, ParsesAndSelectsByModulo) {
+  const Shard s = Shard::Parse("1/3");
+  EXPECT_EQ(s.index, 1);
+  EXPECT_EQ(s.count, 3);
+  std::vector<size_t> picked;
+  for (size_t i = 0; i < 8; ++i)
+    if (s.Contains(i)) picked.push_back(i);
+  EXPECT_EQ(picked, (std::vector<size_t>{1, 4, 7}));
+  EXPECT_EQ(s.ToString(), "1/3");
+  EXPECT_TRUE(Shard::Parse("0/1").Contains(5));
+}
+
+TEST(ShardTest, RejectsMalformedText) {
+  for (const char* bad : {"3/3", "1", "/2", "1/", "a/2", "-1/2", "1/0", "1/2/3"}) {
+    try {
+      Shard::Parse(bad);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("\"") + bad + "\""), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ResultsTest, OneLineCollapsesWhitespace) {
+  EXPECT_EQ(OneLine("  a\nb \t c\r\n\n"), "a b c");
+  EXPECT_EQ(OneLine(""), "");
+  EXPECT_EQ(FailedResult(Id(0, "x", "t", 1), "\n").error, "unknown error");
+}
+
+TEST(ResultsTest, ResultRoundTripsAndStoresOnlyTheFileName) {
+  const std::string dir = FreshDir("roundtrip");
+  EpisodeResult r = Ok(2, "cut_in", "cut_in", 1, 0.5, 120.0);
+  r.sim_warnings = {"Teleporting vehicle 'v1'"};
+  WriteResult(dir, r);
+  const nlohmann::json j = ReadJsonFile(ResultPath(dir));
+  EXPECT_EQ(j.at("scenario_file"), "cut_in.yaml");
+  EXPECT_EQ(j.at("status"), "ok");
+  const std::optional<EpisodeResult> back = ReadResult(dir);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->ToJson(), r.ToJson());
+  EXPECT_FALSE(ReadResult(dir + "/nothing-here").has_value());
+}
+
+TEST(ResultsTest, MalformedResultNamesFileAndKey) {
+  const std::string dir = FreshDir("malformed");
+  WriteFileAtomic(ResultPath(dir), R"({"index": 0, "run_id": "a-s1"})");
+  try {
+    ReadResult(dir);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), ResultPath(dir));
+    EXPECT_EQ(e.key(), "scenario");
+  }
+  WriteFileAtomic(ResultPath(dir), R"({"index": 0, "run_id": "a-s1", "scenario": "a", "scenario_type": "t",
+    "scenario_file": "a.yaml", "seed": 1, "planner": "expert", "status": "maybe", "error": "", "metrics": null,
+    "sim_warnings": []})");
+  try {
+    ReadResult(dir);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "status");
+    EXPECT_NE(std::string(e.what()).find("maybe"), std::string::npos);
+  }
+}
+
+TEST(ResultsTest, RunConfigRoundTrips) {
+  const std::string dir = FreshDir("run_yaml");
+  RunConfig c;
+  c.occloop_version = "0.1.0";
+  c.suite_file = "scenarios/suites/smoke.yaml";
+  c.suite_name = "smoke";
+  c.suite_entries = 3;
+  c.planner = "expert";
+  c.jobs = 2;
+  c.shard_index = 1;
+  c.shard_count = 2;
+  c.resume = true;
+  c.cache_dir = "/tmp/cache";
+  c.runs = {{1, "b-s7", "scenarios/b.yaml", 7}};
+  WriteRunConfig(dir, c);
+  const std::optional<RunConfig> back = ReadRunConfig(dir);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->suite_name, "smoke");
+  EXPECT_EQ(back->suite_entries, 3);
+  EXPECT_EQ(back->shard_index, 1);
+  EXPECT_EQ(back->shard_count, 2);
+  EXPECT_TRUE(back->resume);
+  ASSERT_EQ(back->runs.size(), 1u);
+  EXPECT_EQ(back->runs[0].run_id, "b-s7");
+  EXPECT_EQ(back->runs[0].seed, 7u);
+  EXPECT_TRUE(back->merged_from.empty());
+}
+
+TEST(SummaryTest, CountsFailuresAndAveragesOverFinishedRuns) {
+  std::vector<EpisodeResult> results = {Ok(0, "a", "follow", 1, 0.5, 100.0), Ok(1, "b", "follow", 0, 1.0, 300.0),
+                                        FailedResult(Id(2, "c", "cut_in", 1), "c.yaml: network: bad\nfile")};
+  const nlohmann::json s = BuildSummary("smoke", "constant-velocity", results);
+  const nlohmann::json& overall = s.at("overall");
+  EXPECT_EQ(overall.at("runs"), 3);
+  EXPECT_EQ(overall.at("ok"), 2);
+  EXPECT_EQ(overall.at("failed"), 1);
+  // One of the two finished runs had an at-fault collision.
+  EXPECT_DOUBLE_EQ(overall.at("metrics").at("collision_rate").at("mean").get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(overall.at("metrics").at("progress_ratio").at("mean").get<double>(), 0.75);
+  // 1 at-fault collision over 400 m = 250 per 100 km.
+  EXPECT_DOUBLE_EQ(overall.at("at_fault_collisions_per_100km").get<double>(), 250.0);
+  EXPECT_TRUE(overall.at("metrics").at("ade_m").at("mean").is_null());
+  EXPECT_EQ(s.at("by_scenario_type").at("follow").at("runs"), 2);
+  EXPECT_EQ(s.at("by_scenario_type").at("cut_in").at("failed"), 1);
+  ASSERT_EQ(s.at("failed_runs").size(), 1u);
+  EXPECT_EQ(s.at("failed_runs")[0].at("error"), "c.yaml: network: bad file");
+  ASSERT_EQ(s.at("runs").size(), 3u);
+  EXPECT_EQ(s.at("runs")[2].at("status"), "failed");
+
+  const std::string csv = SummaryCsv(results);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);
+  EXPECT_NE(csv.find("\n0,a-s1,a,follow,1,constant-velocity,ok,1,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",c.yaml: network: bad file\n"), std::string::npos) << csv;
+  const std::string table = SummaryTable(s);
+  EXPECT_NE(table.find("2 of 3 runs ok, 1 failed"), std::string::npos) << table;
+  EXPECT_NE(table.find("failed c-s1: c.yaml: network: bad file"), std::string::npos) << table;
+}
+
+TEST(ProgressTest, FormatsBarAndEta) {
+  EXPECT_EQ(FormatDuration(65), "1:05");
+  EXPECT_EQ(FormatDuration(3723), "1:02:03");
+  EXPECT_EQ(FormatDuration(-1), "--:--");
+  ProgressState p;
+  p.total = 4;
+  p.done = 1;
+  p.failed = 1;
+  p.elapsed_s = 10;
+  EXPECT_DOUBLE_EQ(EstimateRemaining_s(p), 30.0);
+  EXPECT_EQ(ProgressBar(p, 8), "[##......] 1/4 runs, 1 failed, 0:10 elapsed, ETA 0:30");
+  p.done = 0;
+  EXPECT_EQ(EstimateRemaining_s(p), -1.0);
+  p.done = 2;
+  EXPECT_EQ(ProgressLine(p, "cut_in-s1", false, "boom", 3.26), "[2/4] cut_in-s1 failed (3.3 s): boom");
+}
+
+}  // namespace
+}  // namespace occloop
