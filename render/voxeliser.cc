@@ -243,11 +243,35 @@ Vec3 ToGrid(const OccGridSpec& g, const Vec3& p_E) {
               (p_E.z() - g.z_min_m) / g.voxel_size_m);
 }
 
-// A ray job: a camera's block of rows, or a range of lidar azimuths.
+// A ray job: a camera and a range of occupied voxels, or a range of lidar azimuths.
 struct RayJob {
   bool lidar = false;
   int camera = 0, row0 = 0, row1 = 0;
 };
+
+// Occupied voxels (flat index) and their centres in the ego frame.
+struct Occupied {
+  std::vector<uint32_t> index;
+  std::vector<Vec3> centre_E;
+};
+
+Occupied ListOccupied(const OccupancyGrid& grid) {
+  Occupied o;
+  const OccGridSpec& g = grid.spec;
+  for (int i = 0; i < g.nx; ++i) {
+    for (int j = 0; j < g.ny; ++j) {
+      for (int k = 0; k < g.nz; ++k) {
+        const size_t idx = g.Index(i, j, k);
+        if (grid.labels[idx] == kFreeLabel) continue;
+        double x, y, z;
+        g.VoxelCenter(i, j, k, &x, &y, &z);
+        o.index.push_back(static_cast<uint32_t>(idx));
+        o.centre_E.emplace_back(x, y, z);
+      }
+    }
+  }
+  return o;
+}
 
 }  // namespace
 
@@ -266,11 +290,9 @@ int Occ3dVoxelRank(Occ3dClass c) {
 }
 
 Voxeliser::Voxeliser(const VoxeliserConfig& config) : config_(config) {
-  if (config.camera_rays_width <= 0 || config.camera_rays_height <= 0 || config.lidar_beams <= 0 ||
-      config.lidar_azimuth_steps <= 0 || config.threads <= 0) {
-    throw std::invalid_argument("VoxeliserConfig: ray counts and threads must be > 0, got camera " +
-                                std::to_string(config.camera_rays_width) + "x" + std::to_string(config.camera_rays_height) +
-                                ", lidar " + std::to_string(config.lidar_beams) + "x" +
+  if (config.lidar_beams <= 0 || config.lidar_azimuth_steps <= 0 || config.threads <= 0) {
+    throw std::invalid_argument("VoxeliserConfig: ray counts and threads must be > 0, got lidar " +
+                                std::to_string(config.lidar_beams) + "x" +
                                 std::to_string(config.lidar_azimuth_steps) + ", threads " + std::to_string(config.threads));
   }
 }
@@ -295,13 +317,11 @@ OccupancyGrid Voxeliser::Voxelise(const RenderScene& scene) const {
 }
 
 namespace {
-void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const CameraRig* rig, const std::vector<RayJob>& jobs,
-             std::vector<uint8_t>* cam_mask, std::vector<uint8_t>* lidar_mask) {
+void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const CameraRig* rig, const Occupied* occ,
+             const std::vector<RayJob>& jobs, std::vector<uint8_t>* cam_mask, std::vector<uint8_t>* lidar_mask) {
   const OccGridSpec& g = grid.spec;
   const int nthreads = std::max(1, std::min<int>(cfg.threads, static_cast<int>(jobs.size())));
   std::vector<std::vector<uint8_t>> cam(nthreads), lid(nthreads);
-  std::vector<PinholeIntrinsics> K;
-  if (rig) for (const CameraSpec& c : rig->cameras) K.push_back(c.intrinsics.Scaled(cfg.camera_rays_width, cfg.camera_rays_height));
   auto worker = [&](int t) {
     std::vector<uint32_t> scratch;
     if (cam_mask) cam[t].assign(g.num_voxels(), 0);
@@ -310,14 +330,17 @@ void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const Camera
       const RayJob& job = jobs[n];
       if (!job.lidar) {
         const CameraSpec& c = rig->cameras[job.camera];
-        const PinholeIntrinsics& k = K[job.camera];
-        const Vec3 o = ToGrid(g, c.X_EC.translation());
-        const Eigen::Matrix3d R = c.X_EC.linear();
-        for (int v = job.row0; v < job.row1; ++v) {
-          for (int u = 0; u < k.width; ++u) {
-            const Vec3 d_C((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
-            CastRay(g, grid.labels, o, R * d_C, false, &cam[t], &scratch);
-          }
+        const PinholeIntrinsics& k = c.intrinsics;
+        const Vec3 p_EC = c.X_EC.translation();
+        const Vec3 o = ToGrid(g, p_EC);
+        const Eigen::Matrix3d R_CE = c.X_EC.linear().transpose();
+        for (int n = job.row0; n < job.row1; ++n) {
+          const Vec3 d_E = occ->centre_E[n] - p_EC;
+          const Vec3 d_C = R_CE * d_E;
+          if (d_C.z() <= 1e-6) continue;
+          const double u = k.fx * d_C.x() / d_C.z() + k.cx, v = k.fy * d_C.y() / d_C.z() + k.cy;
+          if (u < -0.5 || v < -0.5 || u >= k.width - 0.5 || v >= k.height - 0.5) continue;
+          CastRay(g, grid.labels, o, d_E / g.voxel_size_m, false, &cam[t], &scratch);
         }
       } else {
         const Vec3 o = ToGrid(g, LidarTopInEgo().translation());
@@ -349,11 +372,12 @@ void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const Camera
   }
 }
 
-std::vector<RayJob> CameraJobs(const VoxeliserConfig& cfg, const CameraRig& rig) {
+std::vector<RayJob> CameraJobs(const CameraRig& rig, const Occupied& occ) {
   std::vector<RayJob> jobs;
-  const int block = std::max(1, cfg.camera_rays_height / 4);
+  const int n = static_cast<int>(occ.index.size());
+  const int block = std::max(1, n / 4);
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
-    for (int r = 0; r < cfg.camera_rays_height; r += block) jobs.push_back({false, c, r, std::min(cfg.camera_rays_height, r + block)});
+    for (int r = 0; r < n; r += block) jobs.push_back({false, c, r, std::min(n, r + block)});
   }
   return jobs;
 }
@@ -368,23 +392,25 @@ std::vector<RayJob> LidarJobs(const VoxeliserConfig& cfg) {
 
 std::vector<uint8_t> Voxeliser::CameraMask(const OccupancyGrid& grid, const CameraRig& rig) const {
   std::vector<uint8_t> mask;
-  RunJobs(config_, grid, &rig, CameraJobs(config_, rig), &mask, nullptr);
+  const Occupied occ = ListOccupied(grid);
+  RunJobs(config_, grid, &rig, &occ, CameraJobs(rig, occ), &mask, nullptr);
   return mask;
 }
 
 std::vector<uint8_t> Voxeliser::LidarMask(const OccupancyGrid& grid) const {
   std::vector<uint8_t> mask;
-  RunJobs(config_, grid, nullptr, LidarJobs(config_), nullptr, &mask);
+  RunJobs(config_, grid, nullptr, nullptr, LidarJobs(config_), nullptr, &mask);
   return mask;
 }
 
 Occ3dLabels Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig) const {
   Occ3dLabels out;
   out.semantics = Voxelise(scene);
-  std::vector<RayJob> jobs = CameraJobs(config_, rig);
+  const Occupied occ = ListOccupied(out.semantics);
+  std::vector<RayJob> jobs = CameraJobs(rig, occ);
   const std::vector<RayJob> lidar = LidarJobs(config_);
   jobs.insert(jobs.end(), lidar.begin(), lidar.end());
-  RunJobs(config_, out.semantics, &rig, jobs, &out.mask_camera, &out.mask_lidar);
+  RunJobs(config_, out.semantics, &rig, &occ, jobs, &out.mask_camera, &out.mask_lidar);
   return out;
 }
 

@@ -12,9 +12,10 @@
 // (barrier, cone, others) > manmade > vegetation > sidewalk (its kerb face
 // lies on its edge) > driveable_surface > other_flat > terrain.
 //
-// mask_camera: voxels traversed by a ray of at least one camera, from the
-// camera centre through a pixel, up to and including the first occupied
-// voxel (rays are cast at a reduced resolution, see VoxeliserConfig).
+// mask_camera (Occ3D's definition): for every camera and every occupied voxel
+// whose centre projects into the image, a ray from the camera centre to the
+// voxel centre marks the voxels it traverses up to and including the first
+// occupied one; everything else is unobserved.
 // mask_lidar: the same for the rays of a simulated 32-beam roof lidar
 // (core/camera_rig.h LidarTopInEgo()); a beam that leaves the grid through its
 // top without hitting anything returned nothing and marks nothing.
@@ -30,8 +31,6 @@
 namespace occloop {
 
 struct VoxeliserConfig {
-  int camera_rays_width = 200;   ///< rays per camera row (the rig's intrinsics are scaled to this)
-  int camera_rays_height = 112;  ///< rays per camera column
   int lidar_beams = 32;
   double lidar_elevation_min_deg = -30.67;  ///< Velodyne HDL-32E, as nuScenes' LIDAR_TOP
   double lidar_elevation_max_deg = 10.67;
@@ -50,7 +49,7 @@ int Occ3dVoxelRank(Occ3dClass cls);
 
 class Voxeliser {
  public:
-  /// @throws std::invalid_argument on a non-positive ray count or thread count.
+  /// @throws std::invalid_argument on a non-positive beam, azimuth or thread count.
   explicit Voxeliser(const VoxeliserConfig& config = {});
 
   /// Semantic occupancy at the scene's ego pose (t_s = 0; set it yourself).

@@ -87,7 +87,9 @@ TEST(Voxeliser, VoxelBehindAWallIsOutsideTheCameraMask) {
   // Separately cast masks equal the parallel ones.
   EXPECT_EQ(vox.CameraMask(labels.semantics, NuScenesRig()), labels.mask_camera);
   EXPECT_EQ(vox.LidarMask(labels.semantics), labels.mask_lidar);
-  EXPECT_THROW(Voxeliser(VoxeliserConfig{0, 10}), std::invalid_argument);
+  VoxeliserConfig bad;
+  bad.lidar_beams = 0;
+  EXPECT_THROW(Voxeliser{bad}, std::invalid_argument);
 }
 
 // A point on a rendered surface, back-projected with the intrinsics,
