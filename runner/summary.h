@@ -12,17 +12,17 @@
 
 namespace occloop {
 
-/// summary.json: suite, planner, run counts, the failed runs with their
-/// errors, the aggregate over the runs that finished (mean and 95 % CI per
-/// metric, overall and per scenario type) and one row per run.
-/// `results` must be sorted by RunIdentity::index.
+/// summary.json: metrics/aggregate.h's BuildSuiteSummary (schema
+/// "occloop.summary/1": run counts, failed runs with their errors, mean and
+/// 95 % bootstrap CI per metric overall and per scenario type, one row per
+/// run) plus "suite" and "planner". `results` in suite order.
 nlohmann::json BuildSummary(const std::string& suite_name, const std::string& planner,
                             const std::vector<EpisodeResult>& results);
 
-/// summary.csv: a header and one row per run (suite order).
+/// summary.csv: metrics/aggregate.h's SuiteSummaryCsv (a header and one row per run).
 std::string SummaryCsv(const std::vector<EpisodeResult>& results);
 
-/// A plain-text table for the terminal: one line per run, then the aggregate.
+/// A plain-text table for the terminal: one line per run, then SuiteSummaryTable.
 std::string SummaryTable(const nlohmann::json& summary);
 
 /// Writes summary.json and summary.csv into out_dir atomically and returns the summary.

@@ -94,7 +94,7 @@ std::string HardBrakingRun(const std::string& out) {
   return "";
 }
 
-class BatchTest : public ::testing::Test {
+class RunnerBatchTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     fs::remove_all(BaseDir());
@@ -116,7 +116,7 @@ class BatchTest : public ::testing::Test {
   static inline int code_expert_j2_ = -1, code_expert_j1_ = -1, code_cv_ = -1;
 };
 
-TEST_F(BatchTest, ExpertBatchWritesTheDesignLayout) {
+TEST_F(RunnerBatchTest, ExpertBatchWritesTheDesignLayout) {
   ASSERT_EQ(code_expert_j2_, 0) << log_expert_j2_;
   for (const char* f : {"run.yaml", "summary.json", "summary.csv", "timing.json"}) {
     EXPECT_TRUE(fs::exists(expert_j2_ + "/" + f)) << f;
@@ -136,10 +136,10 @@ TEST_F(BatchTest, ExpertBatchWritesTheDesignLayout) {
   }
   // The table printed at the end names every run.
   for (const std::string& id : ids) EXPECT_NE(log_expert_j2_.find(id), std::string::npos) << log_expert_j2_;
-  EXPECT_NE(log_expert_j2_.find("3 of 3 runs ok, 0 failed"), std::string::npos) << log_expert_j2_;
+  EXPECT_NE(log_expert_j2_.find("runs: 3 ok, 0 failed"), std::string::npos) << log_expert_j2_;
 }
 
-TEST_F(BatchTest, ConstantVelocityHitsTheBrakingLeadAndTheExpertDoesNot) {
+TEST_F(RunnerBatchTest, ConstantVelocityHitsTheBrakingLeadAndTheExpertDoesNot) {
   ASSERT_EQ(code_expert_j2_, 0) << log_expert_j2_;
   ASSERT_EQ(code_cv_, 0) << log_cv_;
   const std::string run = HardBrakingRun(expert_j2_);
@@ -152,11 +152,11 @@ TEST_F(BatchTest, ConstantVelocityHitsTheBrakingLeadAndTheExpertDoesNot) {
   EXPECT_GT(cv.at("decisions").get<int>(), 0);
   const nlohmann::json cv_summary = Summary(cv_);
   EXPECT_EQ(cv_summary.at("planner"), "constant-velocity");
-  EXPECT_GT(cv_summary.at("overall").at("metrics").at("collision_rate").at("mean").get<double>(), 0.0);
-  EXPECT_EQ(Summary(expert_j2_).at("overall").at("metrics").at("collision_rate").at("mean"), 0.0);
+  EXPECT_GT(cv_summary.at("metrics").at("collision_rate").at("mean").get<double>(), 0.0);
+  EXPECT_EQ(Summary(expert_j2_).at("metrics").at("collision_rate").at("mean"), 0.0);
 }
 
-TEST_F(BatchTest, SummaryAndResultsAreByteIdenticalForJ1AndJ2) {
+TEST_F(RunnerBatchTest, SummaryAndResultsAreByteIdenticalForJ1AndJ2) {
   ASSERT_EQ(code_expert_j2_, 0);
   ASSERT_EQ(code_expert_j1_, 0);
   EXPECT_EQ(Slurp(expert_j1_ + "/summary.json"), Slurp(expert_j2_ + "/summary.json"));
@@ -168,7 +168,7 @@ TEST_F(BatchTest, SummaryAndResultsAreByteIdenticalForJ1AndJ2) {
   }
 }
 
-TEST_F(BatchTest, KilledBatchResumesToTheSameSummary) {
+TEST_F(RunnerBatchTest, KilledBatchResumesToTheSameSummary) {
   ASSERT_EQ(code_expert_j2_, 0);
   const std::string out = BaseDir() + "/resume";
   const pid_t pid = StartOccloop({"run", kSmokeSuite, "--planner", "expert", "-j", "2", "--out", out, "--cache", Cache()},
@@ -202,7 +202,7 @@ TEST_F(BatchTest, KilledBatchResumesToTheSameSummary) {
   EXPECT_NE(log.find(out + "/run.yaml: planner"), std::string::npos) << log;
 }
 
-TEST_F(BatchTest, CrashedWorkerIsRecordedAsFailedAndTheBatchCompletes) {
+TEST_F(RunnerBatchTest, CrashedWorkerIsRecordedAsFailedAndTheBatchCompletes) {
   ASSERT_EQ(code_cv_, 0) << log_cv_;
   const std::vector<std::string> ids = RunIds(cv_);
   const std::string crash = ids[1];
@@ -227,10 +227,10 @@ TEST_F(BatchTest, CrashedWorkerIsRecordedAsFailedAndTheBatchCompletes) {
     EXPECT_EQ(Slurp(out + "/scenarios/" + id + "/result.json"), Slurp(cv_ + "/scenarios/" + id + "/result.json")) << id;
   }
   const nlohmann::json s = Summary(out);
-  EXPECT_EQ(s.at("overall").at("failed"), 1);
-  EXPECT_EQ(s.at("overall").at("ok"), 2);
-  ASSERT_EQ(s.at("failed_runs").size(), 1u);
-  EXPECT_EQ(s.at("failed_runs")[0].at("run_id"), crash);
+  EXPECT_EQ(s.at("runs_failed"), 1);
+  EXPECT_EQ(s.at("runs_ok"), 2);
+  ASSERT_EQ(s.at("failed").size(), 1u);
+  EXPECT_EQ(s.at("failed")[0].at("run_id"), crash);
   EXPECT_EQ(ReadJsonFile(out + "/timing.json").at("worker_crashes"), 1);
 
   // --resume re-runs only the failed run (the hook is gone) and heals the batch.
@@ -241,7 +241,7 @@ TEST_F(BatchTest, CrashedWorkerIsRecordedAsFailedAndTheBatchCompletes) {
   EXPECT_EQ(Slurp(out + "/summary.json"), Slurp(cv_ + "/summary.json"));
 }
 
-TEST_F(BatchTest, ShardsMergeToTheUnshardedSummary) {
+TEST_F(RunnerBatchTest, ShardsMergeToTheUnshardedSummary) {
   ASSERT_EQ(code_expert_j2_, 0);
   const std::string s0 = BaseDir() + "/shard0", s1 = BaseDir() + "/shard1", merged = BaseDir() + "/merged";
   std::string log;
@@ -260,7 +260,7 @@ TEST_F(BatchTest, ShardsMergeToTheUnshardedSummary) {
   EXPECT_NE(log.find("1 suite entries have no result"), std::string::npos) << log;
 }
 
-TEST_F(BatchTest, EpisodeCommandMatchesTheBatchRun) {
+TEST_F(RunnerBatchTest, EpisodeCommandMatchesTheBatchRun) {
   ASSERT_EQ(code_cv_, 0);
   const std::string run = HardBrakingRun(cv_);
   const nlohmann::json batch = Result(cv_, run);
@@ -285,21 +285,21 @@ TEST_F(BatchTest, EpisodeCommandMatchesTheBatchRun) {
   EXPECT_EQ(static_cast<int>(std::count(steps.begin(), steps.end(), '\n')), lone.at("metrics").at("decisions").get<int>());
 }
 
-TEST(BatchInputTest, ScenarioWithABadFileIsRecordedAsFailedWithItsName) {
+TEST(RunnerBatchInputTest, ScenarioWithABadFileIsRecordedAsFailedWithItsName) {
   fs::create_directories(BaseDir());
   const std::string out = BaseDir() + "/bad-file";
   std::string log;
   const int code = RunOccloop({"run", RUNNER_TEST_DATA_DIR "/bad_file_suite.yaml", "-j", "2", "--out", out, "--cache", Cache()}, &log);
   EXPECT_EQ(code, 1) << log;
   const nlohmann::json s = Summary(out);
-  EXPECT_EQ(s.at("overall").at("ok"), 1) << s.dump(2);
-  ASSERT_EQ(s.at("failed_runs").size(), 1u) << s.dump(2);
-  const std::string error = s.at("failed_runs")[0].at("error");
+  EXPECT_EQ(s.at("runs_ok"), 1) << s.dump(2);
+  ASSERT_EQ(s.at("failed").size(), 1u) << s.dump(2);
+  const std::string error = s.at("failed")[0].at("error");
   EXPECT_NE(error.find("broken.net.xml"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos);
 }
 
-TEST(BatchInputTest, UnknownPlannerAndBadShardExitWithUsageErrors) {
+TEST(RunnerBatchInputTest, UnknownPlannerAndBadShardExitWithUsageErrors) {
   fs::create_directories(BaseDir());
   std::string log;
   EXPECT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "nope", "--out", BaseDir() + "/nope"}, &log), 2);

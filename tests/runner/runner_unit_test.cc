@@ -51,7 +51,7 @@ EpisodeResult Ok(int index, const std::string& scenario, const std::string& type
   return r;
 }
 
-TEST(ShardTest, ParsesAndSelectsByModulo) {
+TEST(RunnerShardTest, ParsesAndSelectsByModulo) {
   const Shard s = Shard::Parse("1/3");
   EXPECT_EQ(s.index, 1);
   EXPECT_EQ(s.count, 3);
@@ -63,7 +63,7 @@ TEST(ShardTest, ParsesAndSelectsByModulo) {
   EXPECT_TRUE(Shard::Parse("0/1").Contains(5));
 }
 
-TEST(ShardTest, RejectsMalformedText) {
+TEST(RunnerShardTest, RejectsMalformedText) {
   for (const char* bad : {"3/3", "1", "/2", "1/", "a/2", "-1/2", "1/0", "1/2/3"}) {
     try {
       Shard::Parse(bad);
@@ -74,13 +74,13 @@ TEST(ShardTest, RejectsMalformedText) {
   }
 }
 
-TEST(ResultsTest, OneLineCollapsesWhitespace) {
+TEST(RunnerResultsTest, OneLineCollapsesWhitespace) {
   EXPECT_EQ(OneLine("  a\nb \t c\r\n\n"), "a b c");
   EXPECT_EQ(OneLine(""), "");
   EXPECT_EQ(FailedResult(Id(0, "x", "t", 1), "\n").error, "unknown error");
 }
 
-TEST(ResultsTest, ResultRoundTripsAndStoresOnlyTheFileName) {
+TEST(RunnerResultsTest, ResultRoundTripsAndStoresOnlyTheFileName) {
   const std::string dir = FreshDir("roundtrip");
   EpisodeResult r = Ok(2, "cut_in", "cut_in", 1, 0.5, 120.0);
   r.sim_warnings = {"Teleporting vehicle 'v1'"};
@@ -94,7 +94,7 @@ TEST(ResultsTest, ResultRoundTripsAndStoresOnlyTheFileName) {
   EXPECT_FALSE(ReadResult(dir + "/nothing-here").has_value());
 }
 
-TEST(ResultsTest, MalformedResultNamesFileAndKey) {
+TEST(RunnerResultsTest, MalformedResultNamesFileAndKey) {
   const std::string dir = FreshDir("malformed");
   WriteFileAtomic(ResultPath(dir), R"({"index": 0, "run_id": "a-s1"})");
   try {
@@ -116,7 +116,7 @@ TEST(ResultsTest, MalformedResultNamesFileAndKey) {
   }
 }
 
-TEST(ResultsTest, RunConfigRoundTrips) {
+TEST(RunnerResultsTest, RunConfigRoundTrips) {
   const std::string dir = FreshDir("run_yaml");
   RunConfig c;
   c.occloop_version = "0.1.0";
@@ -144,37 +144,37 @@ TEST(ResultsTest, RunConfigRoundTrips) {
   EXPECT_TRUE(back->merged_from.empty());
 }
 
-TEST(SummaryTest, CountsFailuresAndAveragesOverFinishedRuns) {
+TEST(RunnerSummaryTest, WrapsTheSuiteAggregateWithSuiteAndPlanner) {
   std::vector<EpisodeResult> results = {Ok(0, "a", "follow", 1, 0.5, 100.0), Ok(1, "b", "follow", 0, 1.0, 300.0),
                                         FailedResult(Id(2, "c", "cut_in", 1), "c.yaml: network: bad\nfile")};
   const nlohmann::json s = BuildSummary("smoke", "constant-velocity", results);
-  const nlohmann::json& overall = s.at("overall");
-  EXPECT_EQ(overall.at("runs"), 3);
-  EXPECT_EQ(overall.at("ok"), 2);
-  EXPECT_EQ(overall.at("failed"), 1);
-  // One of the two finished runs had an at-fault collision.
-  EXPECT_DOUBLE_EQ(overall.at("metrics").at("collision_rate").at("mean").get<double>(), 0.5);
-  EXPECT_DOUBLE_EQ(overall.at("metrics").at("progress_ratio").at("mean").get<double>(), 0.75);
-  // 1 at-fault collision over 400 m = 250 per 100 km.
-  EXPECT_DOUBLE_EQ(overall.at("at_fault_collisions_per_100km").get<double>(), 250.0);
-  EXPECT_TRUE(overall.at("metrics").at("ade_m").at("mean").is_null());
-  EXPECT_EQ(s.at("by_scenario_type").at("follow").at("runs"), 2);
-  EXPECT_EQ(s.at("by_scenario_type").at("cut_in").at("failed"), 1);
-  ASSERT_EQ(s.at("failed_runs").size(), 1u);
-  EXPECT_EQ(s.at("failed_runs")[0].at("error"), "c.yaml: network: bad file");
-  ASSERT_EQ(s.at("runs").size(), 3u);
+  EXPECT_EQ(s.at("suite"), "smoke");
+  EXPECT_EQ(s.at("planner"), "constant-velocity");
+  EXPECT_EQ(s.at("runs_total"), 3);
+  EXPECT_EQ(s.at("runs_ok"), 2);
+  EXPECT_EQ(s.at("runs_failed"), 1);
+  // One of the two finished runs had an at-fault collision; the failed one is left out.
+  EXPECT_DOUBLE_EQ(s.at("metrics").at("collision_rate").at("mean").get<double>(), 0.5);
+  EXPECT_EQ(s.at("metrics").at("collision_rate").at("n"), 2);
+  ASSERT_EQ(s.at("failed").size(), 1u);
+  EXPECT_EQ(s.at("failed")[0].at("run_id"), "c-s1");
+  EXPECT_EQ(s.at("failed")[0].at("error"), "c.yaml: network: bad file");
+  ASSERT_EQ(s.at("runs").size(), 3u);  // suite order
+  EXPECT_EQ(s.at("runs")[0].at("run_id"), "a-s1");
   EXPECT_EQ(s.at("runs")[2].at("status"), "failed");
 
   const std::string csv = SummaryCsv(results);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);
-  EXPECT_NE(csv.find("\n0,a-s1,a,follow,1,constant-velocity,ok,1,"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",c.yaml: network: bad file\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\nc-s1,c,cut_in,1,failed,c.yaml: network: bad file,"), std::string::npos) << csv;
   const std::string table = SummaryTable(s);
-  EXPECT_NE(table.find("2 of 3 runs ok, 1 failed"), std::string::npos) << table;
-  EXPECT_NE(table.find("failed c-s1: c.yaml: network: bad file"), std::string::npos) << table;
+  EXPECT_NE(table.find("runs: 2 ok, 1 failed"), std::string::npos) << table;
+  EXPECT_NE(table.find("smoke / constant-velocity"), std::string::npos) << table;
+  EXPECT_NE(table.find("c-s1: c.yaml: network: bad file"), std::string::npos) << table;
+  // One line per run, with its at-fault collisions.
+  EXPECT_NE(table.find("a-s1                               ok             1"), std::string::npos) << table;
 }
 
-TEST(ProgressTest, FormatsBarAndEta) {
+TEST(RunnerProgressTest, FormatsBarAndEta) {
   EXPECT_EQ(FormatDuration(65), "1:05");
   EXPECT_EQ(FormatDuration(3723), "1:02:03");
   EXPECT_EQ(FormatDuration(-1), "--:--");
