@@ -1,3 +1,11 @@
 occloop_add_test(NAME datasets_test
   SOURCES npz_test.cc nuscenes_test.cc
   LIBS occloop_datasets occloop_core)
+# The gen round trip drives the occloop binary and replays the drive in-process.
+if(TARGET occloop AND TARGET occloop_sim AND TARGET occloop_scenarios)
+  occloop_add_test(NAME datasets_gen_test
+    SOURCES gen_test.cc
+    LIBS occloop_datasets occloop_render occloop_sim occloop_scenarios
+    TIMEOUT 300)
+  add_dependencies(datasets_gen_test occloop)
+endif()
