@@ -209,7 +209,7 @@ NetworkSpec ParseNetwork(YamlMap m) {
   }
   m.Finish();
   std::ostringstream key;
-  key << "v1|" << n.kind << "|" << n.lanes << "|" << n.length_m << "|" << n.x_number << "|" << n.y_number << "|"
+  key << "v2|" << n.kind << "|" << n.lanes << "|" << n.length_m << "|" << n.x_number << "|" << n.y_number << "|"
       << n.attach_length_m << "|" << n.arms << "|" << n.circles << "|" << n.iterations << "|" << n.traffic_lights << "|"
       << n.speed_mps << "|" << n.sidewalks << "|" << n.crossings << "|" << n.turnarounds << "|" << n.net_seed << "|"
       << n.roundabouts_guess;
@@ -553,7 +553,8 @@ struct NetEdges {
 
 bool Allows(const std::string& lane_tag, const std::string& cls) {
   std::smatch m;
-  static const std::regex allow_re("allow=\"([^\"]*)\""), disallow_re("disallow=\"([^\"]*)\"");
+  // "\\s" before the name: "allow=" must not match inside "disallow=".
+  static const std::regex allow_re("\\sallow=\"([^\"]*)\""), disallow_re("\\sdisallow=\"([^\"]*)\"");
   if (std::regex_search(lane_tag, m, allow_re)) {
     const auto v = SplitList(m[1].str());
     return std::find(v.begin(), v.end(), cls) != v.end() || std::find(v.begin(), v.end(), "all") != v.end();
@@ -671,7 +672,8 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   for (const auto& r : p.demand.route_files) s.route_files.push_back(r);
 
   // Demand: keyed by everything that shapes it.
-  const std::string key = p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
+  // "demand-v2": bump when the generator changes, so old caches are not reused.
+  const std::string key = "demand-v3|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
   const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex(Fnv1a(key));
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
@@ -691,11 +693,16 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
     std::vector<Item> items;
     if (d.vehicles_per_hour > 0 && edges.vehicle_edges.size() >= 2) {
       // Individual trips, Poisson arrivals at the requested rate; each picks a
-      // class from the mix, an origin (on the ego's route with probability
-      // near_ego) and a destination reachable from it.
+      // class from the mix, an origin and a destination reachable from it.
+      // With probability near_ego the trip travels with the ego: it starts
+      // on the first half of the ego's route and ends on a later edge of it
+      // or on an edge reachable from its last edge.
       std::vector<std::pair<std::string, double>> mix(d.class_mix.begin(), d.class_mix.end());
-      std::vector<std::string> origins_near(ego_route.begin(), ego_route.begin() + std::max<size_t>(1, (ego_route.size() + 1) / 2));
+      const size_t n_near = std::max<size_t>(1, (ego_route.size() + 1) / 2);
+      std::vector<std::string> origins_near(ego_route.begin(), ego_route.begin() + n_near);
       std::map<std::string, std::vector<std::string>> reach;
+      std::map<std::string, std::vector<std::string>> near_dest;  // origin -> destinations along the ego's way
+      const std::vector<std::string> beyond_ego = edges.Reachable(ego_route.back());
       const double rate = d.vehicles_per_hour / 3600.0;
       double t = d.begin_s;
       for (int i = 0;; ++i) {
@@ -713,10 +720,27 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
         auto it = reach.find(from);
         if (it == reach.end()) it = reach.emplace(from, edges.Reachable(from)).first;
         if (it->second.empty()) continue;
-        const std::string to = it->second[rng.Index(it->second.size())];
+        const std::vector<std::string>* dests = &it->second;
+        if (near) {
+          auto nd = near_dest.find(from);
+          if (nd == near_dest.end()) {
+            std::set<std::string> reachable(it->second.begin(), it->second.end());
+            std::vector<std::string> cand;
+            const size_t at = std::find(ego_route.begin(), ego_route.end(), from) - ego_route.begin();
+            for (size_t k = at + 1; k < ego_route.size(); ++k) {
+              if (reachable.count(ego_route[k]) && std::find(cand.begin(), cand.end(), ego_route[k]) == cand.end()) cand.push_back(ego_route[k]);
+            }
+            for (const auto& e : beyond_ego) {
+              if (reachable.count(e) && std::find(cand.begin(), cand.end(), e) == cand.end()) cand.push_back(e);
+            }
+            nd = near_dest.emplace(from, cand).first;
+          }
+          if (!nd->second.empty()) dests = &nd->second;
+        }
+        const std::string to = (*dests)[rng.Index(dests->size())];
         std::ostringstream x;
         x << "  <trip id=\"v" << i << "_" << cls << "\" type=\"" << cls << "\" depart=\"" << Fmt(t) << "\" from=\"" << from
-          << "\" to=\"" << to << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"random_free\"/>\n";
+          << "\" to=\"" << to << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"base\"/>\n";
         items.push_back({t, x.str()});
       }
     }

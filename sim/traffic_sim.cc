@@ -95,6 +95,10 @@ class TrafficSim::Impl {
   explicit Impl(SimSetup setup) : setup_(std::move(setup)) {}
   ~Impl() {
     CaptureEnd();
+    if (far_warnings_ > 0) {
+      Log().debug("{}: {} emergency-braking warnings of vehicles beyond {:.0f} m of the ego not reported",
+                  setup_.scenario_file, far_warnings_, setup_.agent_radius_m);
+    }
     if (started_) {
       try {
         libsumo::Simulation::close();
@@ -128,6 +132,9 @@ class TrafficSim::Impl {
   std::vector<std::string> TakeCaptured();
   std::string ReadErrorLog();
   void CollectSumoMessages();
+  // True for SUMO's emergency-braking warning about a background vehicle
+  // farther from the ego than agent_radius_m (outside the episode's world).
+  bool FarFromEgo(const std::string& line);
   void AddProps(std::vector<StaticObstacle>* obstacles);
   void ReadState(const Pose2* X_WE, double speed_mps);
   void ReadAgents();
@@ -148,6 +155,7 @@ class TrafficSim::Impl {
   double prev_speed_ = 0.0;
   double prev_yaw_ = 0.0;
   bool ego_gone_ = false;
+  long far_warnings_ = 0;
 };
 
 void TrafficSim::Impl::Fail(const std::string& what) {
@@ -211,7 +219,32 @@ void TrafficSim::Impl::CollectSumoMessages() {
     if (line.find("'" + std::string(kEgoId) + "'") != std::string::npos && line.find("ollision") != std::string::npos) {
       continue;
     }
+    if (FarFromEgo(line)) continue;
     if (warnings_.size() < 200) warnings_.push_back(line);
+  }
+}
+
+bool TrafficSim::Impl::FarFromEgo(const std::string& line) {
+  // "Warning: Vehicle 'v7' performs emergency braking on lane ..."
+  static const std::string kPrefix = "Vehicle '", kBraking = "' performs emergency braking";
+  const size_t a = line.find(kPrefix);
+  const size_t b = line.find(kBraking);
+  if (a == std::string::npos || b == std::string::npos || b <= a + kPrefix.size() || !started_ || ego_gone_) return false;
+  const std::string id = line.substr(a + kPrefix.size(), b - a - kPrefix.size());
+  if (id == kEgoId) return false;
+  try {
+    const auto ids = libsumo::Vehicle::getIDList();
+    if (std::find(ids.begin(), ids.end(), id) == ids.end() || std::find(ids.begin(), ids.end(), kEgoId) == ids.end()) {
+      return false;
+    }
+    const auto p = libsumo::Vehicle::getPosition(id);
+    const auto e = libsumo::Vehicle::getPosition(kEgoId);
+    const double d = std::hypot(p.x - e.x, p.y - e.y);
+    if (d <= setup_.agent_radius_m) return false;
+    ++far_warnings_;
+    return true;
+  } catch (const libsumo::TraCIException&) {
+    return false;
   }
 }
 
@@ -288,6 +321,9 @@ void TrafficSim::Impl::Start() {
     libsumo::VehicleType::setLength(kEgoType, kEgoLength_m);
     libsumo::VehicleType::setWidth(kEgoType, kEgoWidth_m);
     libsumo::VehicleType::setHeight(kEgoType, kEgoHeight_m);
+    // The expert is an attentive driver: no random dawdling (Krauss sigma),
+    // so its log is a smooth reference.
+    libsumo::VehicleType::setImperfection(kEgoType, 0.0);
     libsumo::Route::add("occloop_ego_route", ego.route_edges);
     AddProps(&obstacles);
     libsumo::Vehicle::add(kEgoId, "occloop_ego_route", kEgoType, Fmt(ego.depart_s), ego.depart_lane,

@@ -6,7 +6,8 @@
 // Time: 0.1 s steps. Episode time t = 0 is the step at which the ego entered
 // the network; Start() advances SUMO until then.
 //
-// Ego: a SUMO vehicle "ego" of type nuScenes car (4.084 x 1.85 x 1.6 m).
+// Ego: a SUMO vehicle "ego" of type nuScenes car (4.084 x 1.85 x 1.6 m),
+//   SUMO's default passenger dynamics without driver imperfection (sigma 0).
 //   expert_drives_ego = true : SUMO drives it (Step()).
 //   expert_drives_ego = false: the harness places it every step with
 //     StepWithEgo() (moveToXY; SUMO's speed and lane-change safety off).
@@ -48,7 +49,10 @@ class TrafficSim {
 
   /// The episode is over: duration reached or the ego arrived.
   bool Finished() const;
-  /// Warnings SUMO raised that the episode result should carry (teleports, ...).
+  /// Warnings SUMO raised that the episode result should carry (teleports,
+  /// emergency braking, ...). SUMO's emergency-braking warnings about
+  /// vehicles farther than agent_radius_m from the ego at that step are left
+  /// out (debug log only): they are outside the episode's world.
   const std::vector<std::string>& sim_warnings() const;
 
   class Impl;

@@ -12,7 +12,7 @@ ego:
   depart_speed_mps: 12
   lane: 0
 demand:
-  vehicles_per_hour: 1200
+  vehicles_per_hour: 4000
   near_ego: 0.8
   vehicles:
     - {id: front, route: [A0B0, B0C0, C0D0], depart_s: 10, depart_pos_m: 45, depart_speed_mps: 12, lane: 0}

@@ -14,7 +14,7 @@ ego:
   depart_speed_mps: 10
   lane: 0
 demand:
-  vehicles_per_hour: 900
+  vehicles_per_hour: 2400
   near_ego: 0.8
 props:
   - {id: cone0, class: traffic_cone, lane: A0B0_0, pos_m: 140, lateral_m: -1.2}

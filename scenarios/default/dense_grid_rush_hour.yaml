@@ -11,6 +11,5 @@ ego:
   depart_s: 40
   depart_pos_m: 5
 demand:
-  vehicles_per_hour: 5000
-  near_ego: 0.3
-  pedestrians_per_hour: 200
+  vehicles_per_hour: 8000
+  near_ego: 0.5

@@ -14,7 +14,7 @@ ego:
   depart_speed_mps: 13
   lane: 0
 demand:
-  vehicles_per_hour: 900
+  vehicles_per_hour: 4000
   near_ego: 0.8
   vehicles:
     - {id: front, route: [A0B0, B0C0], depart_s: 8, depart_pos_m: 40, depart_speed_mps: 13, lane: 0}

@@ -13,6 +13,6 @@ ego:
   depart_pos_m: 5
   depart_speed_mps: 15
 demand:
-  vehicles_per_hour: 2400
+  vehicles_per_hour: 3600
   class_mix: {passenger: 0.85, truck: 0.15}
   near_ego: 0.0

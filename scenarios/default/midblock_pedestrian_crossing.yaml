@@ -15,8 +15,8 @@ ego:
   depart_pos_m: 10
   depart_speed_mps: 12
 demand:
-  vehicles_per_hour: 300
-  near_ego: 0.5
+  vehicles_per_hour: 1200
+  near_ego: 0.7
   # The crossing is at x = 200 m (lanes end at 198 m); walkers depart on the
   # sidewalk a few metres from it. The first steps onto the crossing at
   # ~8.5 s (the ego reaches it at ~14.5 s at full speed); the others follow

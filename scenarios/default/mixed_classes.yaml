@@ -13,7 +13,7 @@ ego:
   depart_pos_m: 5
   depart_speed_mps: 10
 demand:
-  vehicles_per_hour: 1800
+  vehicles_per_hour: 3600
   class_mix: {passenger: 0.4, bus: 0.12, trailer: 0.12, truck: 0.12, motorcycle: 0.12, bicycle: 0.12}
   near_ego: 0.8
   vehicles:

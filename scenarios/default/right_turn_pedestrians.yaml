@@ -13,7 +13,20 @@ ego:
   depart_pos_m: 10
   depart_speed_mps: 8
 demand:
-  vehicles_per_hour: 600
-  near_ego: 0.3
-  pedestrians_per_hour: 2400
-  pedestrian_edges: [left1A1, A1left1, A1A0, A0A1, A1B1, B1A1, A1A2, A2A1]
+  vehicles_per_hour: 1500
+  near_ego: 0.5
+  # Random walkers stay on the sidewalks of A1's north-west corner (no
+  # crossing on their way), away from the crossing the ego turns across.
+  pedestrians_per_hour: 1500
+  pedestrian_edges: [A2A1, A1left1]
+  # The ego stops at A1's red (west approach) and turns right when the
+  # east-west phase turns green at 45 s; so do these walkers, who reach the
+  # south-arm crossing (over A1A0) during the red and step onto it at the
+  # green: the ego yields to them in the turn.
+  persons:
+    - {id: walker_w1, from: left1A1, to: A1B1, depart_s: 36, depart_pos_m: 66, arrival_pos_m: 40}
+    - {id: walker_w2, from: left1A1, to: A1B1, depart_s: 37, depart_pos_m: 64, arrival_pos_m: 60}
+    - {id: walker_w3, from: left1A1, to: A1B1, depart_s: 38.5, depart_pos_m: 67, arrival_pos_m: 25}
+    - {id: walker_e1, from: A1B1, to: A1A0, depart_s: 36, depart_pos_m: 4, arrival_pos_m: 30}
+    - {id: walker_e2, from: A1B1, to: A1A0, depart_s: 37.5, depart_pos_m: 6, arrival_pos_m: 50}
+    - {id: walker_e3, from: A1B1, to: A1A0, depart_s: 39, depart_pos_m: 3, arrival_pos_m: 20}

@@ -11,5 +11,5 @@ ego:
   depart_pos_m: 30
   depart_speed_mps: 10
 demand:
-  vehicles_per_hour: 1500
-  near_ego: 0.2
+  vehicles_per_hour: 2000
+  near_ego: 0.4

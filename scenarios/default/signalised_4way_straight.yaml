@@ -11,5 +11,5 @@ ego:
   depart_pos_m: 5
   depart_speed_mps: 10
 demand:
-  vehicles_per_hour: 1800
-  near_ego: 0.4
+  vehicles_per_hour: 3600
+  near_ego: 0.5

@@ -13,8 +13,8 @@ ego:
   depart_pos_m: 20
   depart_speed_mps: 10
 demand:
-  vehicles_per_hour: 800
-  near_ego: 0.3
+  vehicles_per_hour: 1600
+  near_ego: 0.4
   vehicles:
     - {id: oncoming1, route: [B1A1, A1left1], depart_s: 39, depart_pos_m: 5, depart_speed_mps: 10}
     - {id: oncoming2, route: [B1A1, A1left1], depart_s: 42, depart_pos_m: 10, depart_speed_mps: 10}

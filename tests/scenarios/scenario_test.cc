@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <sstream>
 
 #include "core/error.h"
 #include "sim/traffic_sim.h"
@@ -133,6 +135,37 @@ TEST(Materialise, GenerationIsCachedAndDeterministic) {
   EXPECT_EQ(a.seed, 4u);
 }
 
+// Lanes of a net with sidewalks carry disallow="pedestrian"; they must still
+// count as car lanes (a regression: "allow=" matched inside "disallow=" and
+// such nets got no random vehicles at all). Near-ego trips travel the ego's way.
+TEST(Materialise, RandomVehiclesOnANetWithSidewalksTravelWithTheEgo) {
+  const std::string f = WriteScenario("sidewalks.yaml", R"(name: sidewalks
+type: car_following
+duration_s: 10
+network:
+  generate: {kind: grid, x_number: 4, y_number: 1, length_m: 100, lanes: 1, sidewalks: true}
+ego: {route: [A0B0, B0C0, C0D0], depart_s: 5}
+demand: {vehicles_per_hour: 3600, near_ego: 1.0, begin_s: 0, end_s: 20}
+)");
+  const SimSetup s = MaterialiseScenario(LoadScenario(f), 0, Cache());
+  std::ifstream in(s.route_files.at(0));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  // 20 s at 1 vehicle/s: about 20 trips; every one starts on A0B0 or B0C0
+  // and ends further along the ego's route (C0D0 is reachable from both).
+  int n = 0, along = 0;
+  const std::regex re("<route edges=\"([^\"]*)\"");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it) {
+    ++n;
+    const std::string edges = (*it)[1].str();
+    along += (edges.rfind("A0B0", 0) == 0 || edges.rfind("B0C0", 0) == 0) &&
+             edges.find("B0A0") == std::string::npos && edges.find("C0B0") == std::string::npos;
+  }
+  EXPECT_GE(n, 8) << text;
+  EXPECT_EQ(along, n) << text;
+}
+
 TEST(Materialise, EgoFromToIsRoutedAndBadEdgeIsSimError) {
   const std::string f = WriteScenario("fromto.yaml", R"(name: ft
 type: x
@@ -186,6 +219,42 @@ TEST(SmokeSuite, ExpertCompletesEveryScenarioWithTrafficAndNoSumoWarnings) {
     EXPECT_NEAR(sim->state().t_s, setup.duration_s, 1e-9) << e.run_id();
     EXPECT_GT(steps_with_traffic, 0) << e.run_id();
     EXPECT_TRUE(sim->sim_warnings().empty()) << e.run_id() << ": " << sim->sim_warnings().front();
+  }
+}
+
+// The default cut-in: for every seed the suites use, the cutter is in the
+// lane to the ego's left just before the event (t = 3 s) and, half a second
+// after it, in the ego's lane with its rear 2-15 m ahead of the ego's front.
+TEST(DefaultSuite, CutterEndsUpJustAheadInTheEgosLaneForSeeds012) {
+  const ScenarioSpec spec = LoadScenario(SourceDir() + "/scenarios/default/cut_in.yaml");
+  for (uint64_t seed : {0u, 1u, 2u}) {
+    const SimSetup setup = MaterialiseScenario(spec, seed, Cache());
+    auto sim = TrafficSim::Start(setup);
+    // The cutter in the ego frame (x ahead, y left): (gap rear-to-front, lateral).
+    auto cutter = [](const WorldState& w, double* gap, double* lateral) {
+      for (const auto& a : w.agents) {
+        if (a.id != "cutter") continue;
+        const Pose2 X_WB(w.ego.box_W.center.x(), w.ego.box_W.center.y(), w.ego.box_W.yaw);
+        const Vec2 p = X_WB.Inverse() * Vec2(a.box_W.center.head<2>());
+        *gap = p.x() - 0.5 * (a.box_W.length + w.ego.box_W.length);
+        *lateral = p.y();
+        return true;
+      }
+      return false;
+    };
+    double gap = 0, lateral = 0;
+    while (sim->state().t_s < 2.9 - 1e-9) sim->Step();
+    ASSERT_TRUE(cutter(sim->state(), &gap, &lateral)) << "seed " << seed;
+    EXPECT_GT(lateral, 2.0) << "seed " << seed << ": before the cut the cutter is one lane to the left";
+    EXPECT_LT(lateral, 4.5) << "seed " << seed;
+    EXPECT_GT(gap, 0.0) << "seed " << seed << ": and ahead of the ego";
+    while (sim->state().t_s < 3.5 - 1e-9) sim->Step();
+    ASSERT_TRUE(cutter(sim->state(), &gap, &lateral)) << "seed " << seed;
+    EXPECT_LT(std::abs(lateral), 1.0) << "seed " << seed << ": after the cut the cutter is in the ego's lane";
+    EXPECT_GE(gap, 2.0) << "seed " << seed;
+    EXPECT_LE(gap, 15.0) << "seed " << seed;
+    while (!sim->Finished()) sim->Step();
+    EXPECT_TRUE(sim->sim_warnings().empty()) << "seed " << seed << ": " << sim->sim_warnings().front();
   }
 }
 
