@@ -18,7 +18,10 @@ function(occloop_add_test)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
-  set(props TIMEOUT ${T_TIMEOUT} ENVIRONMENT "SUMO_HOME=/usr/share/sumo")
+  # gtest_discover_tests runs every TEST as its own process; the lock keeps
+  # the tests of one binary from running at the same time, so fixtures they
+  # share on disk (generated networks, batch outputs) are never raced.
+  set(props TIMEOUT ${T_TIMEOUT} ENVIRONMENT "SUMO_HOME=/usr/share/sumo" RESOURCE_LOCK ${T_NAME})
   if(T_LABELS)
     list(APPEND props LABELS "${T_LABELS}")
   endif()
