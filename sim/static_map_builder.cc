@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <regex>
+#include <stdexcept>
 
 #include "core/error.h"
 #include "core/log.h"
@@ -96,7 +97,55 @@ Pose2 PoseAlongPolyline(const std::vector<Vec2>& line, double s_m) {
   return {p.x(), p.y(), 0.0};
 }
 
-Polyline2 RouteCentreline(const std::vector<std::string>& edges, int first_lane_index) {
+namespace {
+
+double ShapeLength(const std::vector<Vec2>& shape) {
+  double len = 0.0;
+  for (size_t i = 0; i + 1 < shape.size(); ++i) len += (shape[i + 1] - shape[i]).norm();
+  return len;
+}
+
+// The points of `shape` with arc length in (s0, s1), in order.
+void AppendInterior(std::vector<Vec2>* dst, const std::vector<Vec2>& shape, double s0, double s1) {
+  double acc = 0.0;
+  for (size_t i = 0; i < shape.size(); ++i) {
+    if (i > 0) acc += (shape[i] - shape[i - 1]).norm();
+    if (acc > s0 + 1e-6 && acc < s1 - 1e-6) AppendPoints(dst, {shape[i]});
+  }
+}
+
+// A lane index from a lane id "<edge>_<index>".
+int LaneIndex(const std::string& lane_id) { return std::stoi(lane_id.substr(lane_id.rfind('_') + 1)); }
+
+}  // namespace
+
+
+std::vector<Vec2> LaneChangeCentreline(const std::vector<Vec2>& from_shape, const std::vector<Vec2>& to_shape,
+                                       double start_m, double end_m) {
+  const double len_from = ShapeLength(from_shape), len_to = ShapeLength(to_shape);
+  if (len_from < 1e-6 || len_to < 1e-6) throw std::invalid_argument("LaneChangeCentreline: degenerate lane shape");
+  const double s0 = std::clamp(start_m, 0.0, len_from);
+  const double s1 = std::clamp(end_m, s0, len_from);
+  const double scale = len_to / len_from;  // lanes of one edge: same fraction along both
+  std::vector<Vec2> out;
+  AppendPoints(&out, {PoseAlongPolyline(from_shape, 0.0).translation()});
+  AppendInterior(&out, from_shape, 0.0, s0);
+  const double span = s1 - s0;
+  const int n = std::max(1, static_cast<int>(std::ceil(span / 2.0)));  // a point every <= 2 m
+  for (int k = 0; k <= n; ++k) {
+    const double s = s0 + span * k / n;
+    const double u = span > 1e-9 ? (s - s0) / span : 1.0;
+    const double w = u * u * (3.0 - 2.0 * u);  // smoothstep: zero lateral slope at both ends
+    const Vec2 a = PoseAlongPolyline(from_shape, s).translation();
+    const Vec2 b = PoseAlongPolyline(to_shape, s * scale).translation();
+    AppendPoints(&out, {(1.0 - w) * a + w * b});
+  }
+  AppendInterior(&out, to_shape, s1 * scale, len_to);
+  AppendPoints(&out, {PoseAlongPolyline(to_shape, len_to).translation()});
+  return out;
+}
+
+Polyline2 RouteCentreline(const std::vector<std::string>& edges, int first_lane_index, double first_pos_m) {
   if (edges.empty()) throw SimError("ego route is empty");
   const auto all_edges = libsumo::Edge::getIDList();
   for (const auto& e : edges) {
@@ -105,17 +154,21 @@ Polyline2 RouteCentreline(const std::vector<std::string>& edges, int first_lane_
     }
   }
   auto lane_of = [](const std::string& edge, int idx) { return edge + "_" + std::to_string(idx); };
-  // A link from lane to the given edge, if any.
-  auto link_to = [](const std::string& lane, const std::string& edge, libsumo::TraCIConnection* out) {
+  // Links from `lane` to `edge`, preferring one whose target lane continues
+  // to `after` (the edge after that, "" for none).
+  auto link_to = [&](const std::string& lane, const std::string& edge, const std::string& after,
+                     libsumo::TraCIConnection* out) {
+    bool found = false;
     for (const auto& c : libsumo::Lane::getLinks(lane)) {
-      if (LaneEdge(c.approachedLane) == edge) {
-        *out = c;
-        return true;
-      }
+      if (LaneEdge(c.approachedLane) != edge) continue;
+      bool continues = after.empty();
+      for (const auto& c2 : libsumo::Lane::getLinks(c.approachedLane)) continues |= LaneEdge(c2.approachedLane) == after;
+      if (!found || continues) *out = c;
+      found = true;
+      if (continues) return true;
     }
-    return false;
+    return found;
   };
-  std::vector<Vec2> pts;
   const int n0 = libsumo::Edge::getLaneNumber(edges[0]);
   std::string cur;
   if (first_lane_index >= 0 && first_lane_index < n0) {
@@ -125,25 +178,56 @@ Polyline2 RouteCentreline(const std::vector<std::string>& edges, int first_lane_
     if (edges.size() > 1) {
       libsumo::TraCIConnection c;
       for (int k = 0; k < n0; ++k) {
-        if (link_to(lane_of(edges[0], k), edges[1], &c)) { cur = lane_of(edges[0], k); break; }
+        if (link_to(lane_of(edges[0], k), edges[1], "", &c)) { cur = lane_of(edges[0], k); break; }
       }
     }
   }
+  std::vector<Vec2> pts;
   for (size_t i = 0; i < edges.size(); ++i) {
-    AppendPoints(&pts, ToVec2(libsumo::Lane::getShape(cur)));
-    if (i + 1 == edges.size()) break;
+    const std::vector<Vec2> cur_shape = ToVec2(libsumo::Lane::getShape(cur));
+    if (i + 1 == edges.size()) {
+      AppendPoints(&pts, cur_shape);
+      break;
+    }
+    const std::string after = i + 2 < edges.size() ? edges[i + 2] : "";
     libsumo::TraCIConnection link;
-    bool found = link_to(cur, edges[i + 1], &link);
-    const int nl = libsumo::Edge::getLaneNumber(edges[i]);
-    for (int k = 0; !found && k < nl; ++k) {
-      const std::string alt = lane_of(edges[i], k);
-      if (link_to(alt, edges[i + 1], &link)) {
-        found = true;
-        AppendPoints(&pts, ToVec2(libsumo::Lane::getShape(alt)));  // the lane change, joined straight
+    std::string exit_lane = cur;
+    bool found = link_to(cur, edges[i + 1], after, &link);
+    if (!found) {
+      // The ego must change lanes on this edge: to the nearest lane that
+      // continues to the next edge.
+      const int nl = libsumo::Edge::getLaneNumber(edges[i]);
+      const int ci = LaneIndex(cur);
+      int best = -1;
+      for (int k = 0; k < nl; ++k) {
+        libsumo::TraCIConnection c;
+        if (link_to(lane_of(edges[i], k), edges[i + 1], after, &c) && (best < 0 || std::abs(k - ci) < std::abs(best - ci))) {
+          best = k;
+          link = c;
+        }
       }
+      found = best >= 0;
+      if (found) exit_lane = lane_of(edges[i], best);
     }
     if (!found) {
       throw SimError("ego route is not connected: no connection from edge '" + edges[i] + "' to edge '" + edges[i + 1] + "'");
+    }
+    if (exit_lane == cur) {
+      AppendPoints(&pts, cur_shape);
+    } else {
+      // A smooth change over kRouteLaneChangeLength_m per lane, starting
+      // 10 m into the edge (10 m past the ego's start on the first edge) and
+      // done 10 m before its end; compressed on a short edge.
+      const double len = ShapeLength(cur_shape);
+      const double change = kRouteLaneChangeLength_m * std::abs(LaneIndex(exit_lane) - LaneIndex(cur));
+      const double earliest = (i == 0 ? std::max(0.0, first_pos_m) : 0.0) + 10.0;
+      double start = std::min(earliest, std::max(0.0, len - 10.0 - change));
+      double end = std::min(start + change, std::max(start, len - 2.0));
+      if (end - start < 1.0) {  // hardly any room: use what the edge has
+        start = std::max(0.0, std::min(start, len - 1.0));
+        end = len;
+      }
+      AppendPoints(&pts, LaneChangeCentreline(cur_shape, ToVec2(libsumo::Lane::getShape(exit_lane)), start, end));
     }
     std::string via = link.approachedInternal;
     for (int guard = 0; StartsWithColon(via) && guard < 8; ++guard) {

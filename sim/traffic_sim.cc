@@ -308,7 +308,7 @@ void TrafficSim::Impl::Start() {
   Polyline2 route_W;
   try {
     const int lane_idx = IsDigits(ego.depart_lane) ? std::stoi(ego.depart_lane) : -1;
-    route_W = RouteCentreline(ego.route_edges, lane_idx);
+    route_W = RouteCentreline(ego.route_edges, lane_idx, ego.depart_pos_m);
   } catch (const SimError& e) {
     Fail(e.what());
   }
