@@ -145,6 +145,7 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
   std::map<std::string, size_t> last_data_row;        // channel -> sample_data row
   std::map<std::string, size_t> last_ann_row;         // instance token -> sample_annotation row
   std::map<std::string, size_t> instance_row;         // instance token -> instance row
+  std::vector<CameraImages> views;  // reused: no page faults per keyframe
   const int64_t base_us = kEpochUs + static_cast<int64_t>(entry_index) * 1000000000;
   long keyframe = 0;
   while (true) {
@@ -159,7 +160,7 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
         t.sample.back().next = sample_token;
       }
       t.sample.push_back(smp);
-      const auto views = raster.Render(scene, rig);
+      raster.Render(scene, rig, &views);
       const Occ3dLabels labels = voxeliser.Compute(scene, NuScenesRig());
       for (const CameraImages& im : views) {
         const std::string stem = scene_name + "__" + im.camera_name + "__" + std::to_string(ts);

@@ -55,6 +55,9 @@ class Rasteriser {
   /// drawn from shared template meshes with per-instance transforms.
   /// @throws std::invalid_argument if a camera has a non-positive size.
   std::vector<CameraImages> Render(const RenderScene& scene, const CameraRig& rig);
+  /// The same into `views`, reusing its buffers (no allocation once sized;
+  /// fresh multi-megabyte buffers cost page faults at 1600x900).
+  void Render(const RenderScene& scene, const CameraRig& rig, std::vector<CameraImages>* views);
   /// One camera at an ego pose in the scene frame.
   CameraImages RenderCamera(const RenderScene& scene, const CameraSpec& camera, const Pose2& X_SE);
 

@@ -277,7 +277,8 @@ class Rasteriser::Impl {
     glClear(GL_DEPTH_BUFFER_BIT);
   }
 
-  CameraImages RenderCamera(const RenderScene& scene, const CameraSpec& cam, const Pose2& X_SE) {
+  void RenderCamera(const RenderScene& scene, const CameraSpec& cam, const Pose2& X_SE, CameraImages* out_ptr) {
+    CameraImages& out = *out_ptr;
     const PinholeIntrinsics& K = cam.intrinsics;
     if (K.width <= 0 || K.height <= 0) {
       throw std::invalid_argument("Rasteriser: camera " + cam.name + " has size " + std::to_string(K.width) + "x" +
@@ -312,8 +313,8 @@ class Rasteriser::Impl {
     glUniform3f(loc_["u_sun_S"], static_cast<float>(sun.x()), static_cast<float>(sun.y()), static_cast<float>(sun.z()));
     glUniform1f(loc_["u_ambient"], static_cast<float>(config_.ambient));
 
-    CameraImages out;
     out.camera_name = cam.name;
+    out.drawn_objects = out.culled_objects = 0;
     out.intrinsics = K;
     out.X_EC = cam.X_EC;
     out.width = w;
@@ -355,17 +356,21 @@ class Rasteriser::Impl {
                                reinterpret_cast<void*>(chunk.first_index * sizeof(uint32_t)), chunk.base_vertex);
     }
     ReadBack(&out);
-    return out;
   }
 
   void ReadBack(CameraImages* out) {
     const int w = out->width, h = out->height;
     const size_t n = static_cast<size_t>(w) * h;
-    std::vector<uint8_t> rgb(n * 3), sem(n);
-    std::vector<float> depth(n);
+    // RGBA is llvmpipe's native layout (a plain copy); RGB is repacked below.
+    rgba_.resize(n * 4);
+    sem_.resize(n);
+    depth_.resize(n);
+    std::vector<uint8_t>& rgba = rgba_;
+    std::vector<uint8_t>& sem = sem_;
+    std::vector<float>& depth = depth_;
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
     glReadBuffer(GL_COLOR_ATTACHMENT1);
     glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, depth.data());
     glReadBuffer(GL_COLOR_ATTACHMENT2);
@@ -378,7 +383,13 @@ class Rasteriser::Impl {
     out->semantic.resize(n);
     for (int row = 0; row < h; ++row) {
       const size_t src = static_cast<size_t>(h - 1 - row) * w, dst = static_cast<size_t>(row) * w;
-      std::copy_n(rgb.begin() + src * 3, static_cast<size_t>(w) * 3, out->rgb.begin() + dst * 3);
+      const uint8_t* in = &rgba[src * 4];
+      uint8_t* o = &out->rgb[dst * 3];
+      for (int x = 0; x < w; ++x) {
+        o[3 * x] = in[4 * x];
+        o[3 * x + 1] = in[4 * x + 1];
+        o[3 * x + 2] = in[4 * x + 2];
+      }
       std::copy_n(depth.begin() + src, w, out->depth_m.begin() + dst);
       std::copy_n(sem.begin() + src, w, out->semantic.begin() + dst);
     }
@@ -438,6 +449,8 @@ class Rasteriser::Impl {
   GLuint fbo_ = 0, rb_[4] = {0, 0, 0, 0};
   int width_ = 0, height_ = 0;
   std::map<std::string, GLint> loc_;
+  std::vector<uint8_t> rgba_, sem_;
+  std::vector<float> depth_;
   std::map<const InstanceTemplate*, DrawChunk> template_chunks_;
   std::vector<DrawChunk> static_chunks_;
   uint64_t uploaded_version_ = 0;
@@ -451,10 +464,18 @@ std::vector<CameraImages> Rasteriser::Render(const RenderScene& scene, const Cam
   std::lock_guard<std::mutex> lock(c.mutex);
   MakeCurrent(c);
   impl_->Upload(scene);
-  std::vector<CameraImages> out;
-  out.reserve(rig.cameras.size());
-  for (const CameraSpec& cam : rig.cameras) out.push_back(impl_->RenderCamera(scene, cam, scene.X_SE()));
+  std::vector<CameraImages> out(rig.cameras.size());
+  for (size_t i = 0; i < rig.cameras.size(); ++i) impl_->RenderCamera(scene, rig.cameras[i], scene.X_SE(), &out[i]);
   return out;
+}
+
+void Rasteriser::Render(const RenderScene& scene, const CameraRig& rig, std::vector<CameraImages>* views) {
+  GlContext& c = Context();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  MakeCurrent(c);
+  impl_->Upload(scene);
+  views->resize(rig.cameras.size());
+  for (size_t i = 0; i < rig.cameras.size(); ++i) impl_->RenderCamera(scene, rig.cameras[i], scene.X_SE(), &(*views)[i]);
 }
 
 CameraImages Rasteriser::RenderCamera(const RenderScene& scene, const CameraSpec& camera, const Pose2& X_SE) {
@@ -462,7 +483,9 @@ CameraImages Rasteriser::RenderCamera(const RenderScene& scene, const CameraSpec
   std::lock_guard<std::mutex> lock(c.mutex);
   MakeCurrent(c);
   impl_->Upload(scene);
-  return impl_->RenderCamera(scene, camera, X_SE);
+  CameraImages out;
+  impl_->RenderCamera(scene, camera, X_SE, &out);
+  return out;
 }
 
 double Rasteriser::MeasureFillRate(int width, int height, int repeats) {

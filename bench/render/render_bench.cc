@@ -27,8 +27,9 @@ Rasteriser& R() {
 
 void BM_SixViews(benchmark::State& state) {
   const CameraRig rig = NuScenesRig().Scaled(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  R().Render(F().scene, rig);  // upload
-  for (auto _ : state) benchmark::DoNotOptimize(R().Render(F().scene, rig));
+  std::vector<CameraImages> views;
+  R().Render(F().scene, rig, &views);  // upload, size the buffers
+  for (auto _ : state) R().Render(F().scene, rig, &views);
   state.counters["Mpix/s"] = benchmark::Counter(6.0 * state.range(0) * state.range(1) * state.iterations() / 1e6,
                                                 benchmark::Counter::kIsRate);
 }
@@ -77,8 +78,9 @@ BENCHMARK(BM_VoxeliseWithBothMasks)->Unit(benchmark::kMillisecond)->UseRealTime(
 void BM_ModelFrame(benchmark::State& state) {
   const Voxeliser v;
   const CameraRig rig = NuScenesRig().Scaled(352, 128);
+  std::vector<CameraImages> views;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(R().Render(F().scene, rig));
+    R().Render(F().scene, rig, &views);
     benchmark::DoNotOptimize(v.Compute(F().scene, NuScenesRig()));
   }
 }
