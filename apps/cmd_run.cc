@@ -70,6 +70,10 @@ const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
             }
           },
           "i/N"));
+  cmd->add_option("--episode-timeout-s", options->episode_timeout_s,
+                  "Kill a worker stuck on one run this long and record the run as failed (0: no limit)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--cache", options->cache_dir, "Generated networks and expert logs (default: OUT/../.cache)");
   cmd->callback([&app, options, shard, exit_code] {
     options->log_level = app.get_option("--log-level")->as<std::string>();

@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <filesystem>
@@ -72,6 +73,7 @@ struct Worker {
   std::string buffer;
   int task = -1;      ///< suite index in flight, -1 when idle
   Clock::time_point task_started;
+  bool timed_out = false;  ///< killed by the parent for exceeding the episode timeout
   bool alive() const { return pid > 0; }
 };
 
@@ -149,6 +151,13 @@ void CheckResumeMatches(const RunConfig& previous, const RunConfig& now, const s
   if (shard_was != shard_is) mismatch("shard", shard_was, shard_is);
 }
 
+/// "2", "0.5": shortest form, for messages that must not vary.
+std::string FormatSeconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", s);
+  return buf;
+}
+
 double SimulatedSeconds(const EpisodeResult& r) {
   if (!r.ok || !r.metrics.is_object()) return 0.0;
   auto it = r.metrics.find("duration_s");
@@ -181,6 +190,9 @@ std::string DefaultCacheDir(const std::string& out_dir) {
 
 BatchReport RunBatch(const BatchOptions& options) {
   const Clock::time_point t0 = Clock::now();
+  if (!(options.episode_timeout_s >= 0)) {
+    throw std::invalid_argument("--episode-timeout-s must be >= 0, got " + std::to_string(options.episode_timeout_s));
+  }
   if (options.jobs < 1) throw std::invalid_argument("-j must be >= 1, got " + std::to_string(options.jobs));
   if (options.out_dir.empty()) throw std::invalid_argument("--out must name a folder");
   ValidatePlannerName(options.planner);
@@ -289,7 +301,9 @@ BatchReport RunBatch(const BatchOptions& options) {
       written = ReadResult(run_dir);
     } catch (const InputError&) {
     }
-    const std::string reason = DescribeExit(status);
+    const std::string reason = w->timed_out ? "killed after exceeding the episode timeout of " +
+                                                  FormatSeconds(options.episode_timeout_s) + " s"
+                                            : DescribeExit(status);
     Log().warn("worker {} running {} {}; see {}", w->pid, id.run_id, reason,
                (fs::path(options.out_dir) / "logs").string());
     if (written && written->id.index == index) {
@@ -321,6 +335,14 @@ BatchReport RunBatch(const BatchOptions& options) {
     if (ready < 0) {
       if (errno == EINTR) continue;
       throw std::runtime_error(std::string("poll on worker pipes failed: ") + std::strerror(errno));
+    }
+    if (options.episode_timeout_s > 0) {
+      for (Worker& w : workers) {
+        if (w.alive() && w.task >= 0 && !w.timed_out && SecondsSince(w.task_started) > options.episode_timeout_s) {
+          w.timed_out = true;
+          ::kill(w.pid, SIGKILL);  // its EOF follows; the run is recorded then
+        }
+      }
     }
     if (ready == 0) {
       emit({});  // refresh elapsed time / ETA

@@ -6,7 +6,9 @@
 // hands out the suite entries of the shard one at a time. A worker that dies
 // (signal, non-zero exit, early exit) is replaced; the run it held is
 // recorded as failed (result.json with the reason) unless it had already
-// written its result. Workers die with the parent (PR_SET_PDEATHSIG).
+// written its result. With episode_timeout_s, a worker stuck on one run is
+// killed and that run recorded as failed the same way. Workers die with the
+// parent (PR_SET_PDEATHSIG).
 //
 // Files: run.yaml, scenarios/<run>/..., summary.json, summary.csv (only
 // result.json contents: byte-identical for any -j) and timing.json (wall
@@ -54,6 +56,9 @@ struct BatchOptions {
   Shard shard;
   std::string worker_exe;          ///< the occloop binary; empty: /proc/self/exe
   std::string log_level = "info";  ///< passed to the workers
+  /// A worker still on one run after this long is killed and the run recorded
+  /// as failed ("exceeded the episode timeout"); 0 = no limit.
+  double episode_timeout_s = 0.0;
   std::function<void(const BatchEvent&)> on_event;  ///< optional
 };
 

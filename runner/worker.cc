@@ -54,6 +54,7 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
   ValidatePlannerName(options.planner);
   const Suite suite = LoadSuite(options.suite_file);
   const char* crash_run = std::getenv(kCrashTestHookEnv);
+  const char* hang_run = std::getenv(kHangTestHookEnv);
   std::string buffer, line;
   while (ReadLine(in_fd, &buffer, &line)) {
     if (line.empty()) continue;
@@ -71,6 +72,10 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
     if (crash_run != nullptr && episode.id.run_id == crash_run) {
       Log().error("{} is set to {}: aborting on purpose", kCrashTestHookEnv, crash_run);
       std::abort();
+    }
+    if (hang_run != nullptr && episode.id.run_id == hang_run) {
+      Log().error("{} is set to {}: hanging on purpose", kHangTestHookEnv, hang_run);
+      while (true) ::pause();
     }
     Log().info("worker {}: running {} ({})", ::getpid(), episode.id.run_id, options.planner);
     const EpisodeResult result = RunEpisode(episode);

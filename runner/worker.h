@@ -12,6 +12,8 @@
 // Test hook (for the crash-handling tests; documented in tests/runner):
 //   OCCLOOP_TEST_CRASH_RUN=<run id>  the worker calls std::abort() when it is
 //   asked to run that run id, before writing anything for it.
+//   OCCLOOP_TEST_HANG_RUN=<run id>   the worker sleeps forever instead (for
+//   the episode-timeout test).
 #pragma once
 
 #include <string>
@@ -19,6 +21,7 @@
 namespace occloop {
 
 inline constexpr const char* kCrashTestHookEnv = "OCCLOOP_TEST_CRASH_RUN";
+inline constexpr const char* kHangTestHookEnv = "OCCLOOP_TEST_HANG_RUN";
 
 struct WorkerOptions {
   std::string suite_file;
