@@ -123,7 +123,13 @@ LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const
         record.planning_time_ms = 1e3 * SecondsSince(t0);
         tracker.SetTrajectory(record.chosen, state->ego.X_WE, state->t_s);
         recorder.AddDecision(record);
-        out.step_lines.push_back({{"t_s", state->t_s}, {"ego", EgoJson(state->ego)}, {"decision", record.ToJson()}});
+        nlohmann::json line = {{"t_s", state->t_s}, {"ego", EgoJson(state->ego)}, {"decision", record.ToJson()}};
+        if (gate.gated) {
+          line["gate"] = {{"source", gate.source},
+                          {"first_failure_s", gate.first_failure_s},
+                          {"fallback_detail", gate.fallback_detail}};
+        }
+        out.step_lines.push_back(std::move(line));
         ++out.decisions;
         out.planning_ms_sum += record.planning_time_ms;
         out.planning_ms_max = std::max(out.planning_ms_max, record.planning_time_ms);

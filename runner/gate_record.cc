@@ -17,6 +17,8 @@ GateOutcome ReadGateOutcome(const Planner& planner) {
   out.accepted = record.accepted;
   out.reason = record.reason;
   out.source = record.source;
+  out.first_failure_s = record.first_failure_s;
+  out.fallback_detail = record.fallback_detail;
   out.emergency_stop = record.source == "emergency_stop";
   if (record.fallback_ran) {
     // FallbackStatusName says "exact_solution"; metrics counts "exact".

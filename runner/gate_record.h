@@ -22,6 +22,8 @@ struct GateOutcome {
   std::string fallback_status;   ///< "", "exact", "approximate", "timeout", "infeasible" (metrics' names)
   bool emergency_stop = false;
   std::string source;            ///< "candidate", "fallback", "emergency_stop"
+  double first_failure_s = -1.0; ///< tau of the candidate's first gate failure; -1 when accepted
+  std::string fallback_detail;
 };
 
 /// The last decision of `planner` when it is a GatedPlanner; gated = false otherwise.
