@@ -146,6 +146,7 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
   std::map<std::string, size_t> last_ann_row;         // instance token -> sample_annotation row
   std::map<std::string, size_t> instance_row;         // instance token -> instance row
   std::vector<CameraImages> views;  // reused: no page faults per keyframe
+  Occ3dLabels labels;
   const int64_t base_us = kEpochUs + static_cast<int64_t>(entry_index) * 1000000000;
   long keyframe = 0;
   while (true) {
@@ -161,7 +162,7 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
       }
       t.sample.push_back(smp);
       raster.Render(scene, rig, &views);
-      const Occ3dLabels labels = voxeliser.Compute(scene, NuScenesRig());
+      voxeliser.Compute(scene, NuScenesRig(), &labels);
       for (const CameraImages& im : views) {
         const std::string stem = scene_name + "__" + im.camera_name + "__" + std::to_string(ts);
         const std::string jpg = "samples/" + im.camera_name + "/" + stem + ".jpg";

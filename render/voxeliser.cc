@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <mutex>
 #include <thread>
 
 namespace occloop {
@@ -213,26 +214,31 @@ void CastRay(const OccGridSpec& g, const std::vector<uint8_t>& labels, const Vec
   double tz = d.z() != 0 ? (sk > 0 ? (k + 1 - o.z()) : (o.z() - k)) * tdz : inf;
   scratch->clear();
   uint8_t* m = mask->data();
+  const uint8_t* lab = labels.data();
+  const long si_stride = static_cast<long>(g.ny) * g.nz * si, sj_stride = static_cast<long>(g.nz) * sj;
+  long idx = static_cast<long>(g.Index(i, j, k));
   while (true) {
-    const uint32_t idx = static_cast<uint32_t>(g.Index(i, j, k));
-    if (need_return) scratch->push_back(idx); else m[idx] = 1;
-    if (labels[idx] != kFreeLabel) break;  // blocked (the hit voxel is observed)
+    if (need_return) scratch->push_back(static_cast<uint32_t>(idx)); else m[idx] = 1;
+    if (lab[idx] != kFreeLabel) break;  // blocked (the hit voxel is observed)
     if (tx <= ty && tx <= tz) {
       i += si;
-      tx += tdx;
       if (i < 0 || i >= g.nx) break;
+      tx += tdx;
+      idx += si_stride;
     } else if (ty <= tz) {
       j += sj;
-      ty += tdy;
       if (j < 0 || j >= g.ny) break;
+      ty += tdy;
+      idx += sj_stride;
     } else {
       k += sk;
-      tz += tdz;
       if (k >= g.nz) {
         if (need_return) scratch->clear();  // into the sky: no echo
         break;
       }
       if (k < 0) break;
+      tz += tdz;
+      idx += sk;
     }
   }
   if (need_return) for (uint32_t idx : *scratch) m[idx] = 1;
@@ -275,6 +281,12 @@ Occupied ListOccupied(const OccupancyGrid& grid) {
 
 }  // namespace
 
+struct Voxeliser::Scratch {
+  std::mutex mutex;
+  std::vector<uint8_t> ranks;
+  std::vector<std::vector<uint8_t>> cam, lid;
+};
+
 int Occ3dVoxelRank(Occ3dClass c) {
   switch (c) {
     case Occ3dClass::kFree: return 0;
@@ -289,7 +301,7 @@ int Occ3dVoxelRank(Occ3dClass c) {
   }
 }
 
-Voxeliser::Voxeliser(const VoxeliserConfig& config) : config_(config) {
+Voxeliser::Voxeliser(const VoxeliserConfig& config) : config_(config), scratch_(std::make_shared<Scratch>()) {
   if (config.lidar_beams <= 0 || config.lidar_azimuth_steps <= 0 || config.threads <= 0) {
     throw std::invalid_argument("VoxeliserConfig: ray counts and threads must be > 0, got lidar " +
                                 std::to_string(config.lidar_beams) + "x" +
@@ -298,9 +310,23 @@ Voxeliser::Voxeliser(const VoxeliserConfig& config) : config_(config) {
 }
 
 OccupancyGrid Voxeliser::Voxelise(const RenderScene& scene) const {
+  OccupancyGrid grid;
+  std::lock_guard<std::mutex> lock(scratch_->mutex);
+  VoxeliseInto(scene, &grid);
+  return grid;
+}
+
+void Voxeliser::VoxeliseInto(const RenderScene& scene, OccupancyGrid* grid_ptr) const {
+  OccupancyGrid& grid = *grid_ptr;
   const Pose2& X_SE = scene.X_SE();
-  OccupancyGrid grid = OccupancyGrid::Free(Pose2(X_SE.x + scene.origin_W().x(), X_SE.y + scene.origin_W().y(), X_SE.yaw), 0.0);
-  std::vector<uint8_t> ranks(grid.labels.size(), 0);
+  grid.spec = Occ3dGrid();
+  grid.X_WE = Pose2(X_SE.x + scene.origin_W().x(), X_SE.y + scene.origin_W().y(), X_SE.yaw);
+  grid.t_s = 0.0;
+  grid.labels.resize(grid.spec.num_voxels());
+  std::fill(grid.labels.begin(), grid.labels.end(), kFreeLabel);
+  std::vector<uint8_t>& ranks = scratch_->ranks;
+  ranks.resize(grid.labels.size());
+  std::fill(ranks.begin(), ranks.end(), 0);
   GridWriter w{grid.spec, &grid.labels, &ranks};
   const Pose2 X_ES = X_SE.Inverse();
   const double reach = 0.5 * std::hypot(grid.spec.x_max_m - grid.spec.x_min_m, grid.spec.y_max_m - grid.spec.y_min_m);
@@ -313,19 +339,22 @@ OccupancyGrid Voxeliser::Voxelise(const RenderScene& scene) const {
     if (std::hypot(b.center.x() - X_SE.x, b.center.y() - X_SE.y) > reach + r) continue;
     for (const Part& p : inst.PartsInScene()) VoxelisePart(p, inst.cls, X_ES, &w);
   }
-  return grid;
 }
 
 namespace {
 void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const CameraRig* rig, const Occupied* occ,
-             const std::vector<RayJob>& jobs, std::vector<uint8_t>* cam_mask, std::vector<uint8_t>* lidar_mask) {
+             const std::vector<RayJob>& jobs, std::vector<uint8_t>* cam_mask, std::vector<uint8_t>* lidar_mask,
+             std::vector<std::vector<uint8_t>>* cam_scratch, std::vector<std::vector<uint8_t>>* lid_scratch) {
   const OccGridSpec& g = grid.spec;
   const int nthreads = std::max(1, std::min<int>(cfg.threads, static_cast<int>(jobs.size())));
-  std::vector<std::vector<uint8_t>> cam(nthreads), lid(nthreads);
+  if (static_cast<int>(cam_scratch->size()) < nthreads) cam_scratch->resize(nthreads);
+  if (static_cast<int>(lid_scratch->size()) < nthreads) lid_scratch->resize(nthreads);
+  std::vector<std::vector<uint8_t>>& cam = *cam_scratch;
+  std::vector<std::vector<uint8_t>>& lid = *lid_scratch;
   auto worker = [&](int t) {
     std::vector<uint32_t> scratch;
-    if (cam_mask) cam[t].assign(g.num_voxels(), 0);
-    if (lidar_mask) lid[t].assign(g.num_voxels(), 0);
+    if (cam_mask) { cam[t].resize(g.num_voxels()); std::fill(cam[t].begin(), cam[t].end(), 0); }
+    if (lidar_mask) { lid[t].resize(g.num_voxels()); std::fill(lid[t].begin(), lid[t].end(), 0); }
     for (size_t n = t; n < jobs.size(); n += nthreads) {
       const RayJob& job = jobs[n];
       if (!job.lidar) {
@@ -362,14 +391,17 @@ void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const Camera
   for (int t = 1; t < nthreads; ++t) threads.emplace_back(worker, t);
   worker(0);
   for (auto& th : threads) th.join();
-  if (cam_mask) {
-    cam_mask->assign(g.num_voxels(), 0);
-    for (const auto& m : cam) for (size_t i = 0; i < m.size(); ++i) (*cam_mask)[i] |= m[i];
-  }
-  if (lidar_mask) {
-    lidar_mask->assign(g.num_voxels(), 0);
-    for (const auto& m : lid) for (size_t i = 0; i < m.size(); ++i) (*lidar_mask)[i] |= m[i];
-  }
+  auto merge = [&](std::vector<uint8_t>* out, const std::vector<std::vector<uint8_t>>& parts) {
+    out->resize(g.num_voxels());
+    std::copy(parts[0].begin(), parts[0].end(), out->begin());
+    for (int t = 1; t < nthreads; ++t) {
+      const uint8_t* in = parts[t].data();
+      uint8_t* o = out->data();
+      for (size_t i = 0, n = out->size(); i < n; ++i) o[i] |= in[i];
+    }
+  };
+  if (cam_mask) merge(cam_mask, cam);
+  if (lidar_mask) merge(lidar_mask, lid);
 }
 
 std::vector<RayJob> CameraJobs(const CameraRig& rig, const Occupied& occ) {
@@ -392,26 +424,33 @@ std::vector<RayJob> LidarJobs(const VoxeliserConfig& cfg) {
 
 std::vector<uint8_t> Voxeliser::CameraMask(const OccupancyGrid& grid, const CameraRig& rig) const {
   std::vector<uint8_t> mask;
+  std::lock_guard<std::mutex> lock(scratch_->mutex);
   const Occupied occ = ListOccupied(grid);
-  RunJobs(config_, grid, &rig, &occ, CameraJobs(rig, occ), &mask, nullptr);
+  RunJobs(config_, grid, &rig, &occ, CameraJobs(rig, occ), &mask, nullptr, &scratch_->cam, &scratch_->lid);
   return mask;
 }
 
 std::vector<uint8_t> Voxeliser::LidarMask(const OccupancyGrid& grid) const {
   std::vector<uint8_t> mask;
-  RunJobs(config_, grid, nullptr, nullptr, LidarJobs(config_), nullptr, &mask);
+  std::lock_guard<std::mutex> lock(scratch_->mutex);
+  RunJobs(config_, grid, nullptr, nullptr, LidarJobs(config_), nullptr, &mask, &scratch_->cam, &scratch_->lid);
   return mask;
 }
 
 Occ3dLabels Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig) const {
   Occ3dLabels out;
-  out.semantics = Voxelise(scene);
-  const Occupied occ = ListOccupied(out.semantics);
+  Compute(scene, rig, &out);
+  return out;
+}
+
+void Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const {
+  std::lock_guard<std::mutex> lock(scratch_->mutex);
+  VoxeliseInto(scene, &out->semantics);
+  const Occupied occ = ListOccupied(out->semantics);
   std::vector<RayJob> jobs = CameraJobs(rig, occ);
   const std::vector<RayJob> lidar = LidarJobs(config_);
   jobs.insert(jobs.end(), lidar.begin(), lidar.end());
-  RunJobs(config_, out.semantics, &rig, &occ, jobs, &out.mask_camera, &out.mask_lidar);
-  return out;
+  RunJobs(config_, out->semantics, &rig, &occ, jobs, &out->mask_camera, &out->mask_lidar, &scratch_->cam, &scratch_->lid);
 }
 
 }  // namespace occloop

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/camera_rig.h"
@@ -60,11 +61,20 @@ class Voxeliser {
   std::vector<uint8_t> LidarMask(const OccupancyGrid& grid) const;
   /// All three, the two masks cast in parallel.
   Occ3dLabels Compute(const RenderScene& scene, const CameraRig& rig) const;
+  /// The same into `out`, reusing its buffers: fresh 640 kB arrays cost more
+  /// in page faults than the voxelisation itself.
+  void Compute(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const;
 
   const VoxeliserConfig& config() const { return config_; }
 
  private:
+  void VoxeliseInto(const RenderScene& scene, OccupancyGrid* grid) const;
+
   VoxeliserConfig config_;
+  // Scratch buffers reused across calls (rank per voxel, per-thread masks);
+  // calls on one Voxeliser are serialised by the mutex.
+  struct Scratch;
+  std::shared_ptr<Scratch> scratch_;
 };
 
 }  // namespace occloop

@@ -70,18 +70,30 @@ BENCHMARK(BM_Voxelise)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_VoxeliseWithBothMasks(benchmark::State& state) {
   const Voxeliser v;
   const CameraRig rig = NuScenesRig();
-  for (auto _ : state) benchmark::DoNotOptimize(v.Compute(F().scene, rig));
+  Occ3dLabels labels;
+  for (auto _ : state) v.Compute(F().scene, rig, &labels);
 }
 BENCHMARK(BM_VoxeliseWithBothMasks)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_VoxeliseWithBothMasksOneThread(benchmark::State& state) {
+  VoxeliserConfig c;
+  c.threads = 1;
+  const Voxeliser v(c);
+  const CameraRig rig = NuScenesRig();
+  Occ3dLabels labels;
+  for (auto _ : state) v.Compute(F().scene, rig, &labels);
+}
+BENCHMARK(BM_VoxeliseWithBothMasksOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The closed-loop budget: six views at model resolution plus GT with masks.
 void BM_ModelFrame(benchmark::State& state) {
   const Voxeliser v;
   const CameraRig rig = NuScenesRig().Scaled(352, 128);
   std::vector<CameraImages> views;
+  Occ3dLabels labels;
   for (auto _ : state) {
     R().Render(F().scene, rig, &views);
-    benchmark::DoNotOptimize(v.Compute(F().scene, NuScenesRig()));
+    v.Compute(F().scene, NuScenesRig(), &labels);
   }
 }
 BENCHMARK(BM_ModelFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
