@@ -1,0 +1,275 @@
+#include "model/config.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/occ3d.h"
+#include "core/yaml_util.h"
+
+namespace occloop::model {
+namespace {
+
+void Check(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument("PreWorldConfig." + field + ": " + what);
+}
+
+std::string IntList(const std::vector<int>& v) {
+  std::ostringstream s;
+  s << "[";
+  for (size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+  s << "]";
+  return s.str();
+}
+
+// Reads `key` into *value when present (keeps the default otherwise).
+template <class T>
+void Opt(YamlMap& m, const std::string& key, T* value) {
+  *value = m.Optional<T>(key, *value);
+}
+void OptList(YamlMap& m, const std::string& key, std::vector<int>* value) {
+  if (m.Has(key)) *value = m.List<int>(key);
+  else m.Optional<int>(key, 0);  // marks as read
+}
+
+}  // namespace
+
+int ViewTransformerConfig::num_bins() const {
+  return static_cast<int>(std::lround((depth_max_m - depth_min_m) / depth_step_m));
+}
+
+void PreWorldConfig::Validate() const {
+  Check(image_width >= 16 && image_height >= 16, "image_width/image_height",
+        "expected >= 16, got " + std::to_string(image_width) + "x" + std::to_string(image_height));
+  Check(num_cameras >= 1, "num_cameras", "expected >= 1, got " + std::to_string(num_cameras));
+  Check(history_frames >= 0 && history_frames <= 4, "history_frames", "expected 0..4, got " + std::to_string(history_frames));
+  const auto& b = backbone;
+  Check(b.block == "basic" || b.block == "bottleneck", "backbone.block", "expected basic or bottleneck, got '" + b.block + "'");
+  Check(b.channels.size() >= 2 && b.channels.size() == b.blocks.size() && b.channels.size() == b.strides.size(),
+        "backbone", "channels, blocks and strides must have the same length >= 2, got " + IntList(b.channels) + " " +
+                        IntList(b.blocks) + " " + IntList(b.strides));
+  Check(b.strides.back() == 2, "backbone.strides", "the last stage must have stride 2 (the neck upsamples it by 2)");
+  for (size_t i = 0; i < b.channels.size(); ++i) {
+    Check(b.channels[i] > 0 && b.blocks[i] > 0 && (b.strides[i] == 1 || b.strides[i] == 2), "backbone",
+          "stage " + std::to_string(i) + " needs channels > 0, blocks > 0, stride 1 or 2");
+    if (b.block == "bottleneck") Check(b.channels[i] % 4 == 0, "backbone.channels", "bottleneck channels must be multiples of 4");
+  }
+  Check(b.stem_channels > 0 && b.neck_channels > 0, "backbone", "stem_channels and neck_channels must be > 0");
+  int stride = 2 * (b.stem_pool ? 2 : 1);
+  for (size_t i = 0; i + 1 < b.strides.size(); ++i) stride *= b.strides[i];
+  Check(image_width % (2 * stride) == 0 && image_height % (2 * stride) == 0, "image_width/image_height",
+        "must be multiples of " + std::to_string(2 * stride) + " (twice the feature stride)");
+  Check(view.depth_min_m > 0 && view.depth_max_m > view.depth_min_m && view.depth_step_m > 0 && view.num_bins() >= 2,
+        "view", "expected 0 < depth_min_m < depth_max_m and at least 2 bins");
+  const OccGridSpec& g = Occ3dGrid();
+  Check(volume.nx > 0 && g.nx % volume.nx == 0 && volume.ny > 0 && g.ny % volume.ny == 0 && volume.nz > 0 &&
+            g.nz % volume.nz == 0,
+        "volume", "nx, ny, nz must divide 200, 200, 16; got " + std::to_string(volume.nx) + "x" +
+                      std::to_string(volume.ny) + "x" + std::to_string(volume.nz));
+  Check(volume.nx * g.nz == volume.nz * g.nx && volume.ny == volume.nx, "volume",
+        "voxels must be cubes: nx = ny and nz = nx * 16 / 200");
+  Check(volume.channels > 0, "volume.channels", "expected > 0");
+  Check(!encoder3d.channels.empty() && encoder3d.channels.size() == encoder3d.strides.size(), "encoder3d",
+        "channels and strides must be non-empty lists of the same length");
+  Check(encoder3d.strides[0] == 1, "encoder3d.strides", "the first level must have stride 1 (full resolution)");
+  int vs = 1;
+  for (int s : encoder3d.strides) {
+    Check(s == 1 || s == 2, "encoder3d.strides", "expected 1 or 2");
+    vs *= s;
+  }
+  Check(volume.nx % vs == 0 && volume.ny % vs == 0, "encoder3d.strides", "the total stride must divide volume nx, ny");
+  Check(forecast.plan_hidden > 0, "forecast.plan_hidden", "expected > 0");
+  Check(trajectory.channels.size() == 3, "trajectory.channels", "expected three conv widths");
+  Check(occ_head.kernel == 1 || occ_head.kernel == 3, "occ_head.kernel", "expected 1 or 3");
+  Check(render.near_m > 0 && render.far_m > render.near_m && render.step_m > 0 && render.rays_per_frame > 0 &&
+            render.neighbor_frames >= 0,
+        "render", "expected 0 < near_m < far_m, step_m > 0, rays_per_frame > 0, neighbor_frames >= 0");
+  Check(train.lr > 0 && train.weight_decay >= 0 && train.grad_clip > 0 && train.pretrain_epochs >= 0 &&
+            train.finetune_epochs >= 0 && train.threads >= 1,
+        "train", "expected lr > 0, weight_decay >= 0, grad_clip > 0, epochs >= 0, threads >= 1");
+}
+
+PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::string& file_label) {
+  YamlMap m = YamlMap::LoadString(yaml_text, file_label);
+  PreWorldConfig c;
+  c.name = m.Required<std::string>("name");
+  c.image_width = m.Required<int>("image_width");
+  c.image_height = m.Required<int>("image_height");
+  Opt(m, "num_cameras", &c.num_cameras);
+  Opt(m, "history_frames", &c.history_frames);
+  {
+    YamlMap b = m.Map("backbone");
+    Opt(b, "stem_channels", &c.backbone.stem_channels);
+    Opt(b, "stem_pool", &c.backbone.stem_pool);
+    Opt(b, "block", &c.backbone.block);
+    c.backbone.channels = b.List<int>("channels", true);
+    c.backbone.blocks = b.List<int>("blocks", true);
+    c.backbone.strides = b.List<int>("strides", true);
+    Opt(b, "neck_channels", &c.backbone.neck_channels);
+    b.Finish();
+  }
+  if (auto v = m.MaybeMap("view")) {
+    Opt(*v, "depth_min_m", &c.view.depth_min_m);
+    Opt(*v, "depth_max_m", &c.view.depth_max_m);
+    Opt(*v, "depth_step_m", &c.view.depth_step_m);
+    v->Finish();
+  }
+  {
+    YamlMap v = m.Map("volume");
+    c.volume.nx = v.Required<int>("nx");
+    c.volume.ny = v.Required<int>("ny");
+    c.volume.nz = v.Required<int>("nz");
+    c.volume.channels = v.Required<int>("channels");
+    v.Finish();
+  }
+  {
+    YamlMap e = m.Map("encoder3d");
+    c.encoder3d.channels = e.List<int>("channels", true);
+    c.encoder3d.strides = e.List<int>("strides", true);
+    e.Finish();
+  }
+  if (auto f = m.MaybeMap("forecast")) {
+    Opt(*f, "use_ego_state", &c.forecast.use_ego_state);
+    Opt(*f, "plan_hidden", &c.forecast.plan_hidden);
+    f->Finish();
+  }
+  if (auto t = m.MaybeMap("trajectory")) {
+    OptList(*t, "channels", &c.trajectory.channels);
+    t->Finish();
+  }
+  if (auto h = m.MaybeMap("occ_head")) {
+    Opt(*h, "kernel", &c.occ_head.kernel);
+    Opt(*h, "hidden1", &c.occ_head.hidden1);
+    Opt(*h, "hidden2", &c.occ_head.hidden2);
+    h->Finish();
+  }
+  if (auto r = m.MaybeMap("render")) {
+    Opt(*r, "near_m", &c.render.near_m);
+    Opt(*r, "far_m", &c.render.far_m);
+    Opt(*r, "step_m", &c.render.step_m);
+    Opt(*r, "rays_per_frame", &c.render.rays_per_frame);
+    Opt(*r, "neighbor_frames", &c.render.neighbor_frames);
+    Opt(*r, "density_threshold", &c.render.density_threshold);
+    r->Finish();
+  }
+  if (auto l = m.MaybeMap("loss")) {
+    Opt(*l, "silog", &c.loss.silog);
+    Opt(*l, "semantic", &c.loss.semantic);
+    Opt(*l, "rgb", &c.loss.rgb);
+    Opt(*l, "silog_variance_focus", &c.loss.silog_variance_focus);
+    Opt(*l, "focal", &c.loss.focal);
+    Opt(*l, "lovasz", &c.loss.lovasz);
+    Opt(*l, "sem_scal", &c.loss.sem_scal);
+    Opt(*l, "geo_scal", &c.loss.geo_scal);
+    Opt(*l, "trajectory", &c.loss.trajectory);
+    Opt(*l, "focal_gamma", &c.loss.focal_gamma);
+    Opt(*l, "focal_alpha", &c.loss.focal_alpha);
+    Opt(*l, "focal_scale", &c.loss.focal_scale);
+    Opt(*l, "focal_free_weight", &c.loss.focal_free_weight);
+    l->Finish();
+  }
+  if (auto t = m.MaybeMap("train")) {
+    Opt(*t, "lr", &c.train.lr);
+    Opt(*t, "weight_decay", &c.train.weight_decay);
+    Opt(*t, "grad_clip", &c.train.grad_clip);
+    Opt(*t, "pretrain_epochs", &c.train.pretrain_epochs);
+    Opt(*t, "finetune_epochs", &c.train.finetune_epochs);
+    Opt(*t, "seed", &c.train.seed);
+    Opt(*t, "threads", &c.train.threads);
+    t->Finish();
+  }
+  m.Finish();
+  try {
+    c.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(file_label, "", e.what());
+  }
+  return c;
+}
+
+PreWorldConfig LoadPreWorldConfig(const std::string& path) {
+  return ParsePreWorldConfig(ReadFileToString(path), path);
+}
+
+std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << c.name;
+  e << YAML::Key << "image_width" << YAML::Value << c.image_width;
+  e << YAML::Key << "image_height" << YAML::Value << c.image_height;
+  e << YAML::Key << "num_cameras" << YAML::Value << c.num_cameras;
+  e << YAML::Key << "history_frames" << YAML::Value << c.history_frames;
+  e << YAML::Key << "backbone" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "stem_channels" << YAML::Value << c.backbone.stem_channels;
+  e << YAML::Key << "stem_pool" << YAML::Value << c.backbone.stem_pool;
+  e << YAML::Key << "block" << YAML::Value << c.backbone.block;
+  e << YAML::Key << "channels" << YAML::Value << YAML::Flow << c.backbone.channels;
+  e << YAML::Key << "blocks" << YAML::Value << YAML::Flow << c.backbone.blocks;
+  e << YAML::Key << "strides" << YAML::Value << YAML::Flow << c.backbone.strides;
+  e << YAML::Key << "neck_channels" << YAML::Value << c.backbone.neck_channels;
+  e << YAML::EndMap;
+  e << YAML::Key << "view" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "depth_min_m" << YAML::Value << c.view.depth_min_m;
+  e << YAML::Key << "depth_max_m" << YAML::Value << c.view.depth_max_m;
+  e << YAML::Key << "depth_step_m" << YAML::Value << c.view.depth_step_m;
+  e << YAML::EndMap;
+  e << YAML::Key << "volume" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "nx" << YAML::Value << c.volume.nx << YAML::Key << "ny" << YAML::Value << c.volume.ny;
+  e << YAML::Key << "nz" << YAML::Value << c.volume.nz << YAML::Key << "channels" << YAML::Value << c.volume.channels;
+  e << YAML::EndMap;
+  e << YAML::Key << "encoder3d" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "channels" << YAML::Value << YAML::Flow << c.encoder3d.channels;
+  e << YAML::Key << "strides" << YAML::Value << YAML::Flow << c.encoder3d.strides;
+  e << YAML::EndMap;
+  e << YAML::Key << "forecast" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "use_ego_state" << YAML::Value << c.forecast.use_ego_state;
+  e << YAML::Key << "plan_hidden" << YAML::Value << c.forecast.plan_hidden;
+  e << YAML::EndMap;
+  e << YAML::Key << "trajectory" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "channels" << YAML::Value << YAML::Flow << c.trajectory.channels;
+  e << YAML::EndMap;
+  e << YAML::Key << "occ_head" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "kernel" << YAML::Value << c.occ_head.kernel;
+  e << YAML::Key << "hidden1" << YAML::Value << c.occ_head.hidden1;
+  e << YAML::Key << "hidden2" << YAML::Value << c.occ_head.hidden2;
+  e << YAML::EndMap;
+  e << YAML::Key << "render" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "near_m" << YAML::Value << c.render.near_m;
+  e << YAML::Key << "far_m" << YAML::Value << c.render.far_m;
+  e << YAML::Key << "step_m" << YAML::Value << c.render.step_m;
+  e << YAML::Key << "rays_per_frame" << YAML::Value << c.render.rays_per_frame;
+  e << YAML::Key << "neighbor_frames" << YAML::Value << c.render.neighbor_frames;
+  e << YAML::Key << "density_threshold" << YAML::Value << c.render.density_threshold;
+  e << YAML::EndMap;
+  e << YAML::Key << "loss" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "silog" << YAML::Value << c.loss.silog;
+  e << YAML::Key << "semantic" << YAML::Value << c.loss.semantic;
+  e << YAML::Key << "rgb" << YAML::Value << c.loss.rgb;
+  e << YAML::Key << "silog_variance_focus" << YAML::Value << c.loss.silog_variance_focus;
+  e << YAML::Key << "focal" << YAML::Value << c.loss.focal;
+  e << YAML::Key << "lovasz" << YAML::Value << c.loss.lovasz;
+  e << YAML::Key << "sem_scal" << YAML::Value << c.loss.sem_scal;
+  e << YAML::Key << "geo_scal" << YAML::Value << c.loss.geo_scal;
+  e << YAML::Key << "trajectory" << YAML::Value << c.loss.trajectory;
+  e << YAML::Key << "focal_gamma" << YAML::Value << c.loss.focal_gamma;
+  e << YAML::Key << "focal_alpha" << YAML::Value << c.loss.focal_alpha;
+  e << YAML::Key << "focal_scale" << YAML::Value << c.loss.focal_scale;
+  e << YAML::Key << "focal_free_weight" << YAML::Value << c.loss.focal_free_weight;
+  e << YAML::EndMap;
+  e << YAML::Key << "train" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "lr" << YAML::Value << c.train.lr;
+  e << YAML::Key << "weight_decay" << YAML::Value << c.train.weight_decay;
+  e << YAML::Key << "grad_clip" << YAML::Value << c.train.grad_clip;
+  e << YAML::Key << "pretrain_epochs" << YAML::Value << c.train.pretrain_epochs;
+  e << YAML::Key << "finetune_epochs" << YAML::Value << c.train.finetune_epochs;
+  e << YAML::Key << "seed" << YAML::Value << c.train.seed;
+  e << YAML::Key << "threads" << YAML::Value << c.train.threads;
+  e << YAML::EndMap;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace occloop::model

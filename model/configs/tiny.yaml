@@ -1,0 +1,52 @@
+# PreWorld "tiny": unit tests; trains in seconds on 2 CPU cores (MODEL.md).
+name: tiny
+image_width: 176
+image_height: 64
+num_cameras: 6
+history_frames: 1
+backbone:
+  stem_channels: 16
+  stem_pool: false
+  block: basic
+  channels: [16, 32, 64]
+  blocks: [1, 1, 1]
+  strides: [2, 2, 2]      # feature stride 8: 22 x 8 per camera
+  neck_channels: 32
+view:
+  depth_min_m: 1.0
+  depth_max_m: 45.0
+  depth_step_m: 0.5       # 88 bins, as the paper
+volume:
+  nx: 50
+  ny: 50
+  nz: 4                   # 1.6 m voxels, upsampled x4 to the Occ3D grid
+  channels: 16
+encoder3d:
+  channels: [16, 32]
+  strides: [1, 2]
+forecast:
+  use_ego_state: true
+  plan_hidden: 64
+trajectory:
+  channels: [16, 32, 32]
+occ_head:
+  kernel: 3
+  hidden1: 16
+  hidden2: 8
+render:
+  near_m: 0.5
+  far_m: 57.0
+  step_m: 0.8             # half a voxel
+  rays_per_frame: 256
+  neighbor_frames: 0
+  # tau scaled with the voxel size so that one voxel at tau has the optical
+  # depth of the paper's (8.5 /m at 0.4 m): 8.5 * 0.4 / 1.6.
+  density_threshold: 2.125
+train:
+  lr: 1.0e-4
+  weight_decay: 1.0e-2
+  grad_clip: 5.0
+  pretrain_epochs: 9
+  finetune_epochs: 18
+  seed: 0
+  threads: 2

@@ -1,0 +1,141 @@
+#include "model/losses.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace occloop::model {
+namespace {
+
+// [B, K, ...] -> [P, K] and [B, ...] -> [P].
+torch::Tensor FlattenScores(const torch::Tensor& x) {
+  const int64_t K = x.size(1);
+  return x.movedim(1, -1).reshape({-1, K});
+}
+
+torch::Tensor NegLog(const torch::Tensor& x) { return -torch::log(x.clamp_min(1e-12)); }
+
+}  // namespace
+
+torch::Tensor SilogLoss(const torch::Tensor& pred_depth, const torch::Tensor& gt_depth, double variance_focus) {
+  auto valid = gt_depth > 0;
+  if (valid.sum().item<int64_t>() == 0) return pred_depth.sum() * 0;
+  auto d = torch::log(pred_depth.masked_select(valid).clamp_min(1e-3)) - torch::log(gt_depth.masked_select(valid));
+  auto v = (d * d).mean() - variance_focus * d.mean().pow(2);
+  return torch::sqrt(v.clamp_min(1e-12));
+}
+
+torch::Tensor SemanticCrossEntropy(const torch::Tensor& logits, const torch::Tensor& labels,
+                                   const torch::Tensor& class_weights) {
+  auto valid = labels != kIgnoreLabel;
+  if (valid.sum().item<int64_t>() == 0) return logits.sum() * 0;
+  auto idx = valid.nonzero().squeeze(1);
+  auto l = logits.index_select(0, idx);
+  auto y = labels.index_select(0, idx);
+  auto logp = torch::log_softmax(l, 1).gather(1, y.unsqueeze(1)).squeeze(1);
+  auto w = class_weights.index_select(0, y);
+  return -(w * logp).sum() / w.sum();
+}
+
+torch::Tensor RgbL1Loss(const torch::Tensor& pred, const torch::Tensor& gt) { return (pred - gt).abs().mean(); }
+
+torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target, const torch::Tensor& class_weights,
+                        double gamma, double alpha, double scale) {
+  auto s = FlattenScores(logits);
+  auto y = target.reshape({-1});
+  auto valid = (y != kIgnoreLabel).nonzero().squeeze(1);
+  if (valid.numel() == 0) return logits.sum() * 0;
+  s = s.index_select(0, valid);
+  y = y.index_select(0, valid);
+  auto logp = torch::log_softmax(s, 1).gather(1, y.unsqueeze(1)).squeeze(1);
+  auto p = torch::exp(logp);
+  auto w = class_weights.index_select(0, y);
+  return scale * (w * alpha * torch::pow(1 - p, gamma) * -logp).mean();
+}
+
+torch::Tensor LovaszSoftmax(const torch::Tensor& probs, const torch::Tensor& labels, int64_t ignore) {
+  auto p = FlattenScores(probs);
+  auto y = labels.reshape({-1});
+  auto valid = ((y != ignore) & (y != kIgnoreLabel)).nonzero().squeeze(1);
+  if (valid.numel() == 0) return probs.sum() * 0;
+  p = p.index_select(0, valid);
+  y = y.index_select(0, valid);
+  std::vector<torch::Tensor> losses;
+  for (int64_t c = 0; c < p.size(1); ++c) {
+    auto fg = (y == c).to(p.scalar_type());
+    if (fg.sum().item<double>() == 0) continue;
+    auto errors = (fg - p.select(1, c)).abs();
+    auto sorted = torch::sort(errors, 0, /*descending=*/true);
+    auto e = std::get<0>(sorted);
+    auto fg_sorted = fg.index_select(0, std::get<1>(sorted));
+    auto gts = fg_sorted.sum();
+    auto intersection = gts - fg_sorted.cumsum(0);
+    auto uni = gts + (1 - fg_sorted).cumsum(0);
+    auto jaccard = 1 - intersection / uni;
+    auto grad = torch::cat({jaccard.narrow(0, 0, 1), jaccard.narrow(0, 1, jaccard.size(0) - 1) -
+                                                         jaccard.narrow(0, 0, jaccard.size(0) - 1)});
+    losses.push_back((e * grad).sum());
+  }
+  if (losses.empty()) return probs.sum() * 0;
+  return torch::stack(losses).mean();
+}
+
+torch::Tensor SemScalLoss(const torch::Tensor& logits, const torch::Tensor& target) {
+  auto prob = FlattenScores(torch::softmax(logits, 1));
+  auto y = target.reshape({-1});
+  auto valid = (y != kIgnoreLabel).nonzero().squeeze(1);
+  prob = prob.index_select(0, valid);
+  y = y.index_select(0, valid);
+  torch::Tensor loss = logits.sum() * 0;
+  int count = 0;
+  for (int64_t c = 0; c < prob.size(1); ++c) {
+    auto p = prob.select(1, c);
+    auto t = (y == c).to(p.scalar_type());
+    if (t.sum().item<double>() == 0) continue;
+    ++count;
+    auto nominator = (p * t).sum();
+    torch::Tensor lc = p.sum() * 0;
+    if (p.sum().item<double>() > 0) lc = lc + NegLog(nominator / p.sum());
+    lc = lc + NegLog(nominator / t.sum());
+    if ((1 - t).sum().item<double>() > 0) lc = lc + NegLog(((1 - p) * (1 - t)).sum() / (1 - t).sum());
+    loss = loss + lc;
+  }
+  return count > 0 ? loss / count : loss;
+}
+
+torch::Tensor GeoScalLoss(const torch::Tensor& logits, const torch::Tensor& target, int64_t empty_class) {
+  auto prob = FlattenScores(torch::softmax(logits, 1));
+  auto y = target.reshape({-1});
+  auto valid = (y != kIgnoreLabel).nonzero().squeeze(1);
+  prob = prob.index_select(0, valid);
+  y = y.index_select(0, valid);
+  auto empty = prob.select(1, empty_class);
+  auto nonempty = 1 - empty;
+  auto t = (y != empty_class).to(prob.scalar_type());
+  auto intersection = (t * nonempty).sum();
+  auto precision = intersection / nonempty.sum();
+  auto recall = intersection / t.sum();
+  auto spec = ((1 - t) * empty).sum() / (1 - t).sum();
+  return NegLog(precision) + NegLog(recall) + NegLog(spec);
+}
+
+torch::Tensor TrajectoryL2Loss(const torch::Tensor& pred, const torch::Tensor& gt) {
+  return torch::sqrt(((pred - gt) * (pred - gt)).sum(-1) + 1e-12).mean();
+}
+
+std::vector<float> ClassWeightsFromCounts(const std::vector<double>& counts) {
+  std::vector<float> w;
+  for (double c : counts) {
+    if (!(c >= 0)) throw std::invalid_argument("ClassWeightsFromCounts: negative or NaN count " + std::to_string(c));
+    w.push_back(static_cast<float>(1.0 / std::log(std::max(c, 2.0) + 0.001)));
+  }
+  return w;
+}
+
+const std::vector<double>& NuScenesClassFrequencies() {
+  static const std::vector<double> f = {1163161,   2309034,  188743,    2997643,   20317180,  852476,
+                                        243808,    2457947,  497017,    2731022,   7224789,   214411435,
+                                        5565043,   63191967, 76098082,  128860031, 141625221, 2307405309};
+  return f;
+}
+
+}  // namespace occloop::model

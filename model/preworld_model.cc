@@ -1,0 +1,450 @@
+// PreWorld behind WorldModel, checkpoints, and the TorchScript model.
+#include <torch/script.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/log.h"
+#include "core/time_base.h"
+#include "model/preworld_internal.h"
+
+namespace occloop::model {
+
+torch::Tensor ImagesToTensor(const std::vector<const RgbImage*>& images, int width, int height) {
+  std::vector<torch::Tensor> ts;
+  bool same = true;
+  for (const RgbImage* im : images) {
+    auto t = torch::from_blob(const_cast<uint8_t*>(im->data.data()), {im->height, im->width, 3}, torch::kUInt8);
+    ts.push_back(t.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0f));
+    same = same && im->width == width && im->height == height;
+  }
+  if (same) return torch::stack(ts);
+  std::vector<torch::Tensor> out;
+  for (auto& t : ts) {
+    out.push_back(torch::nn::functional::interpolate(
+                      t.unsqueeze(0), torch::nn::functional::InterpolateFuncOptions()
+                                          .size(std::vector<int64_t>{height, width})
+                                          .mode(torch::kBilinear)
+                                          .align_corners(false))
+                      .squeeze(0));
+  }
+  return torch::stack(out);
+}
+
+namespace {
+torch::Tensor ToTensor4x4(const Isometry3& X) {
+  auto t = torch::empty({4, 4}, torch::kFloat32);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) t[r][c] = static_cast<float>(X.matrix()(r, c));
+  return t;
+}
+}  // namespace
+
+NetInputs BuildNetInputs(PreWorldNetImpl& net, const Observation& obs) {
+  const PreWorldConfig& c = net.config;
+  CameraRig rig = obs.rig.Scaled(c.image_width, c.image_height);
+  net.SetRig(rig.cameras);
+  const int T = 1 + c.history_frames;
+  std::vector<const RgbImage*> ims;
+  std::vector<torch::Tensor> poses;
+  const Isometry3& X_WE0 = obs.frames[0].X_WE;
+  for (int t = 0; t < T; ++t) {
+    const auto& fr = obs.frames[std::min<size_t>(t, obs.frames.size() - 1)];
+    for (const auto& im : fr.images) ims.push_back(&im);
+    if (t > 0) poses.push_back(ToTensor4x4(fr.X_WE.inverse() * X_WE0));
+  }
+  NetInputs in;
+  in.images = ImagesToTensor(ims, c.image_width, c.image_height)
+                  .view({1, T, c.num_cameras, 3, c.image_height, c.image_width});
+  in.X_hist_cur = poses.empty() ? torch::zeros({1, 0, 4, 4}) : torch::stack(poses).unsqueeze(0);
+  in.ego_state = torch::from_blob(const_cast<float*>(obs.ego_state.data()), {1, kEgoStateDim}, torch::kFloat32).clone();
+  return in;
+}
+
+OccupancySource ResolveSource(OccupancySource source, const std::string& stage) {
+  if (source != OccupancySource::kAuto) return source;
+  return stage == "finetune" ? OccupancySource::kHead : OccupancySource::kSelfSupervised;
+}
+
+std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSpec& mg) {
+  const OccGridSpec& g = Occ3dGrid();
+  const int fx = g.nx / mg.nx, fy = g.ny / mg.ny, fz = g.nz / mg.nz;
+  auto l = labels.to(torch::kUInt8).contiguous();
+  const uint8_t* src = l.data_ptr<uint8_t>();
+  std::vector<uint8_t> out(g.num_voxels());
+  for (int i = 0; i < g.nx; ++i)
+    for (int j = 0; j < g.ny; ++j) {
+      const uint8_t* row = src + (static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz;
+      uint8_t* dst = out.data() + g.Index(i, j, 0);
+      for (int k = 0; k < g.nz; ++k) dst[k] = row[k / fz];
+    }
+  return out;
+}
+
+torch::Tensor DownsampleLabels(const OccupancyGrid& occ, const OccGridSpec& mg) {
+  const OccGridSpec& g = occ.spec;
+  if (g.nx % mg.nx || g.ny % mg.ny || g.nz % mg.nz || occ.labels.size() != g.num_voxels()) {
+    throw std::invalid_argument("DownsampleLabels: grid " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
+                                std::to_string(g.nz) + " with " + std::to_string(occ.labels.size()) +
+                                " labels does not reduce to the model grid");
+  }
+  const int fx = g.nx / mg.nx, fy = g.ny / mg.ny, fz = g.nz / mg.nz;
+  auto out = torch::full({mg.nx, mg.ny, mg.nz}, static_cast<int64_t>(kFreeLabel), torch::kInt64);
+  int64_t* dst = out.data_ptr<int64_t>();
+  std::array<int, kNumOcc3dClasses> counts{};
+  for (int I = 0; I < mg.nx; ++I)
+    for (int J = 0; J < mg.ny; ++J)
+      for (int K = 0; K < mg.nz; ++K) {
+        counts.fill(0);
+        for (int i = I * fx; i < (I + 1) * fx; ++i)
+          for (int j = J * fy; j < (J + 1) * fy; ++j)
+            for (int k = K * fz; k < (K + 1) * fz; ++k) {
+              const uint8_t l = occ.labels[g.Index(i, j, k)];
+              if (l < kNumOccupiedClasses) ++counts[l];
+            }
+        int best = -1;
+        for (int c = 0; c < kNumOccupiedClasses; ++c)
+          if (counts[c] > 0 && (best < 0 || counts[c] > counts[best])) best = c;
+        if (best >= 0) dst[(static_cast<int64_t>(I) * mg.ny + J) * mg.nz + K] = best;
+      }
+  return out;
+}
+
+namespace {
+
+Pose2 WaypointPose(const Trajectory& traj, int k) {
+  const Vec2 p = traj.p_E[k];
+  const Vec2 prev = k == 0 ? Vec2(0, 0) : traj.p_E[k - 1];
+  const Vec2 d = p - prev;
+  const double yaw = d.norm() > 1e-3 ? std::atan2(d.y(), d.x()) : 0.0;
+  return Pose2(p.x(), p.y(), yaw);
+}
+
+}  // namespace
+
+Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observation& obs, Prediction* out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Status st = ValidateObservation(obs, 0);
+  if (!st.ok()) return st;
+  if (static_cast<int>(obs.rig.cameras.size()) != net.config.num_cameras) {
+    return {StatusCode::kInvalidInput, "observation has " + std::to_string(obs.rig.cameras.size()) +
+                                           " cameras, the model was built for " +
+                                           std::to_string(net.config.num_cameras)};
+  }
+  torch::NoGradGuard no_grad;
+  net.eval();
+  NetInputs in = BuildNetInputs(net, obs);
+  auto volume = net.EncodeVolume(in.images, in.X_hist_cur);
+  auto ego = net.EgoFeature(in.ego_state);
+  std::vector<torch::Tensor> scores;  // per horizon [18, X, Y, Z] probabilities or labels
+  std::vector<torch::Tensor> labels;
+  auto emit = [&](const torch::Tensor& v) {
+    if (source == OccupancySource::kHead) {
+      auto logits = net.OccupancyLogits(v)[0];
+      labels.push_back(logits.argmax(0));
+      if (obs.want_probabilities) scores.push_back(torch::softmax(logits, 0));
+    } else {
+      auto fields = net.Fields(v);
+      labels.push_back(SelfSupervisedOccupancy(fields, net.config.render.density_threshold)[0]);
+      if (obs.want_probabilities) {
+        auto p_occ = torch::sigmoid(fields[0][0] - net.config.render.density_threshold);
+        auto sem = torch::softmax(fields[0].narrow(0, 1, kNumSemantic), 0) * p_occ.unsqueeze(0);
+        scores.push_back(torch::cat({sem, (1 - p_occ).unsqueeze(0)}, 0));
+      }
+    }
+  };
+  emit(volume);
+  std::vector<torch::Tensor> offsets;
+  for (int s = 1; s <= kHorizonWaypoints; ++s) {
+    volume = net.ForecastStep(volume, ego);
+    offsets.push_back(net.TrajectoryOffset(volume, ego)[0]);
+    if (s % 2 == 0) emit(volume);
+  }
+  auto traj = torch::cumsum(torch::stack(offsets), 0).to(torch::kFloat64).contiguous();
+  if (!torch::isfinite(traj).all().item<bool>() || !torch::isfinite(volume).all().item<bool>()) {
+    return {StatusCode::kNumericalError, "PreWorld produced non-finite features or trajectory"};
+  }
+  const double* tp = traj.data_ptr<double>();
+  for (int k = 0; k < kHorizonWaypoints; ++k) out->trajectory.p_E[k] = Vec2(tp[2 * k], tp[2 * k + 1]);
+  const Pose2 X_WE0 = Pose2::FromIsometry3(obs.frames[0].X_WE);
+  out->occupancy.grids.clear();
+  out->probabilities.clear();
+  for (size_t h = 0; h < labels.size(); ++h) {
+    OccupancyGrid g;
+    g.labels = UpsampleLabels(labels[h], net.grid);
+    g.t_s = obs.frames[0].t_s + static_cast<double>(h);
+    g.X_WE = h == 0 ? X_WE0 : X_WE0 * WaypointPose(out->trajectory, static_cast<int>(2 * h - 1));
+    out->occupancy.grids.push_back(std::move(g));
+    if (obs.want_probabilities) {
+      std::vector<float> probs;
+      probs.reserve(static_cast<size_t>(kNumOcc3dClasses) * Occ3dGrid().num_voxels());
+      auto p = scores[h].contiguous();
+      for (int c = 0; c < kNumOcc3dClasses; ++c) {
+        // Nearest upsampling of each class channel, via the label path.
+        auto ch = p[c].contiguous();
+        const float* src = ch.data_ptr<float>();
+        const OccGridSpec& G = Occ3dGrid();
+        const OccGridSpec& mg = net.grid;
+        const int fx = G.nx / mg.nx, fy = G.ny / mg.ny, fz = G.nz / mg.nz;
+        for (int i = 0; i < G.nx; ++i)
+          for (int j = 0; j < G.ny; ++j)
+            for (int k = 0; k < G.nz; ++k)
+              probs.push_back(src[(static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz + k / fz]);
+      }
+      out->probabilities.push_back(std::move(probs));
+    }
+  }
+  out->latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return Status::Ok();
+}
+
+// ------------------------------------------------------------ checkpoints
+
+void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, PreWorldNetImpl& net,
+                    torch::optim::Optimizer* optimizer) {
+  torch::serialize::OutputArchive archive;
+  archive.write("config", c10::IValue(PreWorldConfigToYaml(meta.config)));
+  archive.write("stage", c10::IValue(meta.stage));
+  archive.write("epoch", c10::IValue(static_cast<int64_t>(meta.epoch)));
+  torch::serialize::OutputArchive model_archive;
+  net.save(model_archive);
+  archive.write("model", model_archive);
+  if (optimizer) {
+    torch::serialize::OutputArchive opt_archive;
+    optimizer->save(opt_archive);
+    archive.write("optimizer", opt_archive);
+  }
+  const std::string tmp = path + ".tmp";
+  archive.save_to(tmp);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error("SaveCheckpoint: cannot rename " + tmp + " to " + path);
+  }
+}
+
+namespace {
+void LoadArchive(const std::string& path, torch::serialize::InputArchive* archive) {
+  if (!FileExists(path)) throw InputError(path, "", "checkpoint file not found");
+  try {
+    archive->load_from(path);
+  } catch (const c10::Error& e) {
+    throw InputError(path, "", "not a readable PreWorld checkpoint");
+  }
+}
+}  // namespace
+
+CheckpointMeta ReadCheckpointMeta(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  LoadArchive(path, &archive);
+  CheckpointMeta meta;
+  c10::IValue v;
+  if (!archive.try_read("config", v) || !v.isString()) throw InputError(path, "config", "missing config in checkpoint");
+  meta.config = ParsePreWorldConfig(v.toStringRef(), path + " (embedded config)");
+  if (!archive.try_read("stage", v) || !v.isString()) throw InputError(path, "stage", "missing stage in checkpoint");
+  meta.stage = v.toStringRef();
+  if (!archive.try_read("epoch", v) || !v.isInt()) throw InputError(path, "epoch", "missing epoch in checkpoint");
+  meta.epoch = static_cast<int>(v.toInt());
+  return meta;
+}
+
+void LoadCheckpointWeights(const std::string& path, PreWorldNetImpl& net, torch::optim::Optimizer* optimizer) {
+  torch::serialize::InputArchive archive;
+  LoadArchive(path, &archive);
+  torch::serialize::InputArchive model_archive;
+  if (!archive.try_read("model", model_archive)) throw InputError(path, "model", "missing weights in checkpoint");
+  try {
+    net.load(model_archive);
+  } catch (const c10::Error& e) {
+    throw InputError(path, "model", "weights do not match the architecture of its config");
+  }
+  if (optimizer) {
+    torch::serialize::InputArchive opt_archive;
+    if (archive.try_read("optimizer", opt_archive)) optimizer->load(opt_archive);
+  }
+}
+
+// ------------------------------------------------------------ WorldModels
+
+namespace {
+
+class PreWorldModel final : public WorldModel {
+ public:
+  PreWorldModel(PreWorldNet net, OccupancySource source, std::string name, int threads)
+      : net_(std::move(net)), source_(source), name_(std::move(name)), threads_(threads) {}
+
+  Status Predict(const Observation& obs, Prediction* out) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (threads_ > 0) torch::set_num_threads(threads_);
+    try {
+      return PredictWithNet(*net_, source_, obs, out);
+    } catch (const c10::Error& e) {
+      return {StatusCode::kInternal, std::string("PreWorld forward failed: ") + e.what_without_backtrace()};
+    }
+  }
+  std::string Name() const override { return name_; }
+  int HistoryFrames() const override { return net_->config.history_frames; }
+
+ private:
+  PreWorldNet net_;
+  OccupancySource source_;
+  std::string name_;
+  int threads_;
+  std::mutex mutex_;
+};
+
+}  // namespace
+
+std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source) {
+  CheckpointMeta meta = ReadCheckpointMeta(ckpt_path);
+  PreWorldNet net(meta.config);
+  LoadCheckpointWeights(ckpt_path, *net, nullptr);
+  net->eval();
+  return std::make_unique<PreWorldModel>(net, ResolveSource(source, meta.stage), "preworld:" + ckpt_path,
+                                         threads > 0 ? threads : meta.config.train.threads);
+}
+
+std::unique_ptr<WorldModel> MakeUntrainedPreWorldModel(const PreWorldConfig& config, OccupancySource source) {
+  torch::manual_seed(config.train.seed);
+  PreWorldNet net(config);
+  net->eval();
+  return std::make_unique<PreWorldModel>(net, ResolveSource(source, "init"), "preworld:untrained-" + config.name,
+                                         config.train.threads);
+}
+
+int64_t PreWorldParameterCount(const PreWorldConfig& config) {
+  PreWorldNet net(config);
+  return CountParameters(*net);
+}
+
+// TorchScript contract (model/README.md).
+namespace {
+
+class TorchScriptModel final : public WorldModel {
+ public:
+  TorchScriptModel(torch::jit::Module module, std::string path, int history)
+      : module_(std::move(module)), path_(std::move(path)), history_(history) {}
+
+  Status Predict(const Observation& obs, Prediction* out) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    Status st = ValidateObservation(obs, 0);
+    if (!st.ok()) return st;
+    std::lock_guard<std::mutex> lock(mutex_);
+    torch::NoGradGuard no_grad;
+    const int T = 1 + history_;
+    const int N = static_cast<int>(obs.rig.cameras.size());
+    const int W = obs.rig.cameras[0].intrinsics.width, H = obs.rig.cameras[0].intrinsics.height;
+    for (const auto& cam : obs.rig.cameras) {
+      if (cam.intrinsics.width != W || cam.intrinsics.height != H) {
+        return {StatusCode::kInvalidInput, "torchscript models need all cameras at one resolution"};
+      }
+    }
+    std::vector<const RgbImage*> ims;
+    std::vector<torch::Tensor> poses;
+    for (int t = 0; t < T; ++t) {
+      const auto& fr = obs.frames[std::min<size_t>(t, obs.frames.size() - 1)];
+      for (const auto& im : fr.images) ims.push_back(&im);
+      poses.push_back(ToTensor4x4(fr.X_WE));
+    }
+    auto images = ImagesToTensor(ims, W, H).view({1, T, N, 3, H, W});
+    auto K = torch::zeros({1, N, 3, 3});
+    auto X_EC = torch::zeros({1, N, 4, 4});
+    for (int n = 0; n < N; ++n) {
+      const auto& in = obs.rig.cameras[n].intrinsics;
+      K[0][n][0][0] = in.fx;
+      K[0][n][1][1] = in.fy;
+      K[0][n][0][2] = in.cx;
+      K[0][n][1][2] = in.cy;
+      K[0][n][2][2] = 1.0;
+      X_EC[0][n] = ToTensor4x4(obs.rig.cameras[n].X_EC);
+    }
+    auto X_WE = torch::stack(poses).unsqueeze(0);
+    auto ego = torch::from_blob(const_cast<float*>(obs.ego_state.data()), {1, kEgoStateDim}, torch::kFloat32).clone();
+    auto cmd = torch::full({1}, static_cast<int64_t>(obs.command), torch::kInt64);
+    torch::Tensor occ, traj;
+    try {
+      auto result = module_.forward({images, K, X_EC, X_WE, ego, cmd});
+      auto tup = result.toTuple();
+      if (tup->elements().size() != 2) throw std::runtime_error("expected a tuple of 2 tensors");
+      occ = tup->elements()[0].toTensor().to(torch::kFloat32);
+      traj = tup->elements()[1].toTensor().to(torch::kFloat64).contiguous();
+    } catch (const std::exception& e) {
+      return {StatusCode::kInternal, "torchscript " + path_ + ": " + e.what()};
+    }
+    const OccGridSpec& G = Occ3dGrid();
+    if (occ.dim() != 6 || occ.size(0) != 1 || occ.size(1) != 4 || occ.size(2) != kNumOcc3dClasses ||
+        G.nx % occ.size(3) || G.ny % occ.size(4) || G.nz % occ.size(5) || traj.sizes() != torch::IntArrayRef({1, 6, 2})) {
+      return {StatusCode::kInternal, "torchscript " + path_ + ": outputs " + std::to_string(occ.dim()) +
+                                         "-d occupancy / trajectory of the wrong shape (see model/README.md)"};
+    }
+    if (!torch::isfinite(occ).all().item<bool>() || !torch::isfinite(traj).all().item<bool>()) {
+      return {StatusCode::kNumericalError, "torchscript " + path_ + " produced non-finite outputs"};
+    }
+    OccGridSpec mg = G;
+    mg.nx = static_cast<int>(occ.size(3));
+    mg.ny = static_cast<int>(occ.size(4));
+    mg.nz = static_cast<int>(occ.size(5));
+    const double* tp = traj.data_ptr<double>();
+    for (int k = 0; k < kHorizonWaypoints; ++k) out->trajectory.p_E[k] = Vec2(tp[2 * k], tp[2 * k + 1]);
+    const Pose2 X_WE0 = Pose2::FromIsometry3(obs.frames[0].X_WE);
+    out->occupancy.grids.clear();
+    out->probabilities.clear();
+    for (int h = 0; h < 4; ++h) {
+      auto logits = occ[0][h];
+      OccupancyGrid g;
+      g.labels = UpsampleLabels(logits.argmax(0), mg);
+      g.t_s = obs.frames[0].t_s + h;
+      g.X_WE = h == 0 ? X_WE0 : X_WE0 * WaypointPose(out->trajectory, 2 * h - 1);
+      out->occupancy.grids.push_back(std::move(g));
+      if (obs.want_probabilities) {
+        auto p = torch::softmax(logits, 0);
+        std::vector<float> probs;
+        for (int c = 0; c < kNumOcc3dClasses; ++c) {
+          auto ch = p[c].contiguous();
+          const float* src = ch.data_ptr<float>();
+          const int fx = G.nx / mg.nx, fy = G.ny / mg.ny, fz = G.nz / mg.nz;
+          for (int i = 0; i < G.nx; ++i)
+            for (int j = 0; j < G.ny; ++j)
+              for (int k = 0; k < G.nz; ++k)
+                probs.push_back(src[(static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz + k / fz]);
+        }
+        out->probabilities.push_back(std::move(probs));
+      }
+    }
+    out->latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return Status::Ok();
+  }
+  std::string Name() const override { return "torchscript:" + path_; }
+  int HistoryFrames() const override { return history_; }
+
+ private:
+  torch::jit::Module module_;
+  std::string path_;
+  int history_;
+  std::mutex mutex_;
+};
+
+}  // namespace
+
+std::unique_ptr<WorldModel> LoadTorchScriptModel(const std::string& path) {
+  if (!FileExists(path)) throw InputError(path, "", "TorchScript file not found");
+  torch::jit::Module m;
+  try {
+    m = torch::jit::load(path);
+  } catch (const c10::Error& e) {
+    throw InputError(path, "", "not a loadable TorchScript module");
+  }
+  int history = 1;
+  if (m.hasattr("history_frames")) {
+    auto v = m.attr("history_frames");
+    if (!v.isInt() || v.toInt() < 0) throw InputError(path, "history_frames", "expected a non-negative int attribute");
+    history = static_cast<int>(v.toInt());
+  }
+  m.eval();
+  return std::make_unique<TorchScriptModel>(std::move(m), path, history);
+}
+
+}  // namespace occloop::model

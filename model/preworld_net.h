@@ -1,0 +1,155 @@
+// PreWorld as torch::nn modules (MODEL.md, paper Fig. 2). Internal to
+// model/ and tests/model/: this header includes torch.
+//
+// Tensor layouts: images [B, T, N, 3, H, W] (T = 1 + history keyframes,
+// index 0 the current one; ImageNet-normalised RGB); volumes [B, C, X, Y, Z]
+// in the ego frame of their keyframe over the Occ3D range (x forward, y left,
+// z up; voxel (i, j, k) centred like OccGridSpec::VoxelCenter at the model's
+// resolution).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "core/camera_rig.h"
+#include "core/occ3d.h"
+#include "model/config.h"
+
+namespace occloop::model {
+
+constexpr int kNumSemantic = kNumOccupiedClasses;  ///< 17 rendered classes
+constexpr int kNumFields = 1 + kNumSemantic + 3;  ///< density, semantics, RGB
+
+/// The model's voxel grid: the Occ3D range at VolumeConfig resolution.
+OccGridSpec ModelGridSpec(const VolumeConfig& v);
+
+// ---------------------------------------------------------------- LSS lift
+
+/// Precomputed voxel pooling indices for one rig at network resolution: row r
+/// of the flattened [N, D, h, w] frustum lands in voxel voxel_index[r]
+/// (flattened [X, Y, Z]); frustum points outside the volume are dropped.
+struct LiftGeometry {
+  torch::Tensor rows;         ///< int64 [P] frustum rows inside the volume
+  torch::Tensor context_rows; ///< int64 [P] their flattened [N, h, w] pixel
+  torch::Tensor voxels;       ///< int64 [P] their flat voxel index
+  int num_cameras = 0, num_bins = 0, feat_h = 0, feat_w = 0;
+};
+
+/// Frustum point of feature pixel (v, u) and bin d: image pixel
+/// ((u + 0.5) * s - 0.5, (v + 0.5) * s - 0.5) with s = image_w / feat_w, at
+/// camera z-depth depth_min + d * step, mapped by X_EC into the ego frame.
+/// @param cameras intrinsics at network resolution.
+LiftGeometry ComputeLiftGeometry(const std::vector<CameraSpec>& cameras, int image_w, int image_h, int feat_w,
+                                 int feat_h, const ViewTransformerConfig& view, const OccGridSpec& grid);
+
+/// Sum-pools depth[b, n, d, v, u] * context[b, n, :, v, u] into the volume
+/// [B, C, X, Y, Z] (index_add over the precomputed indices).
+torch::Tensor LiftToVolume(const torch::Tensor& depth, const torch::Tensor& context, const LiftGeometry& geometry,
+                           const OccGridSpec& grid);
+
+/// Resamples a volume of keyframe P into keyframe Q's grid: out(p_Q) =
+/// in(X_PQ p_Q), trilinear, zeros outside. X_PQ: [B, 4, 4].
+torch::Tensor AlignVolume(const torch::Tensor& volume, const torch::Tensor& X_PQ, const OccGridSpec& grid);
+
+// ------------------------------------------------------- volume rendering
+
+struct RenderOutput {
+  torch::Tensor weights;   ///< [R, M] w_m = T_m (1 - exp(-sigma_m delta))
+  torch::Tensor range;     ///< [R] sum_m w_m t_m (metres along the unit ray)
+  torch::Tensor semantic;  ///< [R, 17] sum_m w_m logits_m
+  torch::Tensor rgb;       ///< [R, 3] sum_m w_m rgb_m
+};
+
+/// Compositing along rays from per-sample density sigma [R, M] (1/m), sample
+/// distances t [M] (uniform, spacing delta) and values [R, M, K] (K = 17 + 3:
+/// semantic logits then RGB; may be undefined for depth only).
+RenderOutput Composite(const torch::Tensor& sigma, const torch::Tensor& t, double delta, const torch::Tensor& values);
+
+/// Trilinear sampling of fields [K, X, Y, Z] at ego points [P, 3] (zeros
+/// outside the grid) -> [P, K].
+torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& points, const OccGridSpec& grid);
+
+/// Renders fields [1 + 17 + 3, X, Y, Z] (density >= 0, semantic logits, RGB)
+/// along rays (origins [R, 3], unit directions [R, 3], ego frame).
+RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& origins, const torch::Tensor& dirs,
+                          const RenderConfig& config, const OccGridSpec& grid);
+
+// ---------------------------------------------------------------- modules
+
+struct ImageEncoderImpl : torch::nn::Module {
+  explicit ImageEncoderImpl(const BackboneConfig& c);
+  /// [M, 3, H, W] -> [M, neck_channels, H / stride, W / stride]
+  torch::Tensor forward(const torch::Tensor& x);
+  int stride = 1;
+  torch::nn::Sequential stem{nullptr};
+  std::vector<torch::nn::Sequential> stages;
+  torch::nn::Sequential neck{nullptr};
+};
+TORCH_MODULE(ImageEncoder);
+
+struct Encoder3dImpl : torch::nn::Module {
+  Encoder3dImpl(int in_channels, int out_channels, const Encoder3dConfig& c, const VolumeConfig& v);
+  torch::Tensor forward(const torch::Tensor& x);
+  std::vector<torch::nn::Sequential> levels;
+  std::vector<torch::nn::Conv3d> laterals;
+  torch::nn::Sequential final_conv{nullptr};
+};
+TORCH_MODULE(Encoder3d);
+
+/// All of PreWorld's parameters; the forward pieces are separate so the
+/// trainer can supervise each forecast step.
+struct PreWorldNetImpl : torch::nn::Module {
+  explicit PreWorldNetImpl(const PreWorldConfig& config);
+
+  /// Sets the rig (intrinsics at network resolution) whose lift geometry is
+  /// used; recomputed only when it changes.
+  void SetRig(const std::vector<CameraSpec>& cameras_at_network_res);
+
+  /// The current keyframe's volume F_t [B, C, X, Y, Z] from images
+  /// [B, T, N, 3, H, W] and X_{E_h E_0} [B, T - 1, 4, 4] (history h from current).
+  torch::Tensor EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur);
+  /// The LSS volume of one keyframe's images [B, N, 3, H, W] (before fusion).
+  torch::Tensor LiftFrame(const torch::Tensor& images);
+  /// plan_head: ego state [B, 21] -> [B, C]; zeros when use_ego_state is off.
+  torch::Tensor EgoFeature(const torch::Tensor& ego_state);
+  /// One forecasting step: F + fusion_head([F, broadcast(ego)]).
+  torch::Tensor ForecastStep(const torch::Tensor& volume, const torch::Tensor& ego_feature);
+  /// Trajectory branch: this step's (x, y) offset [B, 2] in metres.
+  torch::Tensor TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature);
+  /// Occupancy head: [B, 18, X, Y, Z] logits (17 = free).
+  torch::Tensor OccupancyLogits(const torch::Tensor& volume);
+  /// Attribute projection head: [B, 21, X, Y, Z] = density (softplus),
+  /// 17 semantic logits, RGB in [0, 1].
+  torch::Tensor Fields(const torch::Tensor& volume);
+
+  PreWorldConfig config;
+  OccGridSpec grid;
+  ImageEncoder image_encoder{nullptr};
+  torch::nn::Sequential depth_net{nullptr};
+  Encoder3d encoder3d{nullptr};
+  torch::nn::Sequential plan_head{nullptr};
+  torch::nn::Linear fusion_volume{nullptr}, fusion_ego{nullptr}, fusion_out{nullptr};
+  torch::nn::Sequential traj_convs{nullptr}, ego_fusion_head{nullptr}, traj_head{nullptr};
+  torch::nn::Sequential occ_head{nullptr};
+  torch::nn::Linear density1{nullptr}, density2{nullptr}, semantic1{nullptr}, semantic2{nullptr}, rgb1{nullptr},
+      rgb2{nullptr};
+  torch::Tensor image_mean, image_std;  // buffers [1, 3, 1, 1]
+
+ private:
+  std::vector<double> rig_key_;
+  LiftGeometry geometry_;
+};
+TORCH_MODULE(PreWorldNet);
+
+/// Applies linear layer to the channel dimension of [B, C, X, Y, Z].
+torch::Tensor ChannelLinear(const torch::nn::Linear& layer, const torch::Tensor& volume);
+
+/// PreWorld-S: label volume [B, X, Y, Z] (int64): argmax semantics where
+/// density >= threshold, else 17 (free).
+torch::Tensor SelfSupervisedOccupancy(const torch::Tensor& fields, double density_threshold);
+
+/// Number of scalar parameters.
+int64_t CountParameters(const torch::nn::Module& module);
+
+}  // namespace occloop::model

@@ -1,0 +1,397 @@
+#include "model/trainer.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/log.h"
+#include "model/losses.h"
+#include "model/preworld_internal.h"
+
+namespace occloop::model {
+
+Observation ObservationFromSample(const TrainingSample& s) {
+  Observation obs;
+  obs.rig = s.rig;
+  auto add = [&](const TrainingFrame& f) {
+    ObservationFrame of;
+    for (const auto& v : f.views) of.images.push_back(v.image);
+    of.X_WE = f.X_WE;
+    obs.frames.push_back(std::move(of));
+  };
+  add(s.current);
+  for (const auto& h : s.history) add(h);
+  obs.ego_state = s.ego_state;
+  obs.command = s.command;
+  return obs;
+}
+
+TrainStage ParseTrainStage(const std::string& name) {
+  if (name == "pretrain") return TrainStage::kPretrain;
+  if (name == "finetune") return TrainStage::kFinetune;
+  throw InputError("--stage", name, "expected pretrain or finetune");
+}
+
+const char* TrainStageName(TrainStage stage) { return stage == TrainStage::kPretrain ? "pretrain" : "finetune"; }
+
+int ForecastStepsForEpoch(TrainStage stage, int epoch) {
+  if (epoch < 1) throw std::invalid_argument("ForecastStepsForEpoch: epochs are 1-based, got " + std::to_string(epoch));
+  if (stage == TrainStage::kPretrain) return epoch <= 2 ? 2 : std::min(epoch - 1, 6);
+  return epoch <= 4 ? 2 : std::min((epoch - 3) / 2 + 1, 6);
+}
+
+void MiouAccumulator::Add(const OccupancyGrid& pred, const OccupancyGrid& gt, const std::vector<uint8_t>& mask) {
+  if (pred.labels.size() != gt.labels.size() || (!mask.empty() && mask.size() != gt.labels.size())) {
+    throw std::invalid_argument("MiouAccumulator::Add: sizes differ (pred " + std::to_string(pred.labels.size()) +
+                                ", gt " + std::to_string(gt.labels.size()) + ", mask " + std::to_string(mask.size()) +
+                                ")");
+  }
+  for (size_t v = 0; v < gt.labels.size(); ++v) {
+    if (!mask.empty() && !mask[v]) continue;
+    const int p = pred.labels[v], g = gt.labels[v];
+    if (p >= kNumOcc3dClasses || g >= kNumOcc3dClasses) continue;
+    if (p == g) {
+      inter_[p] += 1;
+      uni_[p] += 1;
+    } else {
+      uni_[p] += 1;
+      uni_[g] += 1;
+    }
+  }
+}
+
+double MiouAccumulator::Iou(int c) const { return uni_[c] > 0 ? inter_[c] / uni_[c] : 0.0; }
+
+double MiouAccumulator::Miou() const {
+  double sum = 0;
+  int n = 0;
+  for (int c = 0; c < kNumOccupiedClasses; ++c) {
+    if (uni_[c] > 0) {
+      sum += Iou(c);
+      ++n;
+    }
+  }
+  return n ? sum / n : 0.0;
+}
+
+namespace {
+
+struct RayBatch {
+  torch::Tensor origins, dirs, zscale, depth, semantic, rgb;
+};
+
+// Class-balanced ray sampling from one frame's labelled pixels (depth > 0),
+// each pixel drawn with probability proportional to 1/sqrt(count of its
+// class in the frame). Rays are expressed in the ego frame of the volume:
+// X_GF maps the frame's ego coordinates into it.
+RayBatch SampleRays(const TrainingFrame& frame, const CameraRig& rig, const Isometry3& X_GF, int count,
+                    bool exclude_dynamic, std::mt19937_64& rng) {
+  struct Cand {
+    int cam;
+    int pix;
+    int cls;
+  };
+  std::vector<Cand> cands;
+  size_t total = 0;
+  for (const auto& v : frame.views) total += v.depth_m.size();
+  const int stride = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(total) / 200000.0))));
+  std::uniform_int_distribution<int> off(0, stride - 1);
+  const int ox = off(rng), oy = off(rng);
+  std::array<double, kNumOcc3dClasses + 1> counts{};
+  for (size_t c = 0; c < frame.views.size(); ++c) {
+    const auto& v = frame.views[c];
+    const int W = rig.cameras[c].intrinsics.width, H = rig.cameras[c].intrinsics.height;
+    if (v.depth_m.size() != static_cast<size_t>(W) * H || v.semantic.size() != v.depth_m.size() ||
+        !v.image.ShapeOk() || v.image.width != W || v.image.height != H) {
+      throw std::invalid_argument("SampleRays: camera " + rig.cameras[c].name + " labels are not " +
+                                  std::to_string(W) + "x" + std::to_string(H));
+    }
+    for (int y = oy; y < H; y += stride)
+      for (int x = ox; x < W; x += stride) {
+        const int p = y * W + x;
+        if (!(v.depth_m[p] > 0)) continue;
+        const int cls = v.semantic[p] < kNumOccupiedClasses ? v.semantic[p] : kNumOcc3dClasses;
+        if (exclude_dynamic && cls < kNumOccupiedClasses && IsDynamicClass(static_cast<Occ3dClass>(cls))) continue;
+        cands.push_back({static_cast<int>(c), p, cls});
+        counts[cls] += 1;
+      }
+  }
+  RayBatch b;
+  if (cands.empty()) return b;
+  std::vector<double> cum(cands.size());
+  double acc = 0;
+  for (size_t i = 0; i < cands.size(); ++i) {
+    acc += 1.0 / std::sqrt(counts[cands[i].cls]);
+    cum[i] = acc;
+  }
+  std::uniform_real_distribution<double> u(0.0, acc);
+  std::vector<float> o, d, zs, dep, rgb;
+  std::vector<int64_t> sem;
+  for (int r = 0; r < count; ++r) {
+    const size_t i = std::min(cands.size() - 1,
+                              static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), u(rng)) - cum.begin()));
+    const Cand& cd = cands[i];
+    const auto& cam = rig.cameras[cd.cam];
+    const auto& K = cam.intrinsics;
+    const int x = cd.pix % K.width, y = cd.pix / K.width;
+    const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+    const Isometry3 X_GC = X_GF * cam.X_EC;
+    const Vec3 dir = (X_GC.linear() * d_C).normalized();
+    const Vec3 org = X_GC.translation();
+    o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
+    d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
+    zs.push_back(static_cast<float>(1.0 / d_C.norm()));
+    const auto& v = frame.views[cd.cam];
+    dep.push_back(v.depth_m[cd.pix]);
+    sem.push_back(v.semantic[cd.pix] < kNumOccupiedClasses ? v.semantic[cd.pix] : kIgnoreLabel);
+    for (int ch = 0; ch < 3; ++ch) rgb.push_back(v.image.data[3 * cd.pix + ch] / 255.0f);
+  }
+  const int64_t R = count;
+  b.origins = torch::tensor(o).view({R, 3});
+  b.dirs = torch::tensor(d).view({R, 3});
+  b.zscale = torch::tensor(zs);
+  b.depth = torch::tensor(dep);
+  b.semantic = torch::tensor(sem);
+  b.rgb = torch::tensor(rgb).view({R, 3});
+  return b;
+}
+
+RayBatch Concat(const std::vector<RayBatch>& bs) {
+  RayBatch out;
+  std::vector<torch::Tensor> o, d, z, dep, s, c;
+  for (const auto& b : bs) {
+    if (!b.origins.defined()) continue;
+    o.push_back(b.origins);
+    d.push_back(b.dirs);
+    z.push_back(b.zscale);
+    dep.push_back(b.depth);
+    s.push_back(b.semantic);
+    c.push_back(b.rgb);
+  }
+  if (o.empty()) return out;
+  out.origins = torch::cat(o);
+  out.dirs = torch::cat(d);
+  out.zscale = torch::cat(z);
+  out.depth = torch::cat(dep);
+  out.semantic = torch::cat(s);
+  out.rgb = torch::cat(c);
+  return out;
+}
+
+struct ClassWeights {
+  torch::Tensor semantic;  // [17] 2D
+  torch::Tensor voxel;     // [18] 3D, free = focal_free_weight
+};
+
+ClassWeights ComputeClassWeights(const PreWorldConfig& config, const SampleSource& src) {
+  std::vector<double> pix(kNumOccupiedClasses, 0.0), vox(kNumOcc3dClasses, 0.0);
+  const size_t n = std::min<size_t>(src.size(), 50);
+  for (size_t i = 0; i < n; ++i) {
+    TrainingSample s = src.Get(i);
+    for (const auto& v : s.current.views)
+      for (uint8_t l : v.semantic)
+        if (l < kNumOccupiedClasses) pix[l] += 1;
+    if (s.current.has_occupancy)
+      for (uint8_t l : s.current.occupancy.labels)
+        if (l < kNumOcc3dClasses) vox[l] += 1;
+  }
+  ClassWeights w;
+  w.semantic = torch::tensor(ClassWeightsFromCounts(pix));
+  auto vw = ClassWeightsFromCounts(vox);
+  vw[kFreeLabel] = static_cast<float>(config.loss.focal_free_weight);
+  w.voxel = torch::tensor(vw);
+  return w;
+}
+
+std::string FormatDuration(double s) {
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  return buf;
+}
+
+}  // namespace
+
+TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const SampleSource& train,
+                  const SampleSource* validation) {
+  config.Validate();
+  if (train.size() == 0) throw std::invalid_argument("Train: the training source has no samples");
+  if (opt.out_path.empty()) throw std::invalid_argument("Train: out_path is empty");
+  torch::set_num_threads(opt.threads > 0 ? opt.threads : config.train.threads);
+  torch::manual_seed(config.train.seed);
+  PreWorldNet net(config);
+  torch::optim::AdamW optimizer(net->parameters(),
+                                torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
+  const std::string stage = TrainStageName(opt.stage);
+  int start_epoch = 0;
+  if (opt.resume && FileExists(opt.out_path)) {
+    CheckpointMeta meta = ReadCheckpointMeta(opt.out_path);
+    if (meta.stage != stage) {
+      throw InputError(opt.out_path, "stage", "resuming a " + stage + " run from a " + meta.stage + " checkpoint");
+    }
+    LoadCheckpointWeights(opt.out_path, *net, &optimizer);
+    start_epoch = meta.epoch;
+    Log().info("[{}] resuming from {} after epoch {}", stage, opt.out_path, start_epoch);
+  } else if (!opt.init_path.empty()) {
+    LoadCheckpointWeights(opt.init_path, *net, nullptr);
+    Log().info("[{}] initialised from {}", stage, opt.init_path);
+  }
+  const int total_epochs =
+      opt.epochs >= 0 ? opt.epochs
+                      : (opt.stage == TrainStage::kPretrain ? config.train.pretrain_epochs : config.train.finetune_epochs);
+  const ClassWeights cw = ComputeClassWeights(config, train);
+  const auto& L = config.loss;
+  TrainResult result;
+  result.parameters = CountParameters(*net);
+  auto params = net->parameters();
+
+  for (int epoch = start_epoch + 1; epoch <= total_epochs; ++epoch) {
+    const int steps_cfg = ForecastStepsForEpoch(opt.stage, epoch);
+    std::vector<size_t> order(train.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::mt19937_64 shuffle_rng(static_cast<uint64_t>(config.train.seed) * 1000003ULL + epoch);
+    std::shuffle(order.begin(), order.end(), shuffle_rng);
+    EpochStats stats;
+    stats.epoch = epoch;
+    stats.forecast_steps = steps_cfg;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last_log = t0;
+    net->train();
+    for (size_t it = 0; it < order.size(); ++it) {
+      TrainingSample s = train.Get(order[it]);
+      std::mt19937_64 rng(static_cast<uint64_t>(config.train.seed) * 0x9E3779B97F4A7C15ULL ^
+                          (static_cast<uint64_t>(epoch) << 32) ^ order[it]);
+      Observation obs = ObservationFromSample(s);
+      Status st = ValidateObservation(obs, 0);
+      if (!st.ok()) throw InputError(s.token, "sample", st.message());
+      NetInputs in = BuildNetInputs(*net, obs);
+      auto volume = net->EncodeVolume(in.images, in.X_hist_cur);
+      auto ego = net->EgoFeature(in.ego_state);
+      int K = std::min<int>(steps_cfg, static_cast<int>(s.future.size()));
+      if (opt.stage == TrainStage::kFinetune) {
+        K = std::min(K, s.num_future_waypoints);
+        for (int k = 0; k < K; ++k)
+          if (!s.future[k].has_occupancy) {
+            K = k;
+            break;
+          }
+        if (!s.current.has_occupancy) throw InputError(s.token, "occupancy", "fine-tuning needs 3D labels");
+      }
+      std::map<std::string, torch::Tensor> terms;
+      auto add = [&](const std::string& k, const torch::Tensor& v) {
+        terms[k] = terms.count(k) ? terms[k] + v : v;
+      };
+      for (int step = 0; step <= K; ++step) {
+        const TrainingFrame& frame = step == 0 ? s.current : s.future[step - 1];
+        if (step > 0) volume = net->ForecastStep(volume, ego);
+        if (opt.stage == TrainStage::kPretrain) {
+          auto fields = net->Fields(volume)[0];
+          std::vector<RayBatch> batches = {
+              SampleRays(frame, s.rig, Isometry3::Identity(), config.render.rays_per_frame, false, rng)};
+          if (step == 0) {
+            const Isometry3 X_GW = s.current.X_WE.inverse();
+            for (int n = 0; n < config.render.neighbor_frames; ++n) {
+              if (n < static_cast<int>(s.history.size()))
+                batches.push_back(SampleRays(s.history[n], s.rig, X_GW * s.history[n].X_WE,
+                                             config.render.rays_per_frame, true, rng));
+              if (n < static_cast<int>(s.future.size()))
+                batches.push_back(SampleRays(s.future[n], s.rig, X_GW * s.future[n].X_WE,
+                                             config.render.rays_per_frame, true, rng));
+            }
+          }
+          RayBatch rays = Concat(batches);
+          if (!rays.origins.defined()) continue;
+          RenderOutput r = RenderFields(fields, rays.origins, rays.dirs, config.render, net->grid);
+          add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
+          add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
+          add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
+        } else {
+          auto logits = net->OccupancyLogits(volume);
+          auto target = DownsampleLabels(frame.occupancy, net->grid).unsqueeze(0);
+          add("focal", L.focal * FocalLoss(logits, target, cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
+          add("lovasz", L.lovasz * LovaszSoftmax(torch::softmax(logits, 1), target, kFreeLabel));
+          add("sem_scal", L.sem_scal * SemScalLoss(logits, target));
+          add("geo_scal", L.geo_scal * GeoScalLoss(logits, target, kFreeLabel));
+          if (step > 0) {
+            auto off = net->TrajectoryOffset(volume, ego);
+            const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
+            const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
+            auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
+            add("traj", L.trajectory * TrajectoryL2Loss(off.unsqueeze(1), gt_t));
+          }
+        }
+      }
+      if (terms.empty()) continue;
+      torch::Tensor total;
+      for (auto& [k, v] : terms) {
+        v = v / (K + 1);
+        total = total.defined() ? total + v : v;
+      }
+      optimizer.zero_grad();
+      total.backward();
+      torch::nn::utils::clip_grad_norm_(params, config.train.grad_clip);
+      optimizer.step();
+      stats.loss += total.item<double>();
+      for (auto& [k, v] : terms) stats.terms[k] += v.item<double>();
+      const auto now = std::chrono::steady_clock::now();
+      const double elapsed = std::chrono::duration<double>(now - t0).count();
+      if (opt.progress && (std::chrono::duration<double>(now - last_log).count() > 5.0 || it + 1 == order.size())) {
+        last_log = now;
+        const double sps = (it + 1) / std::max(elapsed, 1e-9);
+        const double remaining =
+            ((total_epochs - epoch) * static_cast<double>(order.size()) + (order.size() - it - 1)) / sps;
+        std::string t;
+        for (auto& [k, v] : stats.terms) t += fmt::format(" {} {:.4f}", k, v / (it + 1));
+        Log().info("[{}] epoch {}/{} sample {}/{} steps {} loss {:.4f} ({} ) {:.2f} samples/s ETA {}", stage, epoch,
+                   total_epochs, it + 1, order.size(), steps_cfg, stats.loss / (it + 1), t, sps,
+                   FormatDuration(remaining));
+      }
+    }
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.loss /= order.size();
+    for (auto& [k, v] : stats.terms) v /= order.size();
+    stats.samples_per_s = order.size() / std::max(elapsed, 1e-9);
+    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, epoch}, *net, &optimizer);
+    if (validation && validation->size() > 0) {
+      MiouAccumulator cur, fut;
+      const OccupancySource src =
+          opt.stage == TrainStage::kFinetune ? OccupancySource::kHead : OccupancySource::kSelfSupervised;
+      bool any_future = false;
+      for (size_t i = 0; i < validation->size(); ++i) {
+        TrainingSample s = validation->Get(i);
+        if (!s.current.has_occupancy) continue;
+        Prediction p;
+        Status st = PredictWithNet(*net, src, ObservationFromSample(s), &p);
+        if (!st.ok()) throw InputError(s.token, "sample", st.message());
+        cur.Add(p.occupancy.grids[0], s.current.occupancy, s.current.camera_mask);
+        for (int h = 1; h <= 3; ++h) {
+          const size_t fi = static_cast<size_t>(2 * h - 1);
+          if (fi < s.future.size() && s.future[fi].has_occupancy) {
+            fut.Add(p.occupancy.grids[h], s.future[fi].occupancy, s.future[fi].camera_mask);
+            any_future = true;
+          }
+        }
+      }
+      stats.val_miou = cur.Miou();
+      stats.val_forecast_miou = any_future ? fut.Miou() : -1.0;
+      net->train();
+    }
+    Log().info("[{}] epoch {}/{} done: loss {:.4f}, {:.2f} samples/s, val mIoU {:.4f}, forecast mIoU {:.4f}", stage,
+               epoch, total_epochs, stats.loss, stats.samples_per_s, stats.val_miou, stats.val_forecast_miou);
+    if (opt.on_epoch) opt.on_epoch(stats);
+    result.epochs.push_back(stats);
+  }
+  if (total_epochs <= start_epoch && !FileExists(opt.out_path)) {
+    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, start_epoch}, *net, &optimizer);
+  }
+  return result;
+}
+
+}  // namespace occloop::model

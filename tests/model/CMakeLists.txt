@@ -1,0 +1,5 @@
+add_library(occloop_model_testdata STATIC synthetic_scene.cc)
+target_link_libraries(occloop_model_testdata PUBLIC occloop_model PRIVATE occloop_warnings)
+
+occloop_add_test(NAME model_train_test SOURCES model_train_test.cc LIBS occloop_model_testdata occloop_model
+                 TIMEOUT 600)
