@@ -8,6 +8,12 @@
 //   DIR/semantic/CAM_*/<same stem>.png     uint8 Occ3D class ids, 17 = sky
 //   DIR/gts/<scene>/<sample_token>/labels.npz   Occ3D semantics + masks
 //
+// Annotations are the agents and props of the world state (global frame,
+// size w, l, h). No point cloud is exported, so sample_annotation.num_lidar_pts
+// holds the number of the instance's voxels the simulated lidar observed
+// (mask_lidar), and visibility_token bins the share of its voxels in
+// mask_camera (1: 0-40 %, 2: 40-60 %, 3: 60-80 %, 4: 80-100 %).
+//
 // Scenes run in N forked worker processes (libsumo allows one simulation per
 // process). Each finished scene leaves its tables under DIR/.parts/<scene>/
 // with a `done` marker, so a killed run resumes where it stopped; the tables
