@@ -71,6 +71,7 @@ struct DemandSpec {
   double near_ego = 0.5;
   double pedestrians_per_hour = 0.0;
   std::vector<std::string> pedestrian_edges;
+  std::vector<std::string> exclude_origins;  // random trips never start on these
   double begin_s = 0.0, end_s = -1.0;
   std::vector<VehicleSpec> vehicles;
   std::vector<PersonSpec> persons;
@@ -193,6 +194,7 @@ NetworkSpec ParseNetwork(YamlMap m) {
     n.crossings = g.Optional<bool>("crossings", false);
     n.turnarounds = g.Optional<bool>("turnarounds", false);
     n.net_seed = g.Optional<uint64_t>("seed", 0);
+    if (g.Has("connections")) n.connections = RequireFile(g, "connections", g.Required<std::string>("connections"));
     g.Finish();
   } else {
     YamlMap p = m.Map("plain");
@@ -213,9 +215,8 @@ NetworkSpec ParseNetwork(YamlMap m) {
       << n.attach_length_m << "|" << n.arms << "|" << n.circles << "|" << n.iterations << "|" << n.traffic_lights << "|"
       << n.speed_mps << "|" << n.sidewalks << "|" << n.crossings << "|" << n.turnarounds << "|" << n.net_seed << "|"
       << n.roundabouts_guess;
-  if (n.kind == "plain") {
-    key << "|" << ReadText(n.nodes) << "|" << ReadText(n.edges) << "|" << (n.connections.empty() ? "" : ReadText(n.connections));
-  }
+  if (n.kind == "plain") key << "|" << ReadText(n.nodes) << "|" << ReadText(n.edges);
+  if (!n.connections.empty()) key << "|" << ReadText(n.connections);
   n.key_text = key.str();
   return n;
 }
@@ -314,6 +315,7 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
     p.demand.pedestrians_per_hour = d.Optional<double>("pedestrians_per_hour", 0.0);
     NeedPositive(d, "pedestrians_per_hour", p.demand.pedestrians_per_hour, true);
     p.demand.pedestrian_edges = d.List<std::string>("pedestrian_edges");
+    p.demand.exclude_origins = d.List<std::string>("exclude_origins");
     p.demand.begin_s = d.Optional<double>("begin_s", 0.0);
     p.demand.end_s = d.Optional<double>("end_s", -1.0);
     for (YamlMap v : d.MapList("vehicles")) {
@@ -524,6 +526,15 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   cmd << " --no-warnings true -o " << Quote(tmp);
   RunTool(p.spec.file, tool, cmd.str(), tmp + ".log");
   fs::remove(tmp + ".log");
+  if (n.kind != "plain" && !n.connections.empty()) {
+    // Connection patches (e.g. visibility) on the generated network.
+    const std::string patched = tmp + ".patched.net.xml";
+    RunTool(p.spec.file, "netconvert (connections " + n.connections + ")",
+            "netconvert -s " + Quote(tmp) + " -x " + Quote(n.connections) + " --no-warnings true -o " + Quote(patched),
+            tmp + ".log");
+    fs::remove(tmp + ".log");
+    fs::rename(patched, tmp);
+  }
   StripGeneratorComment(tmp);
   fs::rename(tmp, out);
   return out;
@@ -673,7 +684,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
 
   // Demand: keyed by everything that shapes it.
   // "demand-v2": bump when the generator changes, so old caches are not reused.
-  const std::string key = "demand-v3|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
+  const std::string key = "demand-v4|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
   const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex(Fnv1a(key));
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
@@ -699,10 +710,19 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
       // or on an edge reachable from its last edge.
       std::vector<std::pair<std::string, double>> mix(d.class_mix.begin(), d.class_mix.end());
       const size_t n_near = std::max<size_t>(1, (ego_route.size() + 1) / 2);
-      std::vector<std::string> origins_near(ego_route.begin(), ego_route.begin() + n_near);
+      const std::set<std::string> excluded(d.exclude_origins.begin(), d.exclude_origins.end());
+      std::vector<std::string> origins_near;
+      for (size_t k = 0; k < n_near; ++k) {
+        if (!excluded.count(ego_route[k])) origins_near.push_back(ego_route[k]);
+      }
       std::map<std::string, std::vector<std::string>> reach;
       std::map<std::string, std::vector<std::string>> near_dest;  // origin -> destinations along the ego's way
       const std::vector<std::string> beyond_ego = edges.Reachable(ego_route.back());
+      // Origins: edges from which some other edge is reachable (a dead end
+      // would waste the draw and lower the rate below vehicles_per_hour).
+      for (const auto& e : edges.vehicle_edges) reach.emplace(e, edges.Reachable(e));
+      std::vector<std::string> origins_any;
+      for (const auto& e : edges.vehicle_edges) if (!reach[e].empty() && !excluded.count(e)) origins_any.push_back(e);
       const double rate = d.vehicles_per_hour / 3600.0;
       double t = d.begin_s;
       for (int i = 0;; ++i) {
@@ -714,9 +734,10 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
           if (u < share) { cls = c; break; }
           u -= share;
         }
-        const bool near = rng.Uniform() < d.near_ego;
+        const bool near = rng.Uniform() < d.near_ego && !origins_near.empty();
+        if (!near && origins_any.empty()) continue;
         const std::string from = near ? origins_near[rng.Index(origins_near.size())]
-                                      : edges.vehicle_edges[rng.Index(edges.vehicle_edges.size())];
+                                      : origins_any[rng.Index(origins_any.size())];
         auto it = reach.find(from);
         if (it == reach.end()) it = reach.emplace(from, edges.Reachable(from)).first;
         if (it->second.empty()) continue;

@@ -324,6 +324,10 @@ void TrafficSim::Impl::Start() {
     // The expert is an attentive driver: no random dawdling (Krauss sigma),
     // so its log is a smooth reference.
     libsumo::VehicleType::setImperfection(kEgoType, 0.0);
+    // ... who keeps to the speed limit (SUMO draws a speed factor per vehicle
+    // otherwise, up to 2x the limit).
+    libsumo::VehicleType::setSpeedFactor(kEgoType, 1.0);
+    libsumo::VehicleType::setSpeedDeviation(kEgoType, 0.0);
     libsumo::Route::add("occloop_ego_route", ego.route_edges);
     AddProps(&obstacles);
     libsumo::Vehicle::add(kEgoId, "occloop_ego_route", kEgoType, Fmt(ego.depart_s), ego.depart_lane,

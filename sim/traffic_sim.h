@@ -7,7 +7,8 @@
 // the network; Start() advances SUMO until then.
 //
 // Ego: a SUMO vehicle "ego" of type nuScenes car (4.084 x 1.85 x 1.6 m),
-//   SUMO's default passenger dynamics without driver imperfection (sigma 0).
+//   SUMO's default passenger dynamics without driver imperfection (sigma 0),
+//   at the speed limit (speed factor 1, no deviation).
 //   expert_drives_ego = true : SUMO drives it (Step()).
 //   expert_drives_ego = false: the harness places it every step with
 //     StepWithEgo() (moveToXY; SUMO's speed and lane-change safety off).

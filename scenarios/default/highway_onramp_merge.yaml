@@ -13,6 +13,9 @@ ego:
   depart_pos_m: 5
   depart_speed_mps: 15
 demand:
-  vehicles_per_hour: 3600
+  # ~4000 vehicles/h on the highway (3600 cars, 430 trucks), plus random
+  # trips, half of them entering on the ramp with the ego.
+  route_files: [../nets/onramp_highway.rou.xml]
+  vehicles_per_hour: 900
   class_mix: {passenger: 0.85, truck: 0.15}
-  near_ego: 0.0
+  near_ego: 0.5

@@ -6,18 +6,21 @@ description: >
 seed: 0
 duration_s: 30
 network:
-  generate: {kind: grid, x_number: 3, y_number: 3, length_m: 120, attach_length_m: 80, lanes: 1, traffic_lights: true, sidewalks: true, crossings: true}
+  generate: {kind: grid, x_number: 3, y_number: 3, length_m: 160, attach_length_m: 80, lanes: 1, traffic_lights: true, sidewalks: true, crossings: true,
+             connections: ../nets/right_turn_grid.con.xml}
 ego:
   route: [left1A1, A1A0, A0bottom0]
   depart_s: 38
   depart_pos_m: 10
   depart_speed_mps: 8
 demand:
-  vehicles_per_hour: 1500
-  near_ego: 0.5
+  # Nobody else enters on left1A1: the ego is first at A1's stop line.
+  exclude_origins: [left1A1]
+  vehicles_per_hour: 1200
+  near_ego: 0.25
   # Random walkers stay on the sidewalks of A1's north-west corner (no
   # crossing on their way), away from the crossing the ego turns across.
-  pedestrians_per_hour: 1500
+  pedestrians_per_hour: 700
   pedestrian_edges: [A2A1, A1left1]
   # The ego stops at A1's red (west approach) and turns right when the
   # east-west phase turns green at 45 s; so do these walkers, who reach the

@@ -223,7 +223,7 @@ TEST(SmokeSuite, ExpertCompletesEveryScenarioWithTrafficAndNoSumoWarnings) {
 }
 
 // The default cut-in: for every seed the suites use, the cutter is in the
-// lane to the ego's left just before the event (t = 3 s) and, half a second
+// lane to the ego's left just before the event (t = 2 s) and, half a second
 // after it, in the ego's lane with its rear 2-15 m ahead of the ego's front.
 TEST(DefaultSuite, CutterEndsUpJustAheadInTheEgosLaneForSeeds012) {
   const ScenarioSpec spec = LoadScenario(SourceDir() + "/scenarios/default/cut_in.yaml");
@@ -243,18 +243,57 @@ TEST(DefaultSuite, CutterEndsUpJustAheadInTheEgosLaneForSeeds012) {
       return false;
     };
     double gap = 0, lateral = 0;
-    while (sim->state().t_s < 2.9 - 1e-9) sim->Step();
+    while (sim->state().t_s < 1.9 - 1e-9) sim->Step();
     ASSERT_TRUE(cutter(sim->state(), &gap, &lateral)) << "seed " << seed;
     EXPECT_GT(lateral, 2.0) << "seed " << seed << ": before the cut the cutter is one lane to the left";
     EXPECT_LT(lateral, 4.5) << "seed " << seed;
     EXPECT_GT(gap, 0.0) << "seed " << seed << ": and ahead of the ego";
-    while (sim->state().t_s < 3.5 - 1e-9) sim->Step();
+    while (sim->state().t_s < 2.5 - 1e-9) sim->Step();
     ASSERT_TRUE(cutter(sim->state(), &gap, &lateral)) << "seed " << seed;
     EXPECT_LT(std::abs(lateral), 1.0) << "seed " << seed << ": after the cut the cutter is in the ego's lane";
     EXPECT_GE(gap, 2.0) << "seed " << seed;
     EXPECT_LE(gap, 15.0) << "seed " << seed;
     while (!sim->Finished()) sim->Step();
     EXPECT_TRUE(sim->sim_warnings().empty()) << "seed " << seed << ": " << sim->sim_warnings().front();
+  }
+}
+
+// The two pedestrian scenarios of the default suite, for its seeds: SUMO's
+// expert stops (< 0.3 m/s) for >= 1 s while a pedestrian is on a crossing
+// (StaticMap crossing area) within 10 m of its front bumper, it never brakes
+// harder than SUMO's comfortable 4.5 m/s^2 (emergency braking is 9), and
+// SUMO raises no warning.
+TEST(DefaultSuite, ExpertYieldsToCrossingPedestriansWithoutEmergencyBraking) {
+  for (const char* name : {"right_turn_pedestrians", "midblock_pedestrian_crossing"}) {
+    const ScenarioSpec spec = LoadScenario(SourceDir() + "/scenarios/default/" + name + ".yaml");
+    for (uint64_t seed : {0u, 1u}) {
+      auto sim = TrafficSim::Start(MaterialiseScenario(spec, seed, Cache()));
+      std::vector<const MapArea*> crossings;
+      for (const auto& a : sim->static_map().areas()) {
+        if (a.kind == MapAreaKind::kCrossing) crossings.push_back(&a);
+      }
+      ASSERT_FALSE(crossings.empty()) << name;
+      int yielding_steps = 0;
+      double min_accel = 0.0;
+      while (!sim->Finished()) {
+        const WorldState& w = sim->Step();
+        if (w.ego_arrived) break;
+        min_accel = std::min(min_accel, w.ego.accel_mps2);
+        if (w.ego.speed_mps > 0.3) continue;
+        const Pose2 X_WB(w.ego.box_W.center.x(), w.ego.box_W.center.y(), w.ego.box_W.yaw);
+        const Vec2 front_W = X_WB * Vec2(0.5 * w.ego.box_W.length, 0.0);
+        bool pedestrian_on_crossing_ahead = false;
+        for (const auto& a : w.agents) {
+          const Vec2 p_W = a.box_W.center.head<2>();
+          if (!a.is_pedestrian || (p_W - front_W).norm() > 10.0) continue;
+          for (const MapArea* c : crossings) pedestrian_on_crossing_ahead |= PointInPolygon(c->polygon_W, p_W);
+        }
+        yielding_steps += pedestrian_on_crossing_ahead;
+      }
+      EXPECT_GE(yielding_steps, 10) << name << " seed " << seed << ": the ego waits >= 1 s for a pedestrian";
+      EXPECT_GE(min_accel, -4.5 - 1e-6) << name << " seed " << seed;
+      EXPECT_TRUE(sim->sim_warnings().empty()) << name << " seed " << seed << ": " << sim->sim_warnings().front();
+    }
   }
 }
 
