@@ -3,8 +3,8 @@
 // process. Prints one line per run: agents within 100 m and 30 m of the ego
 // (average and maximum over the steps), the Occ3D classes seen within 100 m,
 // the expert's route completion (share of the route from its start point
-// driven by the end, 1 when it arrived), its hardest braking, and SUMO's
-// warnings. --seeds replaces the suite's seeds for every scenario. Exits 1
+// driven by the end, 1 when it arrived), its hardest braking, its largest
+// distance from the route centreline (rear axle), and SUMO's warnings. --seeds replaces the suite's seeds for every scenario. Exits 1
 // when a run fails, has SUMO warnings, or never has traffic within 30 m.
 #include <algorithm>
 #include <chrono>
@@ -76,8 +76,8 @@ int main(int argc, char** argv) {
       }
       suite.entries = entries;
     }
-    std::printf("%-34s %5s %6s %5s %4s %5s %4s %6s %6s %5s %-30s %s\n", "run", "dur_s", "wall_s", "avg100", "max",
-                "avg30", "max", "route", "arrive", "minacc", "classes_100m", "warnings");
+    std::printf("%-34s %5s %6s %5s %4s %5s %4s %6s %6s %5s %5s %-30s %s\n", "run", "dur_s", "wall_s", "avg100", "max",
+                "avg30", "max", "route", "arrive", "minacc", "latmx", "classes_100m", "warnings");
     for (const auto& e : suite.entries) {
       const auto t0 = std::chrono::steady_clock::now();
       try {
@@ -87,14 +87,16 @@ int main(int argc, char** argv) {
         const occloop::Polyline2& route = sim->static_map().route_W();
         const double s_first = route.Project(sim->state().ego.X_WE.translation()).s_m;
         double s = s_first;
-        double sum100 = 0, sum30 = 0, min_accel = 0;
+        double sum100 = 0, sum30 = 0, min_accel = 0, max_lateral = 0;
         int max100 = 0, max30 = 0, steps30 = 0;
         long n = 0;
         std::set<std::string> classes;
         while (!sim->Finished()) {
           const occloop::WorldState& w = sim->Step();
           if (!w.ego_arrived) {
-            s = route.Project(w.ego.X_WE.translation(), s).s_m;
+            const occloop::Polyline2::Projection pr = route.Project(w.ego.X_WE.translation(), s);
+            s = pr.s_m;
+            max_lateral = std::max(max_lateral, std::abs(pr.lateral_m));
             min_accel = std::min(min_accel, w.ego.accel_mps2);
           }
           if (e.run_id() == trace && w.step % 5 == 0) {
@@ -139,9 +141,9 @@ int main(int argc, char** argv) {
         std::string cls;
         for (const auto& c : classes) cls += (cls.empty() ? "" : ",") + c;
         const auto& warns = sim->sim_warnings();
-        std::printf("%-34s %5.1f %6.2f %5.1f %4d %5.1f %4d %6.2f %6s %5.1f %-30s %zu\n", e.run_id().c_str(),
+        std::printf("%-34s %5.1f %6.2f %5.1f %4d %5.1f %4d %6.2f %6s %5.1f %5.2f %-30s %zu\n", e.run_id().c_str(),
                     setup.duration_s, wall, n ? sum100 / n : 0.0, max100, n ? sum30 / n : 0.0, max30, completion,
-                    arrived ? "yes" : "no", min_accel, cls.c_str(), warns.size());
+                    arrived ? "yes" : "no", min_accel, max_lateral, cls.c_str(), warns.size());
         for (const auto& w : warns) std::printf("    warning: %s\n", w.c_str());
         if (!warns.empty() || steps30 == 0) ++failures;
       } catch (const std::exception& ex) {

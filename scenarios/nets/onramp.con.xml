@@ -1,5 +1,8 @@
 <connections>
-  <connection from="hw_in" to="hw_out" fromLane="0" toLane="1"/>
-  <connection from="hw_in" to="hw_out" fromLane="1" toLane="2"/>
-  <connection from="ramp" to="hw_out" fromLane="0" toLane="0"/>
+  <connection from="hw_in" to="hw_acc" fromLane="0" toLane="1"/>
+  <connection from="hw_in" to="hw_acc" fromLane="1" toLane="2"/>
+  <connection from="ramp" to="hw_acc" fromLane="0" toLane="0"/>
+  <!-- The acceleration lane (hw_acc lane 0) ends: ramp traffic merges left. -->
+  <connection from="hw_acc" to="hw_out" fromLane="1" toLane="0"/>
+  <connection from="hw_acc" to="hw_out" fromLane="2" toLane="1"/>
 </connections>

@@ -76,6 +76,17 @@ TEST(ScenarioValidation, NestedBadValuesNameTheirPath) {
   EXPECT_NE(m.find("nowhere.net.xml"), std::string::npos) << m;
 }
 
+TEST(ScenarioValidation, MissingConnectionPatchAndBadExcludeOriginsNameTheirKey) {
+  std::string text = kGood;
+  text.replace(text.find("lanes: 1}"), 9, "lanes: 1, connections: none.con.xml}");
+  std::string m = ErrorOf(WriteScenario("bad_patch.yaml", text));
+  EXPECT_NE(m.find("bad_patch.yaml"), std::string::npos) << m;
+  EXPECT_NE(m.find("network.generate.connections"), std::string::npos) << m;
+  EXPECT_NE(m.find("none.con.xml"), std::string::npos) << m;
+  m = ErrorOf(WriteScenario("bad_exclude.yaml", std::string(kGood) + "demand: {exclude_origins: {a: 1}}\n"));
+  EXPECT_NE(m.find("demand.exclude_origins"), std::string::npos) << m;
+}
+
 TEST(ScenarioValidation, SuiteWithBadScenarioFailsAndRunIdsAreNamed) {
   const std::string good = WriteScenario("good.yaml", kGood);
   const std::string suite = WriteScenario("suite.yaml", "name: s\nscenarios:\n  - {file: good.yaml, seeds: [3, 1]}\n");
@@ -164,6 +175,36 @@ demand: {vehicles_per_hour: 3600, near_ego: 1.0, begin_s: 0, end_s: 20}
   }
   EXPECT_GE(n, 8) << text;
   EXPECT_EQ(along, n) << text;
+}
+
+// exclude_origins: no random trip starts on those edges, near-ego or not;
+// a connection patch on a generated net bans the turn it deletes.
+TEST(Materialise, ExcludedOriginsAndConnectionPatchesAreHonoured) {
+  const std::string dir = BinaryDir() + "/scenario_test_files";
+  fs::create_directories(dir);
+  std::ofstream(dir + "/ban.con.xml") << "<connections>\n  <delete from=\"B0C0\" to=\"C0D0\"/>\n</connections>\n";
+  const std::string f = WriteScenario("exclude.yaml", R"(name: exclude
+type: car_following
+duration_s: 10
+network:
+  generate: {kind: grid, x_number: 4, y_number: 1, length_m: 100, lanes: 1, connections: ban.con.xml}
+ego: {route: [A0B0, B0C0], depart_s: 5}
+demand: {vehicles_per_hour: 3600, near_ego: 0.5, exclude_origins: [A0B0], begin_s: 0, end_s: 30}
+)");
+  const SimSetup s = MaterialiseScenario(LoadScenario(f), 0, Cache());
+  auto read = [](const std::string& p) { std::ifstream in(p); std::stringstream ss; ss << in.rdbuf(); return ss.str(); };
+  const std::string routes = read(s.route_files.at(0)), net = read(s.net_file);
+  EXPECT_EQ(net.find("<connection from=\"B0C0\" to=\"C0D0\""), std::string::npos);
+  EXPECT_NE(net.find("<connection from=\"A0B0\" to=\"B0C0\""), std::string::npos);
+  int n = 0;
+  const std::regex re("<route edges=\"([^\"]*)\"");
+  for (auto it = std::sregex_iterator(routes.begin(), routes.end(), re); it != std::sregex_iterator(); ++it) {
+    ++n;
+    const std::string edges = (*it)[1].str();
+    EXPECT_NE(edges.rfind("A0B0", 0), 0u) << edges;           // never starts on the excluded edge
+    EXPECT_EQ(edges.find("B0C0 C0D0"), std::string::npos) << edges;  // the banned turn
+  }
+  EXPECT_GE(n, 10) << routes;  // 30 s at 1 vehicle/s: all draws land on usable origins
 }
 
 TEST(Materialise, EgoFromToIsRoutedAndBadEdgeIsSimError) {
