@@ -141,7 +141,7 @@ torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points
   auto idx = torch::empty({2, nnz}, torch::kInt64);
   std::copy(rows.begin(), rows.end(), idx.data_ptr<int64_t>());
   std::copy(cols.begin(), cols.end(), idx.data_ptr<int64_t>() + nnz);
-  auto w = torch::from_blob(vals.data(), {nnz}, torch::kFloat64).to(values.scalar_type());
+  auto w = torch::from_blob(vals.data(), {nnz}, torch::kFloat64).to(values.scalar_type(), /*non_blocking=*/false, /*copy=*/true);
   auto S = torch::sparse_coo_tensor(idx, w, {P, values.size(0)}, torch::TensorOptions().dtype(values.scalar_type()))
                ._coalesced_(true);
   return torch::mm(S, values);

@@ -3,3 +3,6 @@ target_link_libraries(occloop_model_testdata PUBLIC occloop_model PRIVATE occloo
 
 occloop_add_test(NAME model_train_test SOURCES model_train_test.cc LIBS occloop_model_testdata occloop_model
                  TIMEOUT 600)
+
+occloop_add_test(NAME model_core_test SOURCES model_core_test.cc LIBS occloop_model_testdata occloop_model)
+target_precompile_headers(model_core_test PRIVATE <torch/torch.h>)

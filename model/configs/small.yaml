@@ -1,0 +1,51 @@
+# PreWorld "small": the shipped default, trained on simulated data on 2 CPU
+# cores. Sizes chosen by bench_model (see model/README.md).
+name: small
+image_width: 352
+image_height: 128
+num_cameras: 6
+history_frames: 1
+backbone:
+  stem_channels: 16
+  stem_pool: true
+  block: basic
+  channels: [16, 32, 64, 128]
+  blocks: [1, 1, 1, 1]
+  strides: [1, 2, 2, 2]   # feature stride 16: 22 x 8 per camera
+  neck_channels: 64
+view:
+  depth_min_m: 1.0
+  depth_max_m: 45.0
+  depth_step_m: 0.5
+volume:
+  nx: 50
+  ny: 50
+  nz: 4                   # 1.6 m voxels
+  channels: 32
+encoder3d:
+  channels: [32, 64]
+  strides: [1, 2]
+forecast:
+  use_ego_state: true
+  plan_hidden: 256
+trajectory:
+  channels: [64, 128, 128]
+occ_head:
+  kernel: 3
+  hidden1: 16
+  hidden2: 8
+render:
+  near_m: 0.5
+  far_m: 57.0
+  step_m: 0.8
+  rays_per_frame: 1024
+  neighbor_frames: 1
+  density_threshold: 2.125
+train:
+  lr: 1.0e-4
+  weight_decay: 1.0e-2
+  grad_clip: 5.0
+  pretrain_epochs: 9
+  finetune_epochs: 18
+  seed: 0
+  threads: 2

@@ -1,0 +1,457 @@
+// PreWorld building blocks against hand-computed values: volume rendering,
+// losses, the LSS lift, configs, observations, checkpoints, TorchScript and
+// copy-paste models.
+#include <gtest/gtest.h>
+#include <torch/script.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "model/losses.h"
+#include "model/preworld_internal.h"
+#include "model/trainer.h"
+#include "tests/model/synthetic_scene.h"
+#include "tests/test_util.h"
+
+namespace occloop::model {
+namespace {
+
+std::string ConfigPath(const std::string& name) {
+  return occloop::testing::SourceDir() + "/model/configs/" + name + ".yaml";
+}
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("occloop_model_" + name + "_" + std::to_string(::getpid()))).string();
+}
+
+// ------------------------------------------------------------- rendering
+
+TEST(VolumeRenderingTest, ConstantDensityWeightsMatchClosedForm) {
+  const double sigma = 0.7, delta = 0.25;
+  const int M = 12;
+  auto t = torch::arange(M, torch::kFloat64) * delta;
+  auto s = torch::full({1, M}, sigma, torch::kFloat64);
+  RenderOutput r = Composite(s, t, delta, torch::Tensor());
+  for (int m = 0; m < M; ++m) {
+    const double expect = std::exp(-sigma * delta * m) * (1 - std::exp(-sigma * delta));
+    EXPECT_NEAR(r.weights[0][m].item<double>(), expect, 1e-12) << "sample " << m;
+  }
+  // The weights sum to 1 - T_M, the opacity of the whole ray.
+  EXPECT_NEAR(r.weights.sum().item<double>(), 1 - std::exp(-sigma * delta * M), 1e-12);
+}
+
+TEST(VolumeRenderingTest, RenderedDepthOfASlabEqualsItsDistance) {
+  // Samples every 0.01 m; an opaque slab from 2.0 m to 3.0 m.
+  const double delta = 0.01;
+  const int M = 500;
+  auto t = torch::arange(M, torch::kFloat64) * delta;
+  auto s = torch::where((t >= 2.0 - 1e-9) & (t < 3.0), torch::full_like(t, 1e4), torch::zeros_like(t)).unsqueeze(0);
+  RenderOutput r = Composite(s, t, delta, torch::Tensor());
+  EXPECT_NEAR(r.range.item<double>(), 2.0, 1e-6);
+
+  // Through the voxel fields: a slab of voxels i >= 15 (x >= 2.0 m) on a
+  // 0.4 m grid. Trilinear interpolation between voxel centres puts the
+  // density rise at the centre of the last free voxel (1.8 m); with a very
+  // dense slab the ray stops there.
+  OccGridSpec g;
+  g.x_min_m = -4, g.x_max_m = 4, g.y_min_m = -4, g.y_max_m = 4, g.z_min_m = -0.8, g.z_max_m = 0.8;
+  g.voxel_size_m = 0.4, g.nx = 20, g.ny = 20, g.nz = 4;
+  auto fields = torch::zeros({kNumFields, 20, 20, 4}, torch::kFloat64);
+  fields.narrow(1, 15, 5).select(0, 0).fill_(1e7);
+  RenderConfig rc;
+  rc.near_m = 0.0, rc.far_m = 3.5, rc.step_m = 0.005;
+  auto o = torch::tensor({0.0, 0.2, 0.2}, torch::kFloat64).view({1, 3});
+  auto d = torch::tensor({1.0, 0.0, 0.0}, torch::kFloat64).view({1, 3});
+  RenderOutput rf = RenderFields(fields, o, d, rc, g);
+  EXPECT_NEAR(rf.range.item<double>(), 1.8, 0.01);
+  EXPECT_NEAR(rf.weights.sum().item<double>(), 1.0, 1e-6);
+}
+
+TEST(VolumeRenderingTest, GradientsAgreeWithFiniteDifferences) {
+  torch::manual_seed(3);
+  OccGridSpec g;
+  g.x_min_m = -2, g.x_max_m = 2, g.y_min_m = -2, g.y_max_m = 2, g.z_min_m = -1, g.z_max_m = 1;
+  g.voxel_size_m = 1.0, g.nx = 4, g.ny = 4, g.nz = 2;
+  auto fields = torch::rand({kNumFields, 4, 4, 2}, torch::kFloat64);
+  fields.select(0, 0).mul_(2.0);
+  RenderConfig rc;
+  rc.near_m = 0.1, rc.far_m = 3.0, rc.step_m = 0.23;
+  auto o = torch::tensor({{-1.7, -0.3, 0.1}, {0.2, 1.1, -0.4}, {1.3, -1.2, 0.3}}, torch::kFloat64);
+  auto d = torch::tensor({{1.0, 0.3, 0.05}, {0.2, -1.0, 0.1}, {-1.0, 0.6, -0.1}}, torch::kFloat64);
+  d = d / d.norm(2, 1, true);
+  auto a = torch::rand({3, kNumSemantic}, torch::kFloat64);
+  auto b = torch::rand({3, 3}, torch::kFloat64);
+  auto loss_of = [&](const torch::Tensor& f) {
+    RenderOutput r = RenderFields(f, o, d, rc, g);
+    return (r.range * torch::tensor({0.3, -0.5, 0.8}, torch::kFloat64)).sum() + (r.semantic * a).sum() +
+           (r.rgb * b).sum();
+  };
+  auto x = fields.clone().requires_grad_();
+  loss_of(x).backward();
+  auto grad = x.grad();
+  const double eps = 1e-6;
+  auto flat = fields.view({-1});
+  double max_err = 0;
+  for (int64_t i = 0; i < flat.numel(); ++i) {
+    auto p = fields.clone(), m = fields.clone();
+    p.view({-1})[i] += eps;
+    m.view({-1})[i] -= eps;
+    const double fd = (loss_of(p).item<double>() - loss_of(m).item<double>()) / (2 * eps);
+    max_err = std::max(max_err, std::abs(fd - grad.view({-1})[i].item<double>()));
+  }
+  EXPECT_LT(max_err, 1e-7);
+  EXPECT_GT(grad.abs().sum().item<double>(), 1.0);  // the rays do touch the fields
+}
+
+// ------------------------------------------------------------------ losses
+
+TEST(LossTest, SilogMatchesHandValue) {
+  // d = [ln 2, 0] (the third pixel has no label): sqrt(mean d^2 - 0.85 mean(d)^2).
+  auto pred = torch::tensor({2.0, 1.0, 5.0}, torch::kFloat64);
+  auto gt = torch::tensor({1.0, 1.0, 0.0}, torch::kFloat64);
+  EXPECT_NEAR(SilogLoss(pred, gt, 0.85).item<double>(), 0.3716587702, 1e-9);
+}
+
+TEST(LossTest, SemanticCrossEntropyMatchesHandValue) {
+  // Row 0: softmax [1/4, 3/4], label 1, weight 2 -> -ln 0.75; row 1: label 0,
+  // weight 1 -> ln 2; row 2 ignored. (2 * 0.287682 + 0.693147) / 3.
+  auto logits = torch::tensor({{0.0, std::log(3.0)}, {0.0, 0.0}, {5.0, 0.0}}, torch::kFloat64);
+  auto labels = torch::tensor({1, 0, 255}, torch::kInt64);
+  auto w = torch::tensor({1.0, 2.0}, torch::kFloat64);
+  EXPECT_NEAR(SemanticCrossEntropy(logits, labels, w).item<double>(), 0.4228371085, 1e-9);
+}
+
+TEST(LossTest, RgbL1MatchesHandValue) {
+  auto p = torch::tensor({0.5, 0.2, 0.9}, torch::kFloat64), g = torch::tensor({0.4, 0.4, 0.9}, torch::kFloat64);
+  EXPECT_NEAR(RgbL1Loss(p, g).item<double>(), 0.1, 1e-12);
+}
+
+// Two voxels, two classes: voxel a p = [0.25, 0.75], label 1; voxel b p = [0.5, 0.5], label 0.
+torch::Tensor TwoVoxelLogits() {
+  auto l = torch::zeros({1, 2, 1, 1, 2}, torch::kFloat64);
+  l[0][1][0][0][0] = std::log(3.0);
+  return l;
+}
+torch::Tensor TwoVoxelTarget() { return torch::tensor({1, 0}, torch::kInt64).view({1, 1, 1, 2}); }
+
+TEST(LossTest, FocalMatchesHandValue) {
+  // 100 * mean(2 * 0.25 * 0.25^2 * -ln 0.75, 1 * 0.25 * 0.5^2 * ln 2).
+  auto w = torch::tensor({1.0, 2.0}, torch::kFloat64);
+  EXPECT_NEAR(FocalLoss(TwoVoxelLogits(), TwoVoxelTarget(), w, 2.0, 0.25, 100.0).item<double>(), 2.615588177, 1e-8);
+}
+
+TEST(LossTest, SemScalMatchesHandValue) {
+  // class 0: precision 2/3, recall 1/2, specificity 3/4; class 1: 0.6, 0.75, 0.5.
+  EXPECT_NEAR(SemScalLoss(TwoVoxelLogits(), TwoVoxelTarget()).item<double>(), 1.438974619, 1e-8);
+}
+
+TEST(LossTest, GeoScalMatchesHandValue) {
+  // empty = class 0: precision 0.6, recall 0.75, specificity 0.5.
+  EXPECT_NEAR(GeoScalLoss(TwoVoxelLogits(), TwoVoxelTarget(), 0).item<double>(), 1.491654877, 1e-8);
+}
+
+TEST(LossTest, TrajectoryL2MatchesHandValue) {
+  auto p = torch::tensor({{3.0, 4.0}, {0.0, 0.0}}, torch::kFloat64).view({1, 2, 2});
+  auto g = torch::tensor({{0.0, 0.0}, {0.0, 1.0}}, torch::kFloat64).view({1, 2, 2});
+  EXPECT_NEAR(TrajectoryL2Loss(p, g).item<double>(), 3.0, 1e-9);
+}
+
+TEST(LossTest, ClassWeightsAreInverseLogFrequency) {
+  auto w = ClassWeightsFromCounts({std::exp(1.0), 100.0, 0.0});
+  EXPECT_NEAR(w[0], 1.0 / std::log(std::exp(1.0) + 0.001), 1e-6);
+  EXPECT_NEAR(w[1], 1.0 / std::log(100.001), 1e-6);
+  EXPECT_NEAR(w[2], 1.0 / std::log(2.001), 1e-6);  // absent class: finite
+  EXPECT_THROW(ClassWeightsFromCounts({-1.0}), std::invalid_argument);
+}
+
+// Lovász extension of the Jaccard set loss by brute force: for a submodular
+// set function f (f(empty) = 0) the extension at m is the maximum over all
+// orderings pi of sum_i m_pi(i) (f(S_i) - f(S_{i-1})).
+double BruteForceLovasz(const std::vector<std::vector<double>>& probs, const std::vector<int>& labels, int ignore) {
+  std::vector<int> keep;
+  for (size_t i = 0; i < labels.size(); ++i)
+    if (labels[i] != ignore) keep.push_back(static_cast<int>(i));
+  const int K = static_cast<int>(probs[0].size());
+  double total = 0;
+  int classes = 0;
+  for (int c = 0; c < K; ++c) {
+    std::vector<int> fg;
+    for (int i : keep) fg.push_back(labels[i] == c);
+    if (std::accumulate(fg.begin(), fg.end(), 0) == 0) continue;
+    ++classes;
+    const int n = static_cast<int>(keep.size());
+    std::vector<double> m(n);
+    for (int q = 0; q < n; ++q) m[q] = std::abs(fg[q] - probs[keep[q]][c]);
+    auto f = [&](const std::vector<int>& set) {  // |S| / |F u S|
+      int s = 0, uni = 0;
+      for (int q = 0; q < n; ++q) {
+        s += set[q];
+        uni += (set[q] || fg[q]);
+      }
+      return uni ? static_cast<double>(s) / uni : 0.0;
+    };
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    double best = -1e9;
+    do {
+      std::vector<int> set(n, 0);
+      double v = 0, prev = 0;
+      for (int q = 0; q < n; ++q) {
+        set[perm[q]] = 1;
+        const double cur = f(set);
+        v += m[perm[q]] * (cur - prev);
+        prev = cur;
+      }
+      best = std::max(best, v);
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    total += best;
+  }
+  return total / classes;
+}
+
+TEST(LossTest, LovaszSoftmaxMatchesBruteForce) {
+  torch::manual_seed(11);
+  const int P = 7, K = 3;
+  auto probs = torch::softmax(torch::randn({P, K}, torch::kFloat64) * 2, 1);
+  const std::vector<int> labels = {0, 2, 2, 1, 0, 2, 1};
+  std::vector<std::vector<double>> pv(P, std::vector<double>(K));
+  for (int i = 0; i < P; ++i)
+    for (int c = 0; c < K; ++c) pv[i][c] = probs[i][c].item<double>();
+  auto lab = torch::tensor(std::vector<int64_t>(labels.begin(), labels.end()));
+  // [B, K, P] layout; no ignored label, then class 2 ignored (as free is).
+  auto p3 = probs.t().unsqueeze(0);
+  EXPECT_NEAR(LovaszSoftmax(p3, lab.unsqueeze(0), 99).item<double>(), BruteForceLovasz(pv, labels, 99), 1e-10);
+  EXPECT_NEAR(LovaszSoftmax(p3, lab.unsqueeze(0), 2).item<double>(), BruteForceLovasz(pv, labels, 2), 1e-10);
+}
+
+// ---------------------------------------------------------------- LSS lift
+
+TEST(LssLiftTest, FeatureFromAPixelWithKnownDepthLandsInTheRightVoxel) {
+  // One camera looking along ego +x from (1.5, 0, 1.5); 32 x 16 image,
+  // f = 16 px, principal point at the centre; feature stride 8 (4 x 2).
+  CameraSpec cam;
+  cam.name = "CAM_TEST";
+  cam.intrinsics = {16.0, 16.0, 15.5, 7.5, 32, 16};
+  cam.X_EC.linear() = CameraRotationInEgo(0.0);
+  cam.X_EC.translation() = Vec3(1.5, 0.0, 1.5);
+  ViewTransformerConfig view;  // bins 1 m + 0.5 m * d
+  VolumeConfig vc;             // 50 x 50 x 4 at 1.6 m
+  const OccGridSpec grid = ModelGridSpec(vc);
+  LiftGeometry geo = ComputeLiftGeometry({cam}, 32, 16, 4, 2, view, grid);
+  // Feature pixel (u = 2, v = 0) is image pixel (19.5, 3.5); bin 18 is z = 10 m:
+  // p_C = (2.5, -2.5, 10) -> p_E = (11.5, -2.5, 4.0) -> voxel (32, 23, 3).
+  const int D = view.num_bins();
+  auto depth = torch::zeros({1, 1, D, 2, 4});
+  depth[0][0][18][0][2] = 1.0;
+  auto ctx = torch::zeros({1, 1, 2, 2, 4});
+  ctx[0][0][0][0][2] = 7.0;
+  ctx[0][0][1][0][2] = -3.0;
+  ctx[0][0][0][1][1] = 100.0;  // another pixel, zero depth probability
+  auto vol = LiftToVolume(depth, ctx, geo, grid);
+  ASSERT_EQ(vol.sizes(), torch::IntArrayRef({1, 2, 50, 50, 4}));
+  EXPECT_FLOAT_EQ(vol[0][0][32][23][3].item<float>(), 7.0f);
+  EXPECT_FLOAT_EQ(vol[0][1][32][23][3].item<float>(), -3.0f);
+  EXPECT_FLOAT_EQ(vol.abs().sum().item<float>(), 10.0f);
+}
+
+TEST(AlignVolumeTest, ShiftsByEgoMotion) {
+  // The previous keyframe was 1.6 m behind: X_PQ translates by +1.6 m in x,
+  // so voxel i of the current grid reads voxel i + 1 of the previous one.
+  VolumeConfig vc;
+  const OccGridSpec grid = ModelGridSpec(vc);
+  auto prev = torch::zeros({1, 1, 50, 50, 4});
+  prev[0][0][30][20][1] = 5.0;
+  auto X = torch::eye(4).unsqueeze(0);
+  X[0][0][3] = 1.6;
+  auto cur = AlignVolume(prev, X, grid);
+  EXPECT_NEAR(cur[0][0][29][20][1].item<float>(), 5.0f, 1e-5);
+  EXPECT_NEAR(cur.sum().item<float>(), 5.0f, 1e-4);
+}
+
+// ----------------------------------------------------------------- configs
+
+TEST(ConfigTest, ShippedConfigsLoadAndRoundTrip) {
+  for (const char* name : {"tiny", "small", "paper"}) {
+    PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
+    EXPECT_EQ(c.name, name);
+    const std::string yaml = PreWorldConfigToYaml(c);
+    EXPECT_EQ(PreWorldConfigToYaml(ParsePreWorldConfig(yaml, "roundtrip")), yaml);
+  }
+}
+
+TEST(ConfigTest, BadKeysAreInputErrorsNamingTheKey) {
+  std::string text = ReadFileToString(ConfigPath("tiny"));
+  try {
+    ParsePreWorldConfig(text + "\nbogus_key: 1\n", "x.yaml");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bogus_key"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("x.yaml"), std::string::npos) << e.what();
+  }
+  std::string bad = text;
+  bad.replace(bad.find("nx: 50"), 6, "nx: 33");
+  EXPECT_THROW(ParsePreWorldConfig(bad, "x.yaml"), InputError);
+}
+
+TEST(ConfigTest, CurriculumFollowsTheAuthors) {
+  const std::vector<int> pre = {2, 2, 2, 3, 4, 5, 6, 6, 6};
+  for (int e = 1; e <= 9; ++e) EXPECT_EQ(ForecastStepsForEpoch(TrainStage::kPretrain, e), pre[e - 1]) << e;
+  const std::vector<int> fine = {2, 2, 2, 2, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6};
+  for (int e = 1; e <= 14; ++e) EXPECT_EQ(ForecastStepsForEpoch(TrainStage::kFinetune, e), fine[e - 1]) << e;
+}
+
+// ------------------------------------------------------- observations etc.
+
+Observation TinyObservation() {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
+  auto s = occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, 1, 0, "obs", false);
+  return ObservationFromSample(s);
+}
+
+TEST(ObservationTest, BadShapesAndNaNAreStatuses) {
+  Observation obs = TinyObservation();
+  EXPECT_TRUE(ValidateObservation(obs, 1).ok());
+  EXPECT_EQ(ValidateObservation(obs, 2).code(), StatusCode::kInvalidInput);
+  Observation a = obs;
+  a.frames[0].images.pop_back();
+  EXPECT_EQ(ValidateObservation(a, 0).code(), StatusCode::kInvalidInput);
+  Observation b = obs;
+  b.frames[1].images[2].data.resize(10);
+  EXPECT_EQ(ValidateObservation(b, 0).code(), StatusCode::kInvalidInput);
+  Observation c = obs;
+  c.frames[0].X_WE.translation().x() = std::nan("");
+  EXPECT_EQ(ValidateObservation(c, 0).code(), StatusCode::kInvalidInput);
+  Observation d = obs;
+  d.ego_state[3] = std::nanf("");
+  auto m = MakeUntrainedPreWorldModel(LoadPreWorldConfig(ConfigPath("tiny")));
+  Prediction p;
+  EXPECT_EQ(m->Predict(d, &p).code(), StatusCode::kInvalidInput);
+}
+
+TEST(ObservationTest, EgoStateLayout) {
+  std::vector<EgoMotionSample> h = {{1, 0, 0}, {2, 0.5, 0.1}, {3, 0.0, 0.2}};
+  EgoStateVector e = MakeEgoState(h, RouteCommand::kRight);
+  EXPECT_FLOAT_EQ(e[0], 1.0f);   // missing history repeats the oldest
+  EXPECT_FLOAT_EQ(e[6], 1.0f);
+  EXPECT_FLOAT_EQ(e[9], 2.0f);
+  EXPECT_FLOAT_EQ(e[12], 3.0f);
+  EXPECT_FLOAT_EQ(e[14], 0.2f);
+  EXPECT_FLOAT_EQ(e[15], 2.0f);   // (3 - 2) / 0.5
+  EXPECT_FLOAT_EQ(e[16], -1.0f);  // (0 - 0.5) / 0.5
+  EXPECT_FLOAT_EQ(e[20], 1.0f);   // right
+  EXPECT_FLOAT_EQ(e[18] + e[19], 0.0f);
+}
+
+TEST(PreWorldModelTest, UntrainedModelPredictsFourHorizonsOnTheOcc3dGrid) {
+  Observation obs = TinyObservation();
+  obs.want_probabilities = true;
+  auto m = MakeUntrainedPreWorldModel(LoadPreWorldConfig(ConfigPath("tiny")));
+  Prediction p;
+  Status st = m->Predict(obs, &p);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  ASSERT_EQ(p.occupancy.grids.size(), 4u);
+  for (const auto& g : p.occupancy.grids) EXPECT_EQ(g.labels.size(), Occ3dGrid().num_voxels());
+  ASSERT_EQ(p.probabilities.size(), 4u);
+  const size_t V = Occ3dGrid().num_voxels();
+  double sum = 0;
+  for (int c = 0; c < kNumOcc3dClasses; ++c) sum += p.probabilities[0][c * V + 1234];
+  EXPECT_NEAR(sum, 1.0, 1e-4);
+  EXPECT_TRUE(p.trajectory.AllFinite());
+  EXPECT_GT(p.latency_ms, 0.0);
+}
+
+TEST(CheckpointTest, SavedAndLoadedModelGivesIdenticalPredictions) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  c.train.threads = 1;
+  Observation obs = TinyObservation();
+  torch::manual_seed(5);
+  PreWorldNet net(c);
+  // Perturb weights and batch-norm statistics with one training-mode pass.
+  {
+    net->train();
+    NetInputs in = BuildNetInputs(*net, obs);
+    auto v = net->EncodeVolume(in.images, in.X_hist_cur);
+    torch::optim::AdamW opt(net->parameters(), torch::optim::AdamWOptions(1e-2));
+    auto loss = net->OccupancyLogits(v).pow(2).mean() + net->Fields(v).mean();
+    loss.backward();
+    opt.step();
+    const std::string path = TempPath("ckpt");
+    SaveCheckpoint(path, CheckpointMeta{c, "finetune", 1}, *net, &opt);
+    Prediction a;
+    torch::set_num_threads(1);  // as the loaded model runs (float sums depend on the split)
+    ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, obs, &a).ok());
+    auto loaded = LoadPreWorldModel(path, 1);
+    Prediction b;
+    ASSERT_TRUE(loaded->Predict(obs, &b).ok());
+    ASSERT_EQ(a.occupancy.grids.size(), b.occupancy.grids.size());
+    for (size_t h = 0; h < a.occupancy.grids.size(); ++h) EXPECT_EQ(a.occupancy.grids[h].labels, b.occupancy.grids[h].labels);
+    for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_EQ(a.trajectory.p_E[k], b.trajectory.p_E[k]);
+    CheckpointMeta meta = ReadCheckpointMeta(path);
+    EXPECT_EQ(meta.stage, "finetune");
+    EXPECT_EQ(meta.epoch, 1);
+    EXPECT_EQ(PreWorldConfigToYaml(meta.config), PreWorldConfigToYaml(c));
+    std::remove(path.c_str());
+  }
+  EXPECT_THROW(LoadPreWorldModel(TempPath("missing")), InputError);
+}
+
+// A TorchScript module honouring model/README.md's contract: class 4 at the
+// first model voxel, free elsewhere; trajectory x = 0.5 s * k * vx(t).
+std::string WriteScriptModule() {
+  torch::jit::Module m("TestWorldModel");
+  m.register_attribute("history_frames", c10::IntType::get(), c10::IValue(int64_t{1}));
+  m.define(R"JIT(
+def forward(self, images: Tensor, intrinsics: Tensor, cam_to_ego: Tensor, ego_to_world: Tensor, ego_state: Tensor, command: Tensor):
+    occ = torch.zeros([1, 4, 18, 50, 50, 4])
+    occ[:, :, 17] = 1.0
+    occ[0, 0, 4, 0, 0, 0] = 5.0
+    traj = torch.zeros([1, 6, 2])
+    traj[0, :, 0] = ego_state[0, 12] * 0.5 * torch.arange(1, 7)
+    return occ, traj
+)JIT");
+  const std::string path = TempPath("script.pt");
+  m.save(path);
+  return path;
+}
+
+TEST(TorchScriptTest, LoadsAnExternalModuleWithTheDocumentedContract) {
+  const std::string path = WriteScriptModule();
+  auto m = MakeWorldModel("torchscript:" + path);
+  EXPECT_EQ(m->HistoryFrames(), 1);
+  Observation obs = TinyObservation();
+  obs.ego_state[12] = 4.0f;
+  Prediction p;
+  Status st = m->Predict(obs, &p);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  ASSERT_EQ(p.occupancy.grids.size(), 4u);
+  const auto& g = p.occupancy.grids[0];
+  EXPECT_EQ(g.at(0, 0, 0), 4);
+  EXPECT_EQ(g.at(3, 3, 3), 4);  // one 4x4x4 block upsampled
+  EXPECT_EQ(g.at(4, 0, 0), kFreeLabel);
+  EXPECT_EQ(p.occupancy.grids[1].at(0, 0, 0), kFreeLabel);
+  EXPECT_DOUBLE_EQ(p.trajectory.p_E[5].x(), 12.0);
+
+  // copy-paste: the current grid at every horizon, the inner trajectory.
+  auto cp = MakeWorldModel("copy-paste:torchscript:" + path);
+  Prediction q;
+  ASSERT_TRUE(cp->Predict(obs, &q).ok());
+  ASSERT_EQ(q.occupancy.grids.size(), 4u);
+  for (int h = 1; h < 4; ++h) {
+    EXPECT_EQ(q.occupancy.grids[h].labels, q.occupancy.grids[0].labels);
+    EXPECT_DOUBLE_EQ(q.occupancy.grids[h].X_WE.x, q.occupancy.grids[0].X_WE.x);
+    EXPECT_DOUBLE_EQ(q.occupancy.grids[h].t_s, q.occupancy.grids[0].t_s + h);
+  }
+  EXPECT_DOUBLE_EQ(q.trajectory.p_E[5].x(), 12.0);
+  EXPECT_THROW(MakeWorldModel("torchscript:" + TempPath("nope")), InputError);
+  EXPECT_THROW(MakeWorldModel("bogus:x"), InputError);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace occloop::model
