@@ -11,6 +11,7 @@
 namespace occloop {
 namespace {
 
+constexpr double kFillerMargin_m = 60.0;  // generated buildings/trees reach this far beyond the map
 constexpr Rgb kAsphalt{72, 72, 76};
 constexpr Rgb kMarking{225, 225, 215};
 constexpr Rgb kSidewalk{168, 162, 150};
@@ -559,6 +560,7 @@ void RenderScene::BuildStatic(const StaticMap& map) {
       }
     }
   }
+  GenerateFiller(map, x0 - kFillerMargin_m, y0 - kFillerMargin_m, x1 + kFillerMargin_m, y1 + kFillerMargin_m, &parts);
   static_layers_.clear();
   for (auto& [cls, ps] : parts) {
     ClassLayer layer;
@@ -574,6 +576,76 @@ void RenderScene::BuildStatic(const StaticMap& map) {
     std::vector<Vec2> pts;
     for (const Vec2& p : map.route_W().points()) pts.push_back(p - origin_W_);
     route_.emplace_back(pts);
+  }
+}
+
+void RenderScene::GenerateFiller(const StaticMap& map, double x0, double y0, double x1, double y1,
+                                 std::map<Occ3dClass, std::vector<Part>>* parts) const {
+  bool has_building = false, has_vegetation = false;
+  std::vector<const MapArea*> sidewalks;
+  for (const MapArea& a : map.areas()) {
+    has_building |= a.kind == MapAreaKind::kBuilding;
+    has_vegetation |= a.kind == MapAreaKind::kVegetation;
+    if (a.kind == MapAreaKind::kSidewalk || a.kind == MapAreaKind::kCrossing) sidewalks.push_back(&a);
+  }
+  // Clear of roads and sidewalks within `clearance` of the footprint (world frame).
+  auto clear_of_roads = [&](double cx, double cy, double hx, double hy, double clearance) {
+    // Samples at most 1 m apart, the band's outer edges included.
+    const int nx = static_cast<int>(std::ceil(2.0 * (hx + clearance))), ny = static_cast<int>(std::ceil(2.0 * (hy + clearance)));
+    for (int i = 0; i <= nx; ++i) {
+      for (int j = 0; j <= ny; ++j) {
+        const Vec2 p(cx - hx - clearance + 2.0 * (hx + clearance) * i / nx, cy - hy - clearance + 2.0 * (hy + clearance) * j / ny);
+        if (map.IsDrivable(p)) return false;
+        for (const MapArea* a : sidewalks) if (PointInPolygon(a->polygon_W, p)) return false;
+      }
+    }
+    return true;
+  };
+  std::vector<std::array<double, 4>> buildings;  // cx, cy, hx, hy (world)
+  const double bp = config_.generated_building_pitch_m;
+  if (!has_building && bp > 0) {
+    for (double cx = std::floor(x0 / bp) * bp + 0.5 * bp; cx < x1; cx += bp) {
+      for (double cy = std::floor(y0 / bp) * bp + 0.5 * bp; cy < y1; cy += bp) {
+        const uint64_t h = Mix64(config_.seed ^ Mix64(static_cast<uint64_t>(std::llround(cx * 10)) * 1000003ULL +
+                                                      static_cast<uint64_t>(std::llround(cy * 10))));
+        const double hx = 0.5 * bp * (0.55 + 0.3 * ((h & 0xff) / 255.0));
+        const double hy = 0.5 * bp * (0.55 + 0.3 * (((h >> 8) & 0xff) / 255.0));
+        if (!clear_of_roads(cx, cy, hx, hy, config_.building_clearance_m)) continue;
+        const double height = 6.0 + 14.0 * (((h >> 16) & 0xff) / 255.0);
+        const uint8_t base = static_cast<uint8_t>(140 + (h >> 24) % 80);
+        const Rgb facade{base, static_cast<uint8_t>(base - 8 - (h >> 32) % 30), static_cast<uint8_t>(base - 20 - (h >> 40) % 40)};
+        (*parts)[Occ3dClass::kManmade].push_back(
+            Prism(Rect(cx - hx - origin_W_.x(), cx + hx - origin_W_.x(), cy - hy - origin_W_.y(), cy + hy - origin_W_.y()),
+                  0.0, height, facade, true));
+        buildings.push_back({cx, cy, hx, hy});
+      }
+    }
+  }
+  const double tp = config_.generated_tree_pitch_m;
+  if (!has_vegetation && tp > 0) {
+    for (double gx = std::floor(x0 / tp) * tp; gx < x1; gx += tp) {
+      for (double gy = std::floor(y0 / tp) * tp; gy < y1; gy += tp) {
+        const uint64_t h = Mix64(config_.seed ^ 0x7ee5ULL ^ Mix64(static_cast<uint64_t>(std::llround(gx * 10)) * 999983ULL +
+                                                                   static_cast<uint64_t>(std::llround(gy * 10))));
+        if (h % 3 == 0) continue;  // leave gaps
+        const double cx = gx + tp * ((h >> 8) & 0xff) / 255.0, cy = gy + tp * ((h >> 16) & 0xff) / 255.0;
+        const double r = 1.6 + 1.4 * ((h >> 24) & 0xff) / 255.0;
+        bool in_building = false;
+        for (const auto& b : buildings) {
+          in_building |= std::abs(cx - b[0]) < b[2] + r + 0.5 && std::abs(cy - b[1]) < b[3] + r + 0.5;
+        }
+        if (in_building || !clear_of_roads(cx, cy, r, r, config_.tree_clearance_m)) continue;
+        const double sx = cx - origin_W_.x(), sy = cy - origin_W_.y();
+        const double trunk_h = 1.8 + 1.2 * ((h >> 32) & 0xff) / 255.0, crown_h = 2.5 + 3.0 * ((h >> 40) & 0xff) / 255.0;
+        const Rgb bark{96, 72, 50};
+        const Rgb leaf{static_cast<uint8_t>(40 + (h >> 48) % 30), static_cast<uint8_t>(100 + (h >> 52) % 50), 40};
+        auto& veg = (*parts)[Occ3dClass::kVegetation];
+        veg.push_back(Prism(Ngon(sx, sy, 0.18, 0.18, 6), 0.0, trunk_h, bark, true));
+        veg.push_back(Frustum(Ngon(sx, sy, 0.6 * r, 0.6 * r, 8), Ngon(sx, sy, r, r, 8), trunk_h, trunk_h + 0.35 * crown_h, leaf));
+        veg.push_back(Frustum(Ngon(sx, sy, r, r, 8), Ngon(sx, sy, 0.25 * r, 0.25 * r, 8), trunk_h + 0.35 * crown_h,
+                              trunk_h + crown_h, leaf));
+      }
+    }
   }
 }
 

@@ -106,6 +106,15 @@ struct SceneConfig {
   double sidewalk_height_m = 0.12;   ///< sidewalk slab (kerb) height
   double terrain_margin_m = 150.0;   ///< terrain ground plane extends this far beyond the map
   double pole_spacing_m = 30.0;      ///< street lamps along sidewalks, 0 = none
+  /// When the map has no building polygon: blocks of buildings on a grid of
+  /// this pitch wherever a footprint keeps building_clearance_m from the
+  /// drivable area and from sidewalks (0 = none).
+  double generated_building_pitch_m = 28.0;
+  double building_clearance_m = 6.0;
+  /// When the map has no vegetation polygon: trees on a jittered grid of this
+  /// pitch, at least tree_clearance_m from drivable area, sidewalks and buildings (0 = none).
+  double generated_tree_pitch_m = 14.0;
+  double tree_clearance_m = 3.0;
 };
 
 /// The whole render scene: static layers built once, instances updated per
@@ -113,7 +122,8 @@ struct SceneConfig {
 class RenderScene {
  public:
   /// Builds the static layers from the map (lane markings, crossings,
-  /// kerbs, terrain, buildings, vegetation, poles) and the props. The map
+  /// kerbs, terrain, buildings, vegetation, poles; buildings and trees
+  /// generated where the map has none, see SceneConfig) and the props. The map
   /// must outlive the scene (traffic lights are placed beside the drivable
   /// area it describes).
   /// @throws std::invalid_argument if the map has no area at all.
@@ -152,6 +162,8 @@ class RenderScene {
  private:
   void BuildTemplates();
   void BuildStatic(const StaticMap& map);
+  void GenerateFiller(const StaticMap& map, double x0, double y0, double x1, double y1,
+                      std::map<Occ3dClass, std::vector<Part>>* parts) const;
   Instance MakeInstance(const std::string& id, Occ3dClass cls, const Box& box_W) const;
 
   SceneConfig config_;

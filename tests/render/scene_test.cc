@@ -85,6 +85,43 @@ TEST(RenderScene, StaticLayersPerClass) {
   EXPECT_THROW(RenderScene(StaticMap({}, {}, Polyline2()), SceneConfig{}), std::invalid_argument);
 }
 
+TEST(RenderScene, GeneratesBuildingsAndTreesOffTheRoadWhenTheMapHasNone) {
+  std::vector<MapArea> areas = {{"lane", MapAreaKind::kLane, testing::RectW(-150, 150, -3.6, 3.6), 0.0}};
+  const StaticMap map(areas, {}, Polyline2());
+  SceneConfig config;
+  config.seed = 5;
+  const RenderScene scene(map, config);
+  size_t buildings = 0, trees = 0;
+  for (const ClassLayer& l : scene.static_layers()) {
+    for (const Part& p : l.parts) {
+      if (l.cls == Occ3dClass::kManmade) ++buildings;
+      if (l.cls == Occ3dClass::kVegetation) ++trees;
+      if (l.cls != Occ3dClass::kManmade && l.cls != Occ3dClass::kVegetation) continue;
+      for (const Vec2& v : p.bottom) {
+        EXPECT_FALSE(map.IsDrivable(v + scene.origin_W())) << Occ3dClassName(l.cls) << " on the road";
+        const Vec2 v_W = v + scene.origin_W();
+        if (std::abs(v_W.x() - testing::kEgoX) > 150.0) continue;  // beyond the road's ends
+        EXPECT_GT(std::abs(v_W.y() - testing::kEgoY), 3.6 + config.tree_clearance_m - 0.01) << Occ3dClassName(l.cls);
+      }
+    }
+  }
+  EXPECT_GT(buildings, 5u);
+  EXPECT_GT(trees, 3u * 5u);  // 3 parts per tree
+  // Deterministic from the seed; another seed places them elsewhere.
+  const RenderScene again(map, config);
+  EXPECT_EQ(again.static_layers().back().parts.front().bottom, scene.static_layers().back().parts.front().bottom);
+  config.seed = 6;
+  const RenderScene other(map, config);
+  EXPECT_NE(other.static_layers().back().parts.front().bottom, scene.static_layers().back().parts.front().bottom);
+  // A map with its own buildings and vegetation gets none generated.
+  const RenderScene street(testing::TestStreet(), SceneConfig{});
+  for (const ClassLayer& l : street.static_layers()) {
+    if (l.cls == Occ3dClass::kVegetation) {
+      EXPECT_EQ(l.parts.size(), 1u);
+    }
+  }
+}
+
 TEST(RenderScene, UpdateTouchesOnlyWhatMoved) {
   const StaticMap map = testing::TestStreet();
   RenderScene scene(map, SceneConfig{});
