@@ -21,3 +21,9 @@ target_link_libraries(occloop_runner
   PUBLIC occloop_core occloop_scenarios occloop_sim occloop_planner occloop_metrics
   PRIVATE occloop_warnings)
 target_compile_definitions(occloop_runner PRIVATE OCCLOOP_VERSION="${PROJECT_VERSION}")
+
+# Open-loop evaluation of a model on a nuScenes/Occ3D tree, and scoring of
+# prediction folders (occloop openloop / occloop score): runner/openloop/.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/openloop/CMakeLists.txt)
+  add_subdirectory(openloop)
+endif()
