@@ -40,6 +40,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+/// Extra time a worker may take before it starts its first run (start-up).
+constexpr double kWorkerStartupGrace_s = 120.0;
+
 double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string SelfExe() {
@@ -72,7 +75,8 @@ struct Worker {
   int from_fd = -1;   ///< the worker's reply channel (its stdout)
   std::string buffer;
   int task = -1;      ///< suite index in flight, -1 when idle
-  Clock::time_point task_started;
+  Clock::time_point task_started;  ///< dispatch, then reset when the worker reports "start"
+  bool task_running = false;       ///< the worker reported "start" for the task
   bool timed_out = false;  ///< killed by the parent for exceeding the episode timeout
   bool alive() const { return pid > 0; }
 };
@@ -123,6 +127,7 @@ bool SendTask(Worker* w, int index) {
   const std::string line = std::to_string(index) + "\n";
   w->task = index;
   w->task_started = Clock::now();
+  w->task_running = false;
   const ssize_t n = ::write(w->to_fd, line.data(), line.size());
   return n == static_cast<ssize_t>(line.size());
 }
@@ -338,7 +343,10 @@ BatchReport RunBatch(const BatchOptions& options) {
     }
     if (options.episode_timeout_s > 0) {
       for (Worker& w : workers) {
-        if (w.alive() && w.task >= 0 && !w.timed_out && SecondsSince(w.task_started) > options.episode_timeout_s) {
+        // A worker that has not started the run yet (loading libraries, the
+        // suite) gets kWorkerStartupGrace_s on top.
+        const double limit_s = options.episode_timeout_s + (w.task_running ? 0.0 : kWorkerStartupGrace_s);
+        if (w.alive() && w.task >= 0 && !w.timed_out && SecondsSince(w.task_started) > limit_s) {
           w.timed_out = true;
           ::kill(w.pid, SIGKILL);  // its EOF follows; the run is recorded then
         }
@@ -366,7 +374,16 @@ BatchReport RunBatch(const BatchOptions& options) {
             throw std::runtime_error("worker " + std::to_string(w.pid) + " sent an unexpected reply \"" + line +
                                      "\" (running suite index " + std::to_string(w.task) + ")");
           }
-          const bool ok = line.substr(space + 1) == "ok";
+          const std::string word = line.substr(space + 1);
+          if (word == "start") {
+            w.task_started = Clock::now();
+            w.task_running = true;
+            continue;
+          }
+          if (word != "ok" && word != "failed") {
+            throw std::runtime_error("worker " + std::to_string(w.pid) + " sent an unexpected reply \"" + line + "\"");
+          }
+          const bool ok = word == "ok";
           std::string error;
           if (!ok) {
             try {

@@ -56,8 +56,9 @@ struct BatchOptions {
   Shard shard;
   std::string worker_exe;          ///< the occloop binary; empty: /proc/self/exe
   std::string log_level = "info";  ///< passed to the workers
-  /// A worker still on one run after this long is killed and the run recorded
-  /// as failed ("exceeded the episode timeout"); 0 = no limit.
+  /// A worker still on one run this long after it started it is killed and
+  /// the run recorded as failed ("exceeded the episode timeout"); a worker
+  /// that never starts the run gets 120 s more (start-up). 0 = no limit.
   double episode_timeout_s = 0.0;
   std::function<void(const BatchEvent&)> on_event;  ///< optional
 };

@@ -69,6 +69,7 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
     episode.id = RunIdentity::FromEntry(entry, static_cast<int>(index), options.planner);
     episode.run_dir = RunDir(options.out_dir, episode.id.run_id);
     episode.cache_dir = options.cache_dir;
+    WriteAll(out_fd, std::to_string(index) + " start\n");
     if (crash_run != nullptr && episode.id.run_id == crash_run) {
       Log().error("{} is set to {}: aborting on purpose", kCrashTestHookEnv, crash_run);
       std::abort();

@@ -4,8 +4,9 @@
 //
 // Protocol, one line per message:
 //   parent -> worker (worker's stdin):  "<suite index>\n"
-//   worker -> parent (reply fd):        "<suite index> ok\n" or "<suite index> failed\n"
-// written after the run's result.json is on disk. The worker exits 0 when its
+//   worker -> parent (reply fd):        "<suite index> start\n" when the run begins,
+//                                       "<suite index> ok\n" or "<suite index> failed\n"
+//                                       after its result.json is on disk. The worker exits 0 when its
 // input reaches end of file. Anything SUMO or the libraries print goes to the
 // worker's stderr, never into the reply channel.
 //

@@ -247,14 +247,14 @@ TEST_F(RunnerBatchTest, StuckWorkerIsKilledAfterTheEpisodeTimeout) {
   const std::string out = BaseDir() + "/timeout";
   std::string log;
   const auto t0 = std::chrono::steady_clock::now();
-  const int code = RunOccloop({"run", kSmokeSuite, "-j", "2", "--out", out, "--cache", Cache(), "--episode-timeout-s", "3"},
+  const int code = RunOccloop({"run", kSmokeSuite, "-j", "2", "--out", out, "--cache", Cache(), "--episode-timeout-s", "5"},
                               &log, {{"OCCLOOP_TEST_HANG_RUN", ids[0]}});
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(code, 1) << log;
   EXPECT_LT(wall_s, 60.0);
   const nlohmann::json hung = Result(out, ids[0]);
   EXPECT_EQ(hung.at("status"), "failed");
-  EXPECT_NE(hung.at("error").get<std::string>().find("killed after exceeding the episode timeout of 3 s"), std::string::npos)
+  EXPECT_NE(hung.at("error").get<std::string>().find("killed after exceeding the episode timeout of 5 s"), std::string::npos)
       << hung.dump();
   for (size_t i = 1; i < ids.size(); ++i) EXPECT_EQ(Result(out, ids[i]).at("status"), "ok") << ids[i];
 }
