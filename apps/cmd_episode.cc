@@ -13,6 +13,12 @@
 namespace occloop::apps {
 namespace {
 
+std::string PlannerHelp() {
+  std::string names;
+  for (const std::string& n : RunnablePlanners()) names += (names.empty() ? "" : ", ") + n;
+  return "Who drives: " + names;
+}
+
 /// --planner must name a runnable planner (a usage error, exit 2).
 CLI::Validator PlannerCheck() {
   return CLI::Validator(
@@ -35,7 +41,7 @@ const CommandRegistrar kRegistrar("episode", [](CLI::App& app, int* exit_code) {
   CLI::App* cmd = app.add_subcommand("episode", "Run one scenario closed loop (debugging)");
   cmd->add_option("scenario", args->scenario_file, "Scenario YAML")->required();
   CLI::Option* seed_opt = cmd->add_option("--seed", args->seed, "Seed (default: the scenario's)");
-  cmd->add_option("--planner", args->planner, "expert, or a planner name")->capture_default_str()->check(PlannerCheck());
+  cmd->add_option("--planner", args->planner, PlannerHelp())->capture_default_str()->check(PlannerCheck());
   cmd->add_option("--out", args->out, "Run folder")->required();
   cmd->add_option("--cache", args->cache, "Generated networks and expert logs (default: OUT/../.cache)");
   cmd->callback([&app, args, seed_opt, exit_code] {

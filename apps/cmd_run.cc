@@ -13,6 +13,12 @@
 namespace occloop::apps {
 namespace {
 
+std::string PlannerHelp() {
+  std::string names;
+  for (const std::string& n : RunnablePlanners()) names += (names.empty() ? "" : ", ") + n;
+  return "Who drives: " + names;
+}
+
 /// --planner must name a runnable planner (a usage error, exit 2).
 CLI::Validator PlannerCheck() {
   return CLI::Validator(
@@ -54,7 +60,7 @@ const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
   auto shard = std::make_shared<std::string>("0/1");
   CLI::App* cmd = app.add_subcommand("run", "Run a scenario suite closed loop in worker processes");
   cmd->add_option("suite", options->suite_file, "Suite YAML (scenarios/suites/*.yaml)")->required();
-  cmd->add_option("--planner", options->planner, "expert, or a planner name")->capture_default_str()->check(PlannerCheck());
+  cmd->add_option("--planner", options->planner, PlannerHelp())->capture_default_str()->check(PlannerCheck());
   cmd->add_option("-j,--jobs", options->jobs, "Worker processes")->capture_default_str();
   cmd->add_option("--out", options->out_dir, "Output folder of this run")->required();
   cmd->add_flag("--resume", options->resume, "Skip runs whose result.json has status ok");
