@@ -18,8 +18,10 @@
 namespace occloop::model {
 namespace {
 
+}  // namespace
 std::string ConfigPath(const std::string& name) { return std::string(OCCLOOP_ROOT_DIR) + "/model/configs/" + name + ".yaml"; }
 
+namespace {
 // Multiply-adds x 2 of the convolutions and linear layers of one Predict
 // (two keyframes through the image encoder and lift; 3D encoder; occupancy
 // head at t, t+1, t+2, t+3 s; six forecasting steps and trajectory heads).
@@ -73,12 +75,14 @@ double InferenceFlops(const PreWorldConfig& c) {
   return f;
 }
 
+}  // namespace
 Observation MakeObservation(const PreWorldConfig& c) {
   CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
   auto s = occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, c.history_frames, 0,
                                                  "bench", false);
   return ObservationFromSample(s);
 }
+namespace {
 
 void BM_MatmulPeak(benchmark::State& state) {
   torch::set_num_threads(static_cast<int>(state.range(0)));
@@ -136,4 +140,24 @@ BENCHMARK_CAPTURE(BM_Train, small_finetune, std::string("small"), TrainStage::kF
 }  // namespace
 }  // namespace occloop::model
 
-BENCHMARK_MAIN();
+// OCCLOOP_PROFILE=<config> writes a Chrome trace of one Predict to
+// /tmp/occloop_<config>_predict.json instead of benchmarking.
+int main(int argc, char** argv) {
+  if (const char* cfg = std::getenv("OCCLOOP_PROFILE")) {
+    using namespace occloop::model;
+    PreWorldConfig c = LoadPreWorldConfig(ConfigPath(cfg));
+    auto m = MakeUntrainedPreWorldModel(c);
+    Observation obs = MakeObservation(c);
+    Prediction p;
+    m->Predict(obs, &p);
+    {
+      torch::autograd::profiler::RecordProfile guard(std::string("/tmp/occloop_") + cfg + "_predict.json");
+      m->Predict(obs, &p);
+    }
+    std::printf("latency %.1f ms\n", p.latency_ms);
+    return 0;
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}

@@ -21,17 +21,17 @@ volume:
   nx: 50
   ny: 50
   nz: 4                   # 1.6 m voxels
-  channels: 32
+  channels: 16
 encoder3d:
-  channels: [32, 64]
+  channels: [16, 32]
   strides: [1, 2]
 forecast:
   use_ego_state: true
-  plan_hidden: 256
+  plan_hidden: 128
 trajectory:
-  channels: [64, 128, 128]
+  channels: [32, 64, 64]
 occ_head:
-  kernel: 3
+  kernel: 1               # the 3x3x3 head at 4 horizons costs more than it gives here
   hidden1: 16
   hidden2: 8
 render:
