@@ -96,7 +96,7 @@ BENCHMARK(BM_MatmulPeak)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseReal
 
 void BM_Inference(benchmark::State& state, const std::string& name) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
-  c.train.threads = 2;
+  c.train.threads = static_cast<int>(state.range(0));
   auto m = MakeUntrainedPreWorldModel(c);
   Observation obs = MakeObservation(c);
   Prediction p;
@@ -107,13 +107,13 @@ void BM_Inference(benchmark::State& state, const std::string& name) {
   state.counters["GFLOP/s"] = benchmark::Counter(flops * 1e-9 * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["params_M"] = PreWorldParameterCount(c) * 1e-6;
 }
-BENCHMARK_CAPTURE(BM_Inference, tiny, std::string("tiny"))->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK_CAPTURE(BM_Inference, small, std::string("small"))->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
-BENCHMARK_CAPTURE(BM_Inference, paper, std::string("paper"))->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(BM_Inference, tiny, std::string("tiny"))->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Inference, small, std::string("small"))->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+BENCHMARK_CAPTURE(BM_Inference, paper, std::string("paper"))->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 void BM_Train(benchmark::State& state, const std::string& name, TrainStage stage) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
-  c.train.threads = 2;
+  c.train.threads = static_cast<int>(state.range(0));
   CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
   std::vector<TrainingSample> samples = {
       occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, 1, 6, "a", false)};
@@ -132,10 +132,10 @@ void BM_Train(benchmark::State& state, const std::string& name, TrainStage stage
   state.counters["samples/s"] = sps;
   std::remove(out.c_str());
 }
-BENCHMARK_CAPTURE(BM_Train, tiny_pretrain, std::string("tiny"), TrainStage::kPretrain)->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Train, tiny_finetune, std::string("tiny"), TrainStage::kFinetune)->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Train, small_pretrain, std::string("small"), TrainStage::kPretrain)->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Train, small_finetune, std::string("small"), TrainStage::kFinetune)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Train, tiny_pretrain, std::string("tiny"), TrainStage::kPretrain)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Train, tiny_finetune, std::string("tiny"), TrainStage::kFinetune)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Train, small_pretrain, std::string("small"), TrainStage::kPretrain)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Train, small_finetune, std::string("small"), TrainStage::kFinetune)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 }  // namespace occloop::model
