@@ -13,6 +13,7 @@
 #include "core/time_base.h"
 #include "metrics/json_number.h"
 #include "planner/collision.h"
+#include "planner/fallback_planner.h"
 
 namespace occloop {
 
@@ -515,7 +516,7 @@ ClosedLoopMetrics ClosedLoopRecorder::Finish(const ExpertLog* expert) const {
     if (!d.gate_accepted) {
       ++m.gate_rejections;
       ++m.gate_rejection_reasons[d.reject_reason];
-      if (d.fallback_status == "exact" || d.fallback_status == "approximate") ++m.fallback_successes;
+      if (IsFallbackSuccessName(d.fallback_status)) ++m.fallback_successes;
     }
     if (d.emergency_stop) ++m.emergency_stops;
   }

@@ -46,8 +46,10 @@
 //   log at index round(t / 0.1), over the times both exist; ADE mean, FDE at the
 //   last matched time. nullopt (null) without an expert.
 // - safety gate: from DecisionRecords. A rejection is gate_accepted == false; a
-//   fallback success is a rejection whose fallback_status is "exact" or
-//   "approximate"; emergency stops are counted from emergency_stop.
+//   fallback success is a rejection whose fallback_status is a success name
+//   (IsFallbackSuccessName: "exact" or "approximate"; the vocabulary is
+//   documented once, in planner/fallback_planner.h); emergency stops are
+//   counted from emergency_stop.
 // - driving score = route_completion x 0.5^(at-fault pedestrian collisions) x
 //   0.6^(at-fault vehicle/two-wheeler collisions) x 0.65^(at-fault static
 //   collisions) x 0.7^(red-light violations) x 0.7^(off-road episodes).
@@ -99,7 +101,7 @@ struct DecisionRecord {
   Trajectory chosen;             ///< what was driven
   bool gate_accepted = true;
   std::string reject_reason;     ///< "", "collision", "offroad", "infeasible", "nan"
-  std::string fallback_status;   ///< "", "exact", "approximate", "timeout", "infeasible"
+  std::string fallback_status;   ///< FallbackStatusName (planner/fallback_planner.h), "" when no fallback ran
   bool emergency_stop = false;
   double planning_time_ms = 0.0;
   nlohmann::json ToJson() const;

@@ -128,12 +128,17 @@ class RouteGoal final : public ob::GoalRegion {
 
 const char* FallbackStatusName(FallbackStatus status) {
   switch (status) {
-    case FallbackStatus::kExactSolution: return "exact_solution";
+    case FallbackStatus::kExactSolution: return "exact";
     case FallbackStatus::kApproximate: return "approximate";
     case FallbackStatus::kTimeout: return "timeout";
     case FallbackStatus::kInfeasible: return "infeasible";
   }
   return "unknown";
+}
+
+bool IsFallbackSuccessName(std::string_view name) {
+  return name == FallbackStatusName(FallbackStatus::kExactSolution) ||
+         name == FallbackStatusName(FallbackStatus::kApproximate);
 }
 
 void FallbackConfig::Validate() const {

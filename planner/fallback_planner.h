@@ -51,6 +51,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "core/trajectory.h"
 #include "planner/planner.h"
@@ -59,8 +60,17 @@
 namespace occloop {
 
 enum class FallbackStatus { kExactSolution, kApproximate, kTimeout, kInfeasible };
-/// "exact_solution", "approximate", "timeout", "infeasible".
+/// The one fallback-status vocabulary of the project: GateDecision's
+/// fallback_status_name, the runner's steps.jsonl and metrics' DecisionRecord
+/// .fallback_status all use these strings ("" when the fallback did not run):
+///   kExactSolution "exact", kApproximate "approximate", kTimeout "timeout",
+///   kInfeasible "infeasible".
+/// A fallback *success* (metrics' fallback_successes) is a status that yields a
+/// trajectory: "exact" or "approximate" (FallbackResult.has_trajectory).
 const char* FallbackStatusName(FallbackStatus status);
+/// True for "exact" and "approximate" (the statuses with a trajectory); false
+/// for every other string, "" included.
+bool IsFallbackSuccessName(std::string_view name);
 
 /// The seed passed to ompl::RNG::setSeed once per process.
 constexpr uint32_t kOmplProcessSeed = 20240601;

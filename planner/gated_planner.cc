@@ -18,13 +18,13 @@ std::string GatedPlanner::name() const { return inner_->name() + "+gate"; }
 
 void GatedPlanner::Reset() {
   inner_->Reset();
-  last_ = DecisionRecord{};
+  last_ = GateDecision{};
   decisions_ = rejected_ = fallback_used_ = emergency_stops_ = 0;
 }
 
 Trajectory GatedPlanner::Plan(const PlannerInput& input) {
   const auto start = std::chrono::steady_clock::now();
-  DecisionRecord rec;
+  GateDecision rec;
   rec.t_s = input.t_s;
   rec.candidate = inner_->Plan(input);
   gate_.Prepare(input);

@@ -9,7 +9,7 @@
 //   else                        -> chosen = EmergencyStopTrajectory(speed,
 //                                  GateConfig.max_decel_mps2)      (source "emergency_stop")
 //
-// Every decision leaves a DecisionRecord (last_record()) the runner copies
+// Every decision leaves a GateDecision (last_record()) the runner copies
 // into its per-decision records. MakePlanner("idm+gate") and
 // MakePlanner("constant-velocity+gate") build one with default configs.
 #pragma once
@@ -23,7 +23,7 @@
 
 namespace occloop {
 
-struct DecisionRecord {
+struct GateDecision {
   double t_s = 0.0;
   Trajectory candidate;            ///< what the inner planner proposed (ego frame)
   Trajectory chosen;               ///< what the ego follows (ego frame)
@@ -55,7 +55,7 @@ class GatedPlanner final : public Planner {
   Trajectory Plan(const PlannerInput& input) override;
 
   /// The record of the latest Plan() call (default-constructed before the first).
-  const DecisionRecord& last_record() const { return last_; }
+  const GateDecision& last_record() const { return last_; }
   /// Decisions since Reset(), and how they were resolved.
   long decisions() const { return decisions_; }
   long rejected() const { return rejected_; }
@@ -69,7 +69,7 @@ class GatedPlanner final : public Planner {
   std::unique_ptr<Planner> inner_;
   SafetyGate gate_;
   FallbackPlanner fallback_;
-  DecisionRecord last_;
+  GateDecision last_;
   long decisions_ = 0, rejected_ = 0, fallback_used_ = 0, emergency_stops_ = 0;
 };
 

@@ -72,7 +72,7 @@ class ConstantVelocityPlanner final : public Planner {
 ///                                        OMPL fallback, emergency stop) with
 ///                                        default GateConfig / FallbackConfig.
 /// A "+gate" planner returns a GatedPlanner, so the runner can
-/// dynamic_cast<GatedPlanner*> it to read the last DecisionRecord.
+/// dynamic_cast<GatedPlanner*> it to read the last GateDecision.
 std::vector<std::string> PlannerNames();
 /// @throws std::invalid_argument for an unknown name (message lists the known ones).
 std::unique_ptr<Planner> MakePlanner(const std::string& name);

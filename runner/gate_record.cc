@@ -8,8 +8,7 @@ GateOutcome ReadGateOutcome(const Planner& planner) {
   GateOutcome out;
   const auto* gated = dynamic_cast<const GatedPlanner*>(&planner);
   if (gated == nullptr) return out;
-  // Field by field: copying the planner's DecisionRecord whole would
-  // instantiate its special members, which share names with metrics'.
+  // Field by field into the runner's own value (the planner's GateDecision).
   const auto& record = gated->last_record();
   out.gated = true;
   out.candidate = record.candidate;
@@ -20,11 +19,8 @@ GateOutcome ReadGateOutcome(const Planner& planner) {
   out.first_failure_s = record.first_failure_s;
   out.fallback_detail = record.fallback_detail;
   out.emergency_stop = record.source == "emergency_stop";
-  if (record.fallback_ran) {
-    // FallbackStatusName says "exact_solution"; metrics counts "exact".
-    out.fallback_status = record.fallback_status == FallbackStatus::kExactSolution ? std::string("exact")
-                                                                                    : record.fallback_status_name;
-  }
+  // FallbackStatusName is the vocabulary metrics counts (planner/fallback_planner.h).
+  if (record.fallback_ran) out.fallback_status = record.fallback_status_name;
   return out;
 }
 

@@ -162,11 +162,11 @@ TEST(GatedPlanner, AcceptsFallsBackAndStops) {
     const StaticMap map = BlockedLane();
     GatedPlanner p(std::make_unique<ConstantVelocityPlanner>());
     const Trajectory chosen = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
-    const DecisionRecord& r = p.last_record();
+    const GateDecision& r = p.last_record();
     EXPECT_FALSE(r.accepted);
     EXPECT_EQ(r.reason, "collision");
     EXPECT_TRUE(r.fallback_ran);
-    EXPECT_EQ(r.fallback_status_name, "exact_solution") << r.fallback_detail;
+    EXPECT_EQ(r.fallback_status_name, "exact") << r.fallback_detail;
     EXPECT_EQ(r.source, "fallback");
     EXPECT_EQ(chosen.p_E[5], r.chosen.p_E[5]);
     EXPECT_EQ(r.candidate.p_E[5], ConstantVelocityTrajectory(8.0).p_E[5]);
