@@ -48,4 +48,4 @@ train:
   pretrain_epochs: 9
   finetune_epochs: 18
   seed: 0
-  threads: 2
+  threads: 1              # see model/README.md "Benchmarks": 2 libgomp threads on a shared 2-core machine are ~10x slower
