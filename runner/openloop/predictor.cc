@@ -1,0 +1,200 @@
+#include "runner/openloop/predictor.h"
+
+#include <cmath>
+#include <mutex>
+
+#include "core/error.h"
+#include "core/io.h"
+#include "core/npz.h"
+#include "model/config.h"
+#include "model/preworld_model.h"
+
+namespace occloop::openloop {
+
+namespace {
+
+const std::vector<size_t> kGridShape = {200, 200, 16};
+const std::array<const char*, 4> kOccKeys = {"semantics", "semantics_1s", "semantics_2s", "semantics_3s"};
+
+class OraclePredictor final : public SamplePredictor {
+ public:
+  void Predict(const OpenLoopDataset&, size_t, const SampleGroundTruth& gt, SamplePrediction* out,
+               std::optional<SkipReason>*) override {
+    for (int h = 0; h < 4; ++h) {
+      if (gt.labels[h]) out->occupancy[h] = gt.labels[h]->semantics;
+      else out->occupancy_missing[h] = gt.label_missing[h];
+    }
+    if (gt.full_future) out->trajectory = gt.trajectory;
+    else out->trajectory_missing = {"no 6 future keyframes", "sample " + gt.token + ": the oracle has no ground-truth trajectory"};
+  }
+};
+
+class ModelPredictor final : public SamplePredictor {
+ public:
+  explicit ModelPredictor(std::unique_ptr<model::WorldModel> m) : model_(std::move(m)) {}
+  void Predict(const OpenLoopDataset& data, size_t sample, const SampleGroundTruth&, SamplePrediction* out,
+               std::optional<SkipReason>* failure) override {
+    std::string category;
+    const Status obs_status = data.BuildObservation(sample, model_->HistoryFrames(), &obs_, &category);
+    if (!obs_status.ok()) {
+      *failure = SkipReason{category, obs_status.message()};
+      return;
+    }
+    model::Prediction p;
+    const Status st = model_->Predict(obs_, &p);
+    if (!st.ok()) {
+      *failure = SkipReason{std::string("model ") + StatusCodeName(st.code()),
+                            "sample " + data.token(sample) + ": " + model_->Name() + ": " + st.message()};
+      return;
+    }
+    out->latency_ms = p.latency_ms;
+    const size_t n = Occ3dGrid().num_voxels();
+    for (int h = 0; h < 4; ++h) {
+      if (h < static_cast<int>(p.occupancy.grids.size()) && p.occupancy.grids[h].labels.size() == n) {
+        out->occupancy[h] = std::move(p.occupancy.grids[h].labels);
+      } else {
+        out->occupancy_missing[h] = {"model gave no grid", model_->Name() + " gave no " + kOccKeys[h] + " grid on the Occ3D grid"};
+      }
+    }
+    if (p.trajectory.AllFinite()) out->trajectory = p.trajectory;
+    else out->trajectory_missing = {"model trajectory not finite", model_->Name() + ": " + p.trajectory.DebugString()};
+  }
+
+ private:
+  std::unique_ptr<model::WorldModel> model_;
+  model::Observation obs_;  // reused: image buffers keep their capacity
+};
+
+class DumpPredictor final : public SamplePredictor {
+ public:
+  explicit DumpPredictor(std::string dir) : dir_(std::move(dir)) {}
+  void Predict(const OpenLoopDataset& data, size_t sample, const SampleGroundTruth&, SamplePrediction* out,
+               std::optional<SkipReason>*) override {
+    *out = ReadDumpedPrediction(dir_, data.token(sample));
+  }
+
+ private:
+  std::string dir_;
+};
+
+std::unique_ptr<model::WorldModel> LoadModel(const std::string& spec) {
+  const std::string untrained = "preworld-untrained:";
+  if (spec.compare(0, untrained.size(), untrained) == 0) {
+    return model::MakeUntrainedPreWorldModel(model::LoadPreWorldConfig(spec.substr(untrained.size())));
+  }
+  return model::MakeWorldModel(spec);
+}
+
+}  // namespace
+
+PredictorFactory MakePredictorFactory(const std::string& spec) {
+  if (spec == "oracle") return [] { return std::make_unique<OraclePredictor>(); };
+  // Load once now (bad specs fail before any sample runs); the first worker takes it.
+  struct Preloaded {
+    std::mutex mu;
+    std::unique_ptr<model::WorldModel> model;
+  };
+  auto pre = std::make_shared<Preloaded>();
+  pre->model = LoadModel(spec);
+  return [pre, spec]() -> std::unique_ptr<SamplePredictor> {
+    std::unique_ptr<model::WorldModel> m;
+    {
+      std::lock_guard<std::mutex> lock(pre->mu);
+      m = std::move(pre->model);
+    }
+    if (!m) m = LoadModel(spec);
+    return std::make_unique<ModelPredictor>(std::move(m));
+  };
+}
+
+PredictorFactory MakeDumpPredictorFactory(const std::string& dir) {
+  return [dir] { return std::make_unique<DumpPredictor>(dir); };
+}
+
+void WriteDumpedPrediction(const std::string& dir, const std::string& token, const SamplePrediction& pred) {
+  const std::string sdir = dir + "/" + token;
+  MakeDirs(sdir);
+  if (pred.occupancy[0]) {
+    NpzEntries entries;
+    for (int h = 0; h < 4; ++h) {
+      if (pred.occupancy[h]) entries.emplace_back(kOccKeys[h], NpyArray::From<uint8_t>(kGridShape, *pred.occupancy[h]));
+    }
+    WriteNpz(sdir + "/occ.npz", entries, true);
+  }
+  if (pred.trajectory) {
+    nlohmann::json wp = nlohmann::json::array();
+    for (const Vec2& p : pred.trajectory->p_E) wp.push_back({p.x(), p.y()});
+    WriteJsonFileAtomic(sdir + "/traj.json", nlohmann::json{{"trajectory", wp}});
+  }
+}
+
+SamplePrediction ReadDumpedPrediction(const std::string& dir, const std::string& token) {
+  SamplePrediction out;
+  const std::string occ_path = dir + "/" + token + "/occ.npz";
+  if (!FileExists(occ_path)) {
+    for (int h = 0; h < 4; ++h) out.occupancy_missing[h] = {"occ.npz missing", occ_path + ": missing"};
+  } else {
+    try {
+      const NpzFile npz = NpzFile::Open(occ_path);
+      for (int h = 0; h < 4; ++h) {
+        if (!npz.Has(kOccKeys[h])) {
+          out.occupancy_missing[h] = {h == 0 ? "occ.npz malformed" : "occ.npz has no forecast",
+                                      occ_path + ": key " + kOccKeys[h] + ": missing"};
+          continue;
+        }
+        try {
+          const NpyArray& a = npz.Require(kOccKeys[h], NpyDtype::kUint8, kGridShape);
+          std::vector<uint8_t> v = a.Values<uint8_t>();
+          size_t bad = v.size();
+          for (size_t i = 0; i < v.size() && bad == v.size(); ++i) if (v[i] > kFreeLabel) bad = i;
+          if (bad != v.size()) {
+            out.occupancy_missing[h] = {"occ.npz malformed", occ_path + ": key " + kOccKeys[h] + ": label " +
+                                                                 std::to_string(v[bad]) + " at index " + std::to_string(bad) +
+                                                                 " (expected 0..17)"};
+            continue;
+          }
+          out.occupancy[h] = std::move(v);
+        } catch (const InputError& e) {
+          out.occupancy_missing[h] = {"occ.npz malformed", e.what()};
+        }
+      }
+    } catch (const InputError& e) {
+      for (int h = 0; h < 4; ++h) out.occupancy_missing[h] = {"occ.npz malformed", e.what()};
+    }
+  }
+  const std::string traj_path = dir + "/" + token + "/traj.json";
+  if (!FileExists(traj_path)) {
+    out.trajectory_missing = {"traj.json missing", traj_path + ": missing"};
+    return out;
+  }
+  try {
+    const nlohmann::json j = ReadJsonFile(traj_path);
+    const nlohmann::json* wp = &j;
+    std::string key = "(top level)";
+    if (j.is_object()) {
+      if (!j.contains("trajectory")) throw InputError(traj_path, "trajectory", "missing key");
+      wp = &j["trajectory"];
+      key = "trajectory";
+    }
+    if (!wp->is_array() || wp->size() != kHorizonWaypoints) {
+      throw InputError(traj_path, key, "expected 6 waypoints [x, y], got " + wp->dump().substr(0, 80));
+    }
+    Trajectory t;
+    for (int k = 0; k < kHorizonWaypoints; ++k) {
+      const nlohmann::json& p = (*wp)[k];
+      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) {
+        throw InputError(traj_path, key + "[" + std::to_string(k) + "]", "expected [x, y] numbers, got " + p.dump());
+      }
+      t.p_E[k] = Vec2(p[0].get<double>(), p[1].get<double>());
+      if (!std::isfinite(t.p_E[k].x()) || !std::isfinite(t.p_E[k].y())) {
+        throw InputError(traj_path, key + "[" + std::to_string(k) + "]", "not finite");
+      }
+    }
+    out.trajectory = t;
+  } catch (const InputError& e) {
+    out.trajectory_missing = {"traj.json malformed", e.what()};
+  }
+  return out;
+}
+
+}  // namespace occloop::openloop

@@ -1,0 +1,83 @@
+// What is scored: a SamplePredictor turns one evaluation sample into a
+// prediction (occupancy at t, t+1 s, t+2 s, t+3 s on the Occ3D grid, [x][y][z],
+// 17 = free; six 0.5 s waypoints in the ego frame at t). Each part may be
+// absent, with the reason; the scorer leaves the sample out of the metrics
+// that need the missing part and counts why.
+//
+// Predictor specs (MakePredictorFactory):
+//   "oracle"                    ground truth as the prediction: the Occ3D
+//                               labels of keyframes t, t+2, t+4, t+6 and the
+//                               ego_pose trajectory. Evaluation-side only (it
+//                               reads the ground truth of the sample being
+//                               scored, which model/ may never do); the
+//                               reference row of the tables (mIoU 100, L2 0).
+//   "preworld-untrained:CONFIG" a freshly initialised PreWorld built from a
+//                               config YAML (model/configs/*.yaml): for speed
+//                               measurements without a checkpoint.
+//   anything else               model::MakeWorldModel(spec): "preworld:CKPT",
+//                               "torchscript:PATH", "copy-paste:<inner>".
+// and, for `occloop score`, MakeDumpPredictorFactory(DIR), which reads the
+// prediction folder format below.
+//
+// Prediction folder (written by `occloop openloop --dump DIR`, read by
+// `occloop score DIR`): per sample token
+//   DIR/<token>/occ.npz    key `semantics` uint8 (200, 200, 16) at t; optional
+//                          `semantics_1s`, `semantics_2s`, `semantics_3s`
+//   DIR/<token>/traj.json  {"trajectory": [[x, y], ... 6 waypoints]} (metres,
+//                          ego frame at t, 0.5 s apart); a bare list of six
+//                          [x, y] pairs is accepted too
+#pragma once
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/trajectory.h"
+#include "runner/openloop/dataset.h"
+
+namespace occloop::openloop {
+
+struct SamplePrediction {
+  /// t, t+1 s, t+2 s, t+3 s; each 640 000 labels when present.
+  std::array<std::optional<std::vector<uint8_t>>, 4> occupancy;
+  std::optional<Trajectory> trajectory;
+  /// Why a part is absent (category empty when it is present or simply not predicted).
+  std::array<SkipReason, 4> occupancy_missing;
+  SkipReason trajectory_missing;
+  double latency_ms = 0.0;
+};
+
+/// One per worker thread (a model instance is not shared between threads).
+class SamplePredictor {
+ public:
+  virtual ~SamplePredictor() = default;
+  /// Fills *out. A whole-sample failure (an image that will not decode, a
+  /// model error) is a SkipReason in *failure and leaves *out empty.
+  virtual void Predict(const OpenLoopDataset& data, size_t sample, const SampleGroundTruth& gt, SamplePrediction* out,
+                       std::optional<SkipReason>* failure) = 0;
+};
+
+/// Makes one predictor per worker. Called from the worker threads.
+using PredictorFactory = std::function<std::unique_ptr<SamplePredictor>()>;
+
+/// The spec -> predictor table above. The returned factory loads the model
+/// when called. @throws InputError for an unknown or unloadable spec (checked
+/// once here by loading the model).
+PredictorFactory MakePredictorFactory(const std::string& spec);
+
+/// Reads predictions from a folder in the format above. Missing or malformed
+/// files are SkipReasons naming the file and key, never exceptions.
+PredictorFactory MakeDumpPredictorFactory(const std::string& dir);
+
+/// Writes `pred` for `token` into the folder format above (atomic writes).
+/// @throws std::runtime_error on an IO failure.
+void WriteDumpedPrediction(const std::string& dir, const std::string& token, const SamplePrediction& pred);
+
+/// Reads one sample's prediction from the folder format (see
+/// MakeDumpPredictorFactory).
+SamplePrediction ReadDumpedPrediction(const std::string& dir, const std::string& token);
+
+}  // namespace occloop::openloop
