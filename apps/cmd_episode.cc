@@ -1,5 +1,5 @@
-// `occloop episode SCENARIO.yaml --seed S --planner NAME --out DIR`: one
-// scenario run in this process, for debugging. DIR receives result.json,
+// `occloop episode SCENARIO.yaml --seed S [--planner NAME] [--model SPEC] [--perception P] --out DIR [--video]`:
+// one scenario run in this process, for debugging. DIR receives result.json,
 // steps.jsonl, timing.json (and expert_log.json for the expert).
 #include <filesystem>
 #include <iostream>
@@ -7,11 +7,46 @@
 #include "apps/command_registry.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "render/rasteriser.h"
 #include "runner/batch.h"
+#include "runner/loop_options.h"
 #include "runner/episode.h"
 
 namespace occloop::apps {
 namespace {
+
+/// The loop options shared by run and episode: --model, --perception, --no-gate, --render-size, --model-threads, --video.
+struct LoopArgs {
+  LoopOptions loop;
+  bool no_gate = false;
+  std::string render_size;
+};
+
+void AddLoopOptions(CLI::App* cmd, LoopArgs* a) {
+  cmd->add_option("--model", a->loop.model_spec,
+                  "World model: preworld:CKPT, preworld-untrained:CONFIG.yaml, torchscript:PATH, copy-paste:<model>. "
+                  "Drives as --planner model+gate unless --planner is given");
+  cmd->add_option("--perception", a->loop.perception,
+                  "What the planner and gate are told: oracle, oracle-occupancy (voxelised ground truth), model "
+                  "(default: model with --model, else oracle)");
+  cmd->add_flag("--no-gate", a->no_gate, "With --model: drive the model's trajectory raw (--planner model)");
+  cmd->add_option("--render-size", a->render_size, "Camera image size WxH (default: the model's input size)");
+  cmd->add_option("--model-threads", a->loop.model_threads, "Torch intra-op threads per worker (fixed so results do not depend on -j)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--video", a->loop.video, "Write video.mp4 per run (camera mosaic + BEV of perceived vs GT occupancy)");
+}
+
+/// Resolves the planner name and the render size. @throws std::invalid_argument (exit 2 via main).
+void FinishLoopArgs(LoopArgs* a, CLI::Option* planner_opt, std::string* planner) {
+  if (!a->loop.model_spec.empty() && planner_opt->count() == 0) *planner = a->no_gate ? kModelPlanner : kModelGatedPlanner;
+  if (a->no_gate && *planner != kModelPlanner) {
+    throw InputError("--no-gate", *planner, "--no-gate drives the model raw: it goes with --model and no --planner (or --planner model)");
+  }
+  if (!a->render_size.empty()) ParseResolution(a->render_size, &a->loop.render_width, &a->loop.render_height);
+  a->loop.planner = *planner;
+  a->loop.Resolve();
+}
 
 std::string PlannerHelp() {
   std::string names;
@@ -38,15 +73,19 @@ const CommandRegistrar kRegistrar("episode", [](CLI::App& app, int* exit_code) {
     uint64_t seed = 0;
   };
   auto args = std::make_shared<Args>();
+  auto loop_args = std::make_shared<LoopArgs>();
   CLI::App* cmd = app.add_subcommand("episode", "Run one scenario closed loop (debugging)");
   cmd->add_option("scenario", args->scenario_file, "Scenario YAML")->required();
   CLI::Option* seed_opt = cmd->add_option("--seed", args->seed, "Seed (default: the scenario's)");
-  cmd->add_option("--planner", args->planner, PlannerHelp())->capture_default_str()->check(PlannerCheck());
+  CLI::Option* planner_opt =
+      cmd->add_option("--planner", args->planner, PlannerHelp())->capture_default_str()->check(PlannerCheck());
+  AddLoopOptions(cmd, loop_args.get());
   cmd->add_option("--out", args->out, "Run folder")->required();
   cmd->add_option("--cache", args->cache, "Generated networks and expert logs (default: OUT/../.cache)");
-  cmd->callback([&app, args, seed_opt, exit_code] {
+  cmd->callback([&app, args, loop_args, planner_opt, seed_opt, exit_code] {
     SetLogLevel(app.get_option("--log-level")->as<std::string>());
     ValidatePlannerName(args->planner);
+    FinishLoopArgs(loop_args.get(), planner_opt, &args->planner);
     EpisodeOptions options;
     options.id.scenario_file = args->scenario_file;
     options.id.planner = args->planner;
@@ -63,6 +102,7 @@ const CommandRegistrar kRegistrar("episode", [](CLI::App& app, int* exit_code) {
     }
     options.id.run_id = options.id.scenario + "-s" + std::to_string(options.id.seed);
     options.run_dir = args->out;
+    options.loop = loop_args->loop;
     options.cache_dir = args->cache.empty() ? DefaultCacheDir(args->out) : args->cache;
     EpisodeTiming timing;
     const EpisodeResult result = RunEpisode(options, &timing);

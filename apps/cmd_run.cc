@@ -1,17 +1,54 @@
-// `occloop run SUITE --planner NAME -j N --out DIR [--resume] [--shard i/N] [--cache DIR]`:
-// runs a suite closed loop in N worker processes (runner/batch.h).
+// `occloop run SUITE [--planner NAME] [--model SPEC] [--perception P] -j N --out DIR [--resume]
+// [--shard i/N] [--cache DIR] [--video]`: runs a suite closed loop in N worker
+// processes (runner/batch.h); --model runs are gated by default (--no-gate: raw).
 #include <unistd.h>
 
 #include <iostream>
 
 #include "apps/command_registry.h"
+#include "core/error.h"
 #include "core/log.h"
+#include "render/rasteriser.h"
 #include "runner/batch.h"
+#include "runner/loop_options.h"
 #include "runner/episode.h"
 #include "runner/summary.h"
 
 namespace occloop::apps {
 namespace {
+
+/// The loop options shared by run and episode: --model, --perception, --no-gate, --render-size, --model-threads, --video.
+struct LoopArgs {
+  LoopOptions loop;
+  bool no_gate = false;
+  std::string render_size;
+};
+
+void AddLoopOptions(CLI::App* cmd, LoopArgs* a) {
+  cmd->add_option("--model", a->loop.model_spec,
+                  "World model: preworld:CKPT, preworld-untrained:CONFIG.yaml, torchscript:PATH, copy-paste:<model>. "
+                  "Drives as --planner model+gate unless --planner is given");
+  cmd->add_option("--perception", a->loop.perception,
+                  "What the planner and gate are told: oracle, oracle-occupancy (voxelised ground truth), model "
+                  "(default: model with --model, else oracle)");
+  cmd->add_flag("--no-gate", a->no_gate, "With --model: drive the model's trajectory raw (--planner model)");
+  cmd->add_option("--render-size", a->render_size, "Camera image size WxH (default: the model's input size)");
+  cmd->add_option("--model-threads", a->loop.model_threads, "Torch intra-op threads per worker (fixed so results do not depend on -j)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--video", a->loop.video, "Write video.mp4 per run (camera mosaic + BEV of perceived vs GT occupancy)");
+}
+
+/// Resolves the planner name and the render size. @throws std::invalid_argument (exit 2 via main).
+void FinishLoopArgs(LoopArgs* a, CLI::Option* planner_opt, std::string* planner) {
+  if (!a->loop.model_spec.empty() && planner_opt->count() == 0) *planner = a->no_gate ? kModelPlanner : kModelGatedPlanner;
+  if (a->no_gate && *planner != kModelPlanner) {
+    throw InputError("--no-gate", *planner, "--no-gate drives the model raw: it goes with --model and no --planner (or --planner model)");
+  }
+  if (!a->render_size.empty()) ParseResolution(a->render_size, &a->loop.render_width, &a->loop.render_height);
+  a->loop.planner = *planner;
+  a->loop.Resolve();
+}
 
 std::string PlannerHelp() {
   std::string names;
@@ -58,9 +95,12 @@ class ProgressPrinter {
 const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
   auto options = std::make_shared<BatchOptions>();
   auto shard = std::make_shared<std::string>("0/1");
+  auto loop_args = std::make_shared<LoopArgs>();
   CLI::App* cmd = app.add_subcommand("run", "Run a scenario suite closed loop in worker processes");
   cmd->add_option("suite", options->suite_file, "Suite YAML (scenarios/suites/*.yaml)")->required();
-  cmd->add_option("--planner", options->planner, PlannerHelp())->capture_default_str()->check(PlannerCheck());
+  CLI::Option* planner_opt =
+      cmd->add_option("--planner", options->planner, PlannerHelp())->capture_default_str()->check(PlannerCheck());
+  AddLoopOptions(cmd, loop_args.get());
   cmd->add_option("-j,--jobs", options->jobs, "Worker processes")->capture_default_str();
   cmd->add_option("--out", options->out_dir, "Output folder of this run")->required();
   cmd->add_flag("--resume", options->resume, "Skip runs whose result.json has status ok");
@@ -81,9 +121,11 @@ const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--cache", options->cache_dir, "Generated networks and expert logs (default: OUT/../.cache)");
-  cmd->callback([&app, options, shard, exit_code] {
+  cmd->callback([&app, options, shard, loop_args, planner_opt, exit_code] {
     options->log_level = app.get_option("--log-level")->as<std::string>();
     SetLogLevel(options->log_level);
+    FinishLoopArgs(loop_args.get(), planner_opt, &options->planner);
+    options->loop = loop_args->loop;
     options->shard = Shard::Parse(*shard);
     ProgressPrinter printer;
     options->on_event = [&printer](const BatchEvent& e) { printer(e); };

@@ -7,6 +7,7 @@
 
 #include "apps/command_registry.h"
 #include "core/log.h"
+#include "render/rasteriser.h"
 #include "runner/worker.h"
 
 namespace occloop::apps {
@@ -19,8 +20,15 @@ const CommandRegistrar kRegistrar("worker", [](CLI::App& app, int* exit_code) {
   cmd->add_option("--planner", options->planner, "Planner name")->required();
   cmd->add_option("--out", options->out_dir, "Batch output folder")->required();
   cmd->add_option("--cache", options->cache_dir, "Cache folder")->required();
-  cmd->callback([&app, options, exit_code] {
+  auto render_size = std::make_shared<std::string>();
+  cmd->add_option("--perception", options->loop.perception, "Perception name");
+  cmd->add_option("--model", options->loop.model_spec, "World model spec (loaded once)");
+  cmd->add_option("--render-size", *render_size, "WxH");
+  cmd->add_option("--model-threads", options->loop.model_threads, "Torch threads");
+  cmd->add_flag("--video", options->loop.video, "video.mp4 per run");
+  cmd->callback([&app, options, render_size, exit_code] {
     SetLogLevel(app.get_option("--log-level")->as<std::string>());
+    if (!render_size->empty()) ParseResolution(*render_size, &options->loop.render_width, &options->loop.render_height);
     // Replies go to the original stdout; everything else printed to stdout
     // (SUMO's messages) is sent to stderr so it cannot corrupt the protocol.
     // Both channels move to close-on-exec descriptors, and stdin becomes

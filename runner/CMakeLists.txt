@@ -1,7 +1,7 @@
 # occloop_runner: the episode loop (sim -> perception -> planner -> tracker ->
 # metrics), results on disk, batch scheduling over worker processes, sharding,
 # resume, merge and the suite summary.
-foreach(dep occloop_scenarios occloop_sim occloop_planner occloop_metrics)
+foreach(dep occloop_scenarios occloop_sim occloop_planner occloop_metrics occloop_render occloop_model)
   if(NOT TARGET ${dep})
     message(STATUS "runner: ${dep} is not built yet; occloop_runner skipped")
     return()
@@ -15,11 +15,19 @@ add_library(occloop_runner
   summary.cc
   batch.cc
   worker.cc
-  progress.cc)
+  progress.cc
+  loop_options.cc
+  model_runtime.cc
+  model_planner.cc
+  decision_sensors.cc
+  video.cc
+  report.cc)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 target_include_directories(occloop_runner PUBLIC ${OCCLOOP_ROOT})
 target_link_libraries(occloop_runner
-  PUBLIC occloop_core occloop_scenarios occloop_sim occloop_planner occloop_metrics
-  PRIVATE occloop_warnings)
+  PUBLIC occloop_core occloop_scenarios occloop_sim occloop_planner occloop_metrics occloop_render occloop_model
+  PRIVATE ${OpenCV_LIBS} occloop_warnings)
+target_include_directories(occloop_runner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(occloop_runner PRIVATE OCCLOOP_VERSION="${PROJECT_VERSION}")
 
 # Open-loop evaluation of a model on a nuScenes/Occ3D tree, and scoring of

@@ -23,6 +23,8 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "runner/episode.h"
+#include "runner/model_runtime.h"
+#include "runner/report.h"
 #include "runner/results.h"
 #include "runner/summary.h"
 #include "runner/worker.h"
@@ -150,6 +152,8 @@ void CheckResumeMatches(const RunConfig& previous, const RunConfig& now, const s
                          is + "\" (use another --out)");
   };
   if (previous.planner != now.planner) mismatch("planner", previous.planner, now.planner);
+  if (previous.perception != now.perception) mismatch("perception", previous.perception, now.perception);
+  if (previous.model != now.model) mismatch("model", previous.model, now.model);
   if (previous.suite_name != now.suite_name) mismatch("suite.name", previous.suite_name, now.suite_name);
   const std::string shard_was = std::to_string(previous.shard_index) + "/" + std::to_string(previous.shard_count);
   const std::string shard_is = std::to_string(now.shard_index) + "/" + std::to_string(now.shard_count);
@@ -201,6 +205,17 @@ BatchReport RunBatch(const BatchOptions& options) {
   if (options.jobs < 1) throw std::invalid_argument("-j must be >= 1, got " + std::to_string(options.jobs));
   if (options.out_dir.empty()) throw std::invalid_argument("--out must name a folder");
   ValidatePlannerName(options.planner);
+  LoopOptions loop = options.loop;
+  loop.planner = options.planner;
+  loop.Resolve();
+  if (loop.needs_sensors() && loop.render_width == 0) {
+    if (loop.uses_model()) {
+      ModelInputSize(loop.model_spec, &loop.render_width, &loop.render_height);
+    } else {
+      loop.render_width = kDefaultRenderWidth;
+      loop.render_height = kDefaultRenderHeight;
+    }
+  }
   const Suite suite = LoadSuite(options.suite_file);
   const std::string cache_dir = options.cache_dir.empty() ? DefaultCacheDir(options.out_dir) : options.cache_dir;
   const std::string worker_exe = options.worker_exe.empty() ? SelfExe() : options.worker_exe;
@@ -211,6 +226,12 @@ BatchReport RunBatch(const BatchOptions& options) {
   config.suite_name = suite.name;
   config.suite_entries = static_cast<int>(suite.entries.size());
   config.planner = options.planner;
+  config.perception = loop.perception;
+  config.model = loop.model_spec;
+  config.render_width = loop.needs_sensors() ? loop.render_width : 0;
+  config.render_height = loop.needs_sensors() ? loop.render_height : 0;
+  config.model_threads = loop.model_threads;
+  config.video = loop.video;
   config.jobs = options.jobs;
   config.shard_index = options.shard.index;
   config.shard_count = options.shard.count;
@@ -262,15 +283,29 @@ BatchReport RunBatch(const BatchOptions& options) {
   };
   emit({});
 
-  const std::vector<std::string> worker_args = {worker_exe,        "--log-level", options.log_level, "worker",
-                                                "--suite",         options.suite_file, "--planner", options.planner,
-                                                "--out",           options.out_dir,    "--cache",   cache_dir};
+  std::vector<std::string> worker_args = {worker_exe,        "--log-level", options.log_level, "worker",
+                                          "--suite",         options.suite_file, "--planner", options.planner,
+                                          "--out",           options.out_dir,    "--cache",   cache_dir,
+                                          "--perception",    loop.perception,    "--model-threads",
+                                          std::to_string(loop.model_threads)};
+  if (loop.uses_model()) {
+    worker_args.push_back("--model");
+    worker_args.push_back(loop.model_spec);
+  }
+  if (loop.render_width > 0) {
+    worker_args.push_back("--render-size");
+    worker_args.push_back(std::to_string(loop.render_width) + "x" + std::to_string(loop.render_height));
+  }
+  if (loop.video) worker_args.push_back("--video");
   ScopedIgnoreSigpipe ignore_sigpipe;
   const size_t slots = std::min(static_cast<size_t>(options.jobs), pending.size());
   std::vector<Worker> workers(slots);
 
   auto run_identity = [&](int index) {
-    return RunIdentity::FromEntry(suite.entries[static_cast<size_t>(index)], index, options.planner);
+    RunIdentity id = RunIdentity::FromEntry(suite.entries[static_cast<size_t>(index)], index, options.planner);
+    id.perception = loop.perception;
+    id.model = loop.model_spec;
+    return id;
   };
   auto finish_run = [&](int index, bool ok, const std::string& error, double wall_s) {
     ++progress.done;
@@ -430,6 +465,7 @@ BatchReport RunBatch(const BatchOptions& options) {
   }
   for (const EpisodeResult& r : results) report.simulated_s += SimulatedSeconds(r);
   report.summary = WriteSummaryFiles(options.out_dir, suite.name, options.planner, results);
+  WriteReportHtml(options.out_dir, config, report.summary, results);
   report.wall_s = SecondsSince(t0);
   // simulated_s above covers all selected runs; timing.json reports what this invocation ran.
   WriteJsonFileAtomic((fs::path(options.out_dir) / "timing.json").string(),
@@ -488,6 +524,11 @@ MergeReport MergeRuns(const std::vector<std::string>& source_dirs, const std::st
   merged.suite_entries = first->suite_entries;
   merged.planner = first->planner;
   merged.perception = first->perception;
+  merged.model = first->model;
+  merged.render_width = first->render_width;
+  merged.render_height = first->render_height;
+  merged.model_threads = first->model_threads;
+  merged.video = first->video;
   merged.jobs = first->jobs;
   merged.cache_dir = first->cache_dir;
   std::sort(merged.runs.begin(), merged.runs.end(), [](const RunConfig::Run& a, const RunConfig::Run& b) { return a.index < b.index; });
@@ -516,6 +557,7 @@ MergeReport MergeRuns(const std::vector<std::string>& source_dirs, const std::st
   for (int i = 0; i < merged.suite_entries; ++i)
     if (by_index.count(i) == 0) report.missing.push_back(i);
   report.summary = WriteSummaryFiles(out_dir, merged.suite_name, merged.planner, results);
+  WriteReportHtml(out_dir, merged, report.summary, results);
   return report;
 }
 

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "runner/loop_options.h"
 #include "runner/progress.h"
 
 namespace occloop {
@@ -49,6 +50,10 @@ struct BatchEvent {
 struct BatchOptions {
   std::string suite_file;
   std::string planner = "expert";
+  /// Perception, model, render size, model threads, video (loop.planner is
+  /// ignored: `planner` names it). The render size is fixed here (from the
+  /// model when 0) and handed to every worker; each worker loads the model once.
+  LoopOptions loop;
   int jobs = 1;
   std::string out_dir;
   std::string cache_dir;           ///< empty: DefaultCacheDir(out_dir)
@@ -78,7 +83,8 @@ struct BatchReport {
 /// <out_dir>/../.cache (shared by the runs beside it).
 std::string DefaultCacheDir(const std::string& out_dir);
 
-/// Runs the shard of the suite. Writes run.yaml first, summary files last.
+/// Runs the shard of the suite. Writes run.yaml first, summary files and
+/// report.html (runner/report.h) last.
 /// @throws InputError for a bad suite, or when --resume meets a run.yaml of
 ///   another planner, suite or shard; std::invalid_argument for an unknown
 ///   planner or jobs < 1; std::runtime_error when workers cannot be started.

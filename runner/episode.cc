@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -14,10 +15,15 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "core/time_base.h"
+#include "model/world_model.h"
 #include "planner/fallback_planner.h"
 #include "planner/planner.h"
 #include "planner/tracker.h"
+#include "runner/decision_sensors.h"
 #include "runner/gate_record.h"
+#include "runner/model_planner.h"
+#include "runner/model_runtime.h"
+#include "runner/video.h"
 #include "sim/traffic_sim.h"
 
 #ifndef OCCLOOP_VERSION
@@ -52,24 +58,59 @@ struct LoopOutput {
   int decisions = 0;
   double planning_ms_sum = 0.0;
   double planning_ms_max = 0.0;
+  EpisodeTiming::Part render, voxelise, model, gate, fallback;
+  int video_frames = 0;
+  bool scored = false;
+  OccupancyScorer scorer;
+  int model_failures = 0;
 };
+
+/// What a loop runs with (resolved LoopOptions, the model, the video path).
+struct LoopSetup {
+  std::string planner;
+  LoopOptions loop;
+  model::WorldModel* model = nullptr;
+  std::string video_path;  ///< "" = no video
+};
+
+nlohmann::json StatusJson(const Status& st) {
+  if (st.ok()) return "ok";
+  return std::string(StatusCodeName(st.code())) + ": " + OneLine(st.message());
+}
 
 /// The loop itself. `expert` is the reference log for a planner run; null in
 /// an expert run (whose own log is its reference).
-LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const ExpertLog* expert) {
+LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* expert) {
   const bool expert_mode = setup.expert_drives_ego;
+  const LoopOptions& lo = ls.loop;
   std::unique_ptr<Planner> planner;
+  ModelTrajectoryPlanner* model_planner = nullptr;
   if (!expert_mode) {
-    planner = MakePlanner(planner_name);
+    planner = MakeRunnerPlanner(ls.planner, &model_planner);
     planner->Reset();
   }
-  OraclePerception perception;
+  OraclePerception oracle;
   Tracker tracker;
 
   std::unique_ptr<TrafficSim> sim = TrafficSim::Start(setup);
   const StaticMap& map = sim->static_map();
   ClosedLoopRecorder recorder(map);
   LoopOutput out;
+
+  // Sensors, model history and video (only when something needs them).
+  const bool sensors_on = !expert_mode && lo.needs_sensors();
+  model::WorldModel* const model = expert_mode ? nullptr : ls.model;
+  if (!expert_mode && lo.uses_model() && model == nullptr) throw std::logic_error("RunLoop: --model given but no model loaded");
+  const bool render_on = sensors_on && (model != nullptr || lo.video);
+  const CameraRig rig = sensors_on ? NuScenesRig().Scaled(lo.render_width, lo.render_height) : CameraRig{};
+  std::unique_ptr<DecisionSensors> sensors;
+  std::unique_ptr<ObservationHistory> history;
+  std::unique_ptr<EpisodeVideo> video;
+  if (sensors_on) sensors = std::make_unique<DecisionSensors>(map, rig, lo.model_threads);
+  if (model != nullptr) history = std::make_unique<ObservationHistory>(rig, model->HistoryFrames());
+  if (sensors_on && !ls.video_path.empty()) video = std::make_unique<EpisodeVideo>(ls.video_path, lo.render_width, lo.render_height);
+  out.scored = model != nullptr;
+  std::optional<OccupancyForecast> last_model_occupancy;
 
   const WorldState* state = &sim->state();
   recorder.AddStep(*state);
@@ -88,18 +129,73 @@ LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const
       state = &sim->Step();
     } else {
       if (decision_step) {
+        if (!map.route_W().empty()) route_s_m = map.route_W().Project(state->ego.X_WE.translation(), route_s_m).s_m;
+        nlohmann::json model_line;
+        // 1. Sensors: the scene at this state, views, ground truth.
+        if (sensors) {
+          sensors->Update(*state);
+          if (render_on) {
+            sensors->Render();
+            out.render.Add(sensors->last_render_ms());
+          }
+          sensors->ComputeGroundTruth();
+        }
+        // 2. The model, once per decision.
+        std::optional<model::Prediction> prediction;
+        if (model != nullptr) {
+          history->Push(*state, sensors->views());
+          const model::RouteCommand command = RouteCommandAt(map, state->ego, route_s_m);
+          model::Prediction p;
+          const Clock::time_point tm = Clock::now();
+          Status st;
+          try {
+            st = model->Predict(history->Build(command), &p);
+          } catch (const std::exception& e) {
+            // A model is supposed to return a Status; anything it throws is still its failure, not ours.
+            st = Status(StatusCode::kInternal, std::string("model threw: ") + e.what());
+          }
+          const double model_ms = 1e3 * SecondsSince(tm);
+          out.model.Add(model_ms);
+          if (st.ok()) {
+            prediction = std::move(p);
+            last_model_occupancy = prediction->occupancy;
+          } else {
+            ++out.model_failures;
+            Log().warn("model failed at t = {} s: {}", state->t_s, st.ToString());
+          }
+          out.scorer.Add(sensors->labels(), prediction ? &*prediction : nullptr);
+          model_line = {{"status", StatusJson(st)}, {"command", static_cast<int>(command)}, {"latency_ms", model_ms}};
+          if (model_planner != nullptr) {
+            if (prediction) {
+              model_planner->SetNext(prediction->trajectory);
+            } else {
+              model_planner->SetFailed();
+            }
+          }
+        }
+        // 3. Perception.
         const Clock::time_point t0 = Clock::now();
-        const Perceived perceived = perception.Perceive(*state, map);
+        Perceived perceived;
+        perceived.t_s = state->t_s;
+        if (lo.perception == kOracleOccupancyPerception) {
+          perceived.occupancy = sensors->OracleForecast();
+          out.voxelise.Add(sensors->last_voxelise_ms());
+        } else {
+          if (sensors) out.voxelise.Add(sensors->last_voxelise_ms());
+          if (lo.perception == kModelPerception) {
+            if (last_model_occupancy) perceived.occupancy = *last_model_occupancy;
+          } else {
+            perceived = oracle.Perceive(*state, map);
+          }
+        }
+        // 4. Plan (and gate).
         PlannerInput input;
         input.t_s = state->t_s;
         input.ego = state->ego;
         input.perceived = &perceived;
         input.map = &map;
         input.signals = state->signals;
-        if (!map.route_W().empty()) {
-          route_s_m = map.route_W().Project(state->ego.X_WE.translation(), route_s_m).s_m;
-          input.route_progress_m = route_s_m;
-        }
+        if (route_s_m >= 0) input.route_progress_m = route_s_m;
         DecisionRecord record;
         record.t_s = state->t_s;
         record.candidate = planner->Plan(input);
@@ -113,6 +209,8 @@ LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const
           record.reject_reason = gate.reason;
           record.fallback_status = gate.fallback_status;
           record.emergency_stop = gate.emergency_stop;
+          out.gate.Add(gate.gate_ms);
+          if (!gate.fallback_status.empty()) out.fallback.Add(gate.fallback_ms);
         } else if (!record.candidate.AllFinite()) {
           // An expected outcome (a model's NaN), not a crash: stop the ego.
           record.gate_accepted = false;
@@ -127,7 +225,23 @@ LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const
         if (gate.gated) {
           line["gate"] = {{"source", gate.source},
                           {"first_failure_s", gate.first_failure_s},
-                          {"fallback_detail", gate.fallback_detail}};
+                          {"fallback_detail", gate.fallback_detail},
+                          {"gate_ms", gate.gate_ms},
+                          {"fallback_ms", gate.fallback_ms}};
+        }
+        if (!model_line.is_null()) line["model"] = model_line;
+        if (sensors) {
+          line["sensors"] = {{"render_ms", render_on ? sensors->last_render_ms() : 0.0},
+                             {"voxelise_ms", sensors->last_voxelise_ms()}};
+        }
+        // 5. Video frame.
+        if (video) {
+          const OccupancyGrid* shown = perceived.occupancy && !perceived.occupancy->grids.empty()
+                                           ? &perceived.occupancy->grids[0]
+                                           : nullptr;
+          std::string caption = gate.gated ? gate.source : (record.emergency_stop ? "emergency_stop" : "candidate");
+          if (!record.reject_reason.empty()) caption += " (" + record.reject_reason + ")";
+          video->AddFrame(sensors->views(), shown, sensors->labels().semantics, state->t_s, caption);
         }
         out.step_lines.push_back(std::move(line));
         ++out.decisions;
@@ -142,6 +256,10 @@ LoopOutput RunLoop(const SimSetup& setup, const std::string& planner_name, const
   }
   out.steps = step;
   out.simulated_s = state->t_s;
+  if (video) {
+    out.video_frames = video->frames();
+    video->Close();
+  }
   // Through JSON (which rounds to 1e-6) so that a log used in process and one
   // read back from the expert cache are the same numbers.
   out.ego_log = ExpertLog::FromJson(recorder.EgoLog().ToJson(), "<ego log of " + setup.scenario_file + ">");
@@ -176,7 +294,9 @@ ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setu
   const Clock::time_point t0 = Clock::now();
   SimSetup expert_setup = planner_setup;
   expert_setup.expert_drives_ego = true;
-  LoopOutput expert = RunLoop(expert_setup, kExpertPlanner, nullptr);
+  LoopSetup expert_loop;
+  expert_loop.planner = kExpertPlanner;
+  LoopOutput expert = RunLoop(expert_setup, expert_loop, nullptr);
   WriteJsonFileAtomic(path, expert.ego_log.ToJson());
   timing->expert_wall_s = SecondsSince(t0);
   return expert.ego_log;
@@ -193,6 +313,8 @@ std::string DescribeException(const RunIdentity& id, const std::exception& e) {
 std::vector<std::string> RunnablePlanners() {
   std::vector<std::string> names{kExpertPlanner};
   for (const std::string& n : PlannerNames()) names.push_back(n);
+  names.push_back(kModelPlanner);
+  names.push_back(kModelGatedPlanner);
   return names;
 }
 
@@ -204,6 +326,16 @@ void ValidatePlannerName(const std::string& planner) {
   throw std::invalid_argument("unknown planner \"" + planner + "\"; known planners: " + known);
 }
 
+void EpisodeTiming::Part::Add(double ms) {
+  ++n;
+  sum_ms += ms;
+  max_ms = std::max(max_ms, ms);
+}
+
+nlohmann::json EpisodeTiming::Part::ToJson() const {
+  return {{"n", n}, {"mean_ms", n > 0 ? sum_ms / n : 0.0}, {"max_ms", max_ms}};
+}
+
 nlohmann::json EpisodeTiming::ToJson() const {
   return {{"wall_s", wall_s},
           {"expert_wall_s", expert_wall_s},
@@ -212,7 +344,14 @@ nlohmann::json EpisodeTiming::ToJson() const {
           {"simulated_s", simulated_s},
           {"decisions", decisions},
           {"planning_ms_mean", planning_ms_mean},
-          {"planning_ms_max", planning_ms_max}};
+          {"planning_ms_max", planning_ms_max},
+          {"render", render.ToJson()},
+          {"voxelise", voxelise.ToJson()},
+          {"model", model.ToJson()},
+          {"gate", gate.ToJson()},
+          {"fallback", fallback.ToJson()},
+          {"model_load_ms", model_load_ms},
+          {"video_frames", video_frames}};
 }
 
 std::string ExpertLogCachePath(const std::string& cache_dir, const ScenarioSpec& spec, uint64_t seed) {
@@ -224,19 +363,49 @@ std::string ExpertLogCachePath(const std::string& cache_dir, const ScenarioSpec&
 
 EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_out) {
   const Clock::time_point t0 = Clock::now();
-  const RunIdentity& id = options.id;
+  RunIdentity id = options.id;
   EpisodeTiming timing;
   EpisodeResult result;
   std::vector<nlohmann::json> step_lines;
   try {
     MakeDirs(options.run_dir);
-    ValidatePlannerName(id.planner);
+    LoopSetup ls;
+    ls.planner = id.planner;
+    ls.loop = options.loop;
+    ls.loop.planner = id.planner;
+    id.perception = ls.loop.perception.empty() ? (ls.loop.uses_model() ? kModelPerception : kOraclePerception)
+                                               : ls.loop.perception;
+    id.model = ls.loop.model_spec;
+    ls.loop.Resolve();
+    if (ls.loop.needs_sensors() && ls.loop.render_width == 0) {
+      if (ls.loop.uses_model()) {
+        ModelInputSize(ls.loop.model_spec, &ls.loop.render_width, &ls.loop.render_height);
+      } else {
+        ls.loop.render_width = kDefaultRenderWidth;
+        ls.loop.render_height = kDefaultRenderHeight;
+      }
+    }
+    if (ls.loop.video) ls.video_path = (fs::path(options.run_dir) / "video.mp4").string();
     const ScenarioSpec spec = LoadScenario(id.scenario_file);
     SimSetup setup = MaterialiseScenario(spec, id.seed, options.cache_dir);
     setup.expert_drives_ego = id.planner == kExpertPlanner;
     ExpertLog expert_log;
     if (!setup.expert_drives_ego) expert_log = ObtainExpertLog(spec, setup, id.seed, options.cache_dir, &timing);
-    LoopOutput loop = RunLoop(setup, id.planner, setup.expert_drives_ego ? nullptr : &expert_log);
+    std::unique_ptr<model::WorldModel> own_model;
+    ls.model = options.model;
+    if (ls.loop.uses_model() && ls.model == nullptr) {
+      const Clock::time_point tl = Clock::now();
+      own_model = LoadModelForRun(ls.loop.model_spec, ls.loop.model_threads);
+      timing.model_load_ms = 1e3 * SecondsSince(tl);
+      ls.model = own_model.get();
+    }
+    std::unique_ptr<FaultInjectingModel> faulty;
+    if (const char* faults = std::getenv(kModelFaultTestHookEnv); faults != nullptr && ls.model != nullptr) {
+      Log().warn("{} is set to \"{}\": the model fails on purpose at those decisions", kModelFaultTestHookEnv, faults);
+      faulty = std::make_unique<FaultInjectingModel>(ls.model, FaultInjectingModel::ParseFaults(faults));
+      ls.model = faulty.get();
+    }
+    LoopOutput loop = RunLoop(setup, ls, setup.expert_drives_ego ? nullptr : &expert_log);
     if (setup.expert_drives_ego) {
       const nlohmann::json log_json = loop.ego_log.ToJson();
       WriteJsonFileAtomic((fs::path(options.run_dir) / "expert_log.json").string(), log_json);
@@ -246,6 +415,10 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     result.id = id;
     result.ok = true;
     result.metrics = loop.metrics.ToJson();
+    if (loop.scored) {
+      loop.scorer.AddToMetrics(&result.metrics);
+      result.metrics["model_failures"] = loop.model_failures;
+    }
     result.sim_warnings = loop.sim_warnings;
     step_lines = std::move(loop.step_lines);
     timing.steps = loop.steps;
@@ -253,6 +426,12 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     timing.decisions = loop.decisions;
     timing.planning_ms_mean = loop.decisions > 0 ? loop.planning_ms_sum / loop.decisions : 0.0;
     timing.planning_ms_max = loop.planning_ms_max;
+    timing.render = loop.render;
+    timing.voxelise = loop.voxelise;
+    timing.model = loop.model;
+    timing.gate = loop.gate;
+    timing.fallback = loop.fallback;
+    timing.video_frames = loop.video_frames;
   } catch (const std::exception& e) {
     result = FailedResult(id, DescribeException(id, e));
   } catch (...) {

@@ -3,9 +3,22 @@
 //
 //   every 0.1 s step:   Tracker::Step -> TrafficSim::StepWithEgo -> ClosedLoopRecorder::AddStep
 //   every 0.5 s (every kStepsPerKeyframe steps, from t = 0): a decision
-//                       OraclePerception -> Planner::Plan -> Tracker::SetTrajectory
-//                       (a non-finite trajectory is rejected: emergency stop)
+//                       [sensors: RenderScene::Update, six views at the model's
+//                        input size, voxelised GT with mask_camera]
+//                       [model: Observation (current + k history keyframes) ->
+//                        WorldModel::Predict, once; its occupancy scored online]
+//                       Perception (oracle | oracle-occupancy | model) -> Planner::Plan
+//                       -> Tracker::SetTrajectory (a non-finite trajectory from
+//                       an ungated planner is rejected: emergency stop)
+//                       [video: one frame]
 //   until TrafficSim::Finished().
+//
+// With a model: a model error (any non-ok Status) or NaN waypoints become a
+// rejected decision (reason "nan"), then the gate's fallback / emergency stop
+// for "model+gate" or an emergency stop for the ungated "model"; never a
+// crash. Model latency and render latency go to steps.jsonl and timing.json
+// only; occupancy scores (decision_sensors.h OccupancyScorer) and
+// model_failures go into result.json metrics.
 //
 // An expert run lets SUMO drive and saves the ego log (pose every 0.1 s) as
 // expert_log.json; it is the reference for log divergence and progress of
@@ -19,6 +32,7 @@
 #include <string>
 
 #include "metrics/closed_loop.h"
+#include "runner/loop_options.h"
 #include "runner/results.h"
 #include "scenarios/scenario.h"
 
@@ -27,15 +41,29 @@ namespace occloop {
 /// The planner name that means "SUMO drives the ego".
 inline constexpr const char* kExpertPlanner = "expert";
 
+/// Camera size when rendering without a model (a video of an oracle run).
+inline constexpr int kDefaultRenderWidth = 320;
+inline constexpr int kDefaultRenderHeight = 180;
+
 /// Every planner name `--planner` accepts: "expert" followed by PlannerNames().
 std::vector<std::string> RunnablePlanners();
 /// @throws std::invalid_argument for an unknown name (message lists the known ones).
 void ValidatePlannerName(const std::string& planner);
 
+namespace model {
+class WorldModel;
+}
+
 struct EpisodeOptions {
-  RunIdentity id;          ///< scenario file, seed, planner, names
+  RunIdentity id;          ///< scenario file, seed, planner, names; perception and model are taken from `loop`
   std::string run_dir;     ///< result.json, steps.jsonl, timing.json go here
   std::string cache_dir;   ///< MaterialiseScenario outputs and the expert cache
+  /// Perception, model spec, render size, threads, video. loop.planner is
+  /// ignored (id.planner names the planner); Resolve() is called on a copy.
+  LoopOptions loop;
+  /// The loaded model (borrowed; a worker loads it once for all its runs).
+  /// Null with loop.model_spec set: RunEpisode loads it for this run.
+  model::WorldModel* model = nullptr;
 };
 
 /// Wall-clock figures of one run (timing.json; never in result.json).
@@ -48,6 +76,20 @@ struct EpisodeTiming {
   int decisions = 0;
   double planning_ms_mean = 0.0;
   double planning_ms_max = 0.0;
+  /// Per-decision means and maxima (ms) of the parts, over the decisions
+  /// where the part ran: render (six views), voxelise (GT + masks, and the
+  /// oracle forecast), model (Predict), gate (the check of the candidate),
+  /// fallback (OMPL search, decisions where it ran). model_load_ms: loading
+  /// inside this run (0 when the worker had it loaded).
+  struct Part {
+    int n = 0;
+    double sum_ms = 0.0, max_ms = 0.0;
+    void Add(double ms);
+    nlohmann::json ToJson() const;
+  };
+  Part render, voxelise, model, gate, fallback;
+  double model_load_ms = 0.0;
+  int video_frames = 0;
   nlohmann::json ToJson() const;
 };
 

@@ -19,6 +19,8 @@ GateOutcome ReadGateOutcome(const Planner& planner) {
   out.first_failure_s = record.first_failure_s;
   out.fallback_detail = record.fallback_detail;
   out.emergency_stop = record.source == "emergency_stop";
+  out.gate_ms = 1e-3 * record.gate_time_us;
+  out.fallback_ms = record.fallback_ran ? record.fallback_time_ms : 0.0;
   // FallbackStatusName is the vocabulary metrics counts (planner/fallback_planner.h).
   if (record.fallback_ran) out.fallback_status = record.fallback_status_name;
   return out;

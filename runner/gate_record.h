@@ -1,9 +1,7 @@
 // Reads what a GatedPlanner decided (planner/gated_planner.h) into a
 // runner-side value, so the episode loop can fill metrics' DecisionRecord.
 //
-// Private to runner/: planner/gated_planner.h and metrics/closed_loop.h both
-// define occloop::DecisionRecord, so no translation unit may include both;
-// this one includes only the planner's, and copies fields one by one.
+// Private to runner/: keeps planner/gated_planner.h out of the episode loop.
 #pragma once
 
 #include <string>
@@ -24,6 +22,8 @@ struct GateOutcome {
   std::string source;            ///< "candidate", "fallback", "emergency_stop"
   double first_failure_s = -1.0; ///< tau of the candidate's first gate failure; -1 when accepted
   std::string fallback_detail;
+  double gate_ms = 0.0;          ///< wall time of the gate check (timing only)
+  double fallback_ms = 0.0;      ///< wall time of the fallback search (timing only; 0 when it did not run)
 };
 
 /// The last decision of `planner` when it is a GatedPlanner; gated = false otherwise.

@@ -25,6 +25,20 @@ RunIdentity RunIdentity::FromEntry(const SuiteEntry& entry, int index, const std
   return id;
 }
 
+std::string ModelSpecLabel(const std::string& spec) {
+  std::string out;
+  size_t start = 0;
+  while (true) {
+    const size_t colon = spec.find(':', start);
+    const std::string part = spec.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+    out += part.find('/') != std::string::npos ? fs::path(part).filename().string() : part;
+    if (colon == std::string::npos) break;
+    out += ':';
+    start = colon + 1;
+  }
+  return out;
+}
+
 nlohmann::json EpisodeResult::ToJson() const {
   nlohmann::json j;
   j["index"] = id.index;
@@ -35,6 +49,8 @@ nlohmann::json EpisodeResult::ToJson() const {
   j["scenario_file"] = fs::path(id.scenario_file).filename().string();
   j["seed"] = id.seed;
   j["planner"] = id.planner;
+  j["perception"] = id.perception;
+  if (!id.model.empty()) j["model"] = ModelSpecLabel(id.model);
   j["status"] = ok ? "ok" : "failed";
   j["error"] = error;
   j["metrics"] = metrics;
@@ -51,6 +67,8 @@ EpisodeResult EpisodeResult::FromJson(const nlohmann::json& j, const std::string
   r.id.scenario_file = JsonGet<std::string>(j, "scenario_file", file);
   r.id.seed = JsonGet<uint64_t>(j, "seed", file);
   r.id.planner = JsonGet<std::string>(j, "planner", file);
+  r.id.perception = j.contains("perception") ? JsonGet<std::string>(j, "perception", file) : std::string("oracle");
+  if (j.contains("model")) r.id.model = JsonGet<std::string>(j, "model", file);
   const std::string status = JsonGet<std::string>(j, "status", file);
   if (status != "ok" && status != "failed") throw InputError(file, "status", "expected \"ok\" or \"failed\", got \"" + status + "\"");
   r.ok = status == "ok";
@@ -114,6 +132,11 @@ void WriteRunConfig(const std::string& out_dir, const RunConfig& c) {
   e << YAML::EndMap;
   e << YAML::Key << "planner" << YAML::Value << c.planner;
   e << YAML::Key << "perception" << YAML::Value << c.perception;
+  e << YAML::Key << "model" << YAML::Value << c.model;
+  e << YAML::Key << "render_size" << YAML::Value
+    << (c.render_width > 0 ? std::to_string(c.render_width) + "x" + std::to_string(c.render_height) : std::string("none"));
+  e << YAML::Key << "model_threads" << YAML::Value << c.model_threads;
+  e << YAML::Key << "video" << YAML::Value << c.video;
   e << YAML::Key << "jobs" << YAML::Value << c.jobs;
   e << YAML::Key << "shard" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "index" << YAML::Value << c.shard_index;
@@ -153,6 +176,20 @@ std::optional<RunConfig> ReadRunConfig(const std::string& out_dir) {
   suite.Finish();
   c.planner = m.Required<std::string>("planner");
   c.perception = m.Required<std::string>("perception");
+  c.model = m.Optional<std::string>("model", "");
+  const std::string render_size = m.Optional<std::string>("render_size", "none");
+  if (render_size != "none") {
+    const size_t x = render_size.find('x');
+    try {
+      if (x == std::string::npos) throw std::invalid_argument("no x");
+      c.render_width = std::stoi(render_size.substr(0, x));
+      c.render_height = std::stoi(render_size.substr(x + 1));
+    } catch (const std::exception&) {
+      throw InputError(path, "render_size", "expected WxH or none, got \"" + render_size + "\"");
+    }
+  }
+  c.model_threads = m.Optional<int>("model_threads", 1);
+  c.video = m.Optional<bool>("video", false);
   c.jobs = m.Required<int>("jobs");
   YamlMap shard = m.Map("shard");
   c.shard_index = shard.Required<int>("index");

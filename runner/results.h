@@ -33,7 +33,9 @@ struct RunIdentity {
   std::string scenario_type;    ///< situation tag ("car_following", ...)
   std::string scenario_file;    ///< path to the scenario YAML (only its file name goes to result.json)
   uint64_t seed = 0;
-  std::string planner;          ///< "expert" or a MakePlanner name
+  std::string planner;          ///< "expert", a MakePlanner name, "model" or "model+gate"
+  std::string perception = "oracle";  ///< runner/loop_options.h
+  std::string model;            ///< the --model spec; "" without a model
 
   static RunIdentity FromEntry(const SuiteEntry& entry, int index, const std::string& planner);
 };
@@ -51,6 +53,11 @@ struct EpisodeResult {
   /// @throws InputError naming `file` when a key is missing or mistyped.
   static EpisodeResult FromJson(const nlohmann::json& j, const std::string& file);
 };
+
+/// A --model spec with every path reduced to its file name
+/// ("copy-paste:preworld:/x/small.ckpt" -> "copy-paste:preworld:small.ckpt"):
+/// what result.json records, so that results do not depend on where files live.
+std::string ModelSpecLabel(const std::string& spec);
 
 /// A failed result for `id` with `error` collapsed to one line.
 EpisodeResult FailedResult(const RunIdentity& id, const std::string& error);
@@ -78,6 +85,11 @@ struct RunConfig {
   int suite_entries = 0;          ///< entries in the whole suite (all shards)
   std::string planner;
   std::string perception = "oracle";
+  std::string model;              ///< --model spec ("" without)
+  int render_width = 0;           ///< camera images per view (0: no rendering)
+  int render_height = 0;
+  int model_threads = 1;
+  bool video = false;
   int jobs = 1;
   int shard_index = 0;
   int shard_count = 1;

@@ -5,10 +5,12 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 
 #include "core/log.h"
 #include "runner/episode.h"
+#include "runner/model_runtime.h"
 #include "runner/results.h"
 #include "scenarios/scenario.h"
 
@@ -52,7 +54,15 @@ bool ReadLine(int fd, std::string* buffer, std::string* line) {
 
 int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
   ValidatePlannerName(options.planner);
+  LoopOptions loop = options.loop;
+  loop.planner = options.planner;
+  loop.Resolve();
   const Suite suite = LoadSuite(options.suite_file);
+  std::unique_ptr<model::WorldModel> model;
+  if (loop.uses_model()) {
+    model = LoadModelForRun(loop.model_spec, loop.model_threads);
+    Log().info("worker {}: loaded {} ({} history frames)", ::getpid(), model->Name(), model->HistoryFrames());
+  }
   const char* crash_run = std::getenv(kCrashTestHookEnv);
   const char* hang_run = std::getenv(kHangTestHookEnv);
   std::string buffer, line;
@@ -69,6 +79,8 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
     episode.id = RunIdentity::FromEntry(entry, static_cast<int>(index), options.planner);
     episode.run_dir = RunDir(options.out_dir, episode.id.run_id);
     episode.cache_dir = options.cache_dir;
+    episode.loop = loop;
+    episode.model = model.get();
     WriteAll(out_fd, std::to_string(index) + " start\n");
     if (crash_run != nullptr && episode.id.run_id == crash_run) {
       Log().error("{} is set to {}: aborting on purpose", kCrashTestHookEnv, crash_run);

@@ -19,6 +19,8 @@
 
 #include <string>
 
+#include "runner/loop_options.h"
+
 namespace occloop {
 
 inline constexpr const char* kCrashTestHookEnv = "OCCLOOP_TEST_CRASH_RUN";
@@ -27,11 +29,12 @@ inline constexpr const char* kHangTestHookEnv = "OCCLOOP_TEST_HANG_RUN";
 struct WorkerOptions {
   std::string suite_file;
   std::string planner;
+  LoopOptions loop;  ///< perception, model (loaded once, before the first request), render size, video
   std::string out_dir;
   std::string cache_dir;
 };
 
-/// Serves run requests from in_fd until end of file, replying on out_fd.
+/// Loads the model (when loop.model_spec is set) once, then serves run requests from in_fd until end of file, replying on out_fd.
 /// Returns 0 at end of input.
 /// @throws InputError when the suite cannot be loaded; std::invalid_argument
 ///   for an unknown planner or an index outside the suite; std::runtime_error

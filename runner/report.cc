@@ -1,0 +1,111 @@
+#include "runner/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/io.h"
+
+namespace occloop {
+
+namespace {
+
+std::string Cell(const nlohmann::json& v, int precision = 3) {
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  if (!v.is_number()) return "&ndash;";
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) return "&ndash;";
+  char buf[64];
+  if (v.is_number_integer()) {
+    std::snprintf(buf, sizeof(buf), "%lld", static_cast<long long>(v.get<int64_t>()));
+  } else {
+    std::snprintf(buf, sizeof(buf), "%.*f", precision, x);
+  }
+  return buf;
+}
+
+nlohmann::json Get(const nlohmann::json& j, const std::string& key) {
+  if (!j.is_object()) return nullptr;
+  auto it = j.find(key);
+  return it == j.end() ? nlohmann::json(nullptr) : *it;
+}
+
+const char* kRunColumns[] = {"at_fault_collisions", "offroad",          "route_completion",  "progress_m",
+                             "driving_score",       "gate_rejections",  "emergency_stops",   "ade_m",
+                             "occupancy_miou",      "occupancy_iou",    "forecast_miou_1s",  "forecast_miou_2s",
+                             "forecast_miou_3s"};
+
+}  // namespace
+
+std::string HtmlEscape(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string ReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
+                       const std::vector<EpisodeResult>& results) {
+  std::string h;
+  h += "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>occloop: " + HtmlEscape(config.suite_name) + " / " +
+       HtmlEscape(config.planner) + "</title>\n";
+  h += "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;margin-bottom:1.5em}"
+       "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}td.l,th.l{text-align:left}"
+       "tr.failed{background:#fdd}</style></head><body>\n";
+  h += "<h1>occloop: " + HtmlEscape(config.suite_name) + "</h1>\n<table>\n";
+  auto row2 = [&](const std::string& k, const std::string& v) {
+    h += "<tr><th class=\"l\">" + k + "</th><td class=\"l\">" + HtmlEscape(v) + "</td></tr>\n";
+  };
+  row2("planner", config.planner);
+  row2("perception", config.perception);
+  row2("model", config.model.empty() ? "none" : config.model);
+  row2("runs", std::to_string(Get(summary, "runs_ok").is_number() ? Get(summary, "runs_ok").get<int>() : 0) + " ok, " +
+                   std::to_string(Get(summary, "runs_failed").is_number() ? Get(summary, "runs_failed").get<int>() : 0) +
+                   " failed");
+  row2("occloop", config.occloop_version);
+  h += "</table>\n<h2>Suite metrics</h2>\n<table>\n<tr><th class=\"l\">metric</th><th>mean</th><th>95% CI</th><th>n</th>"
+       "<th>better</th></tr>\n";
+  const nlohmann::json metrics = Get(summary, "metrics");
+  if (metrics.is_object()) {
+    for (auto it = metrics.begin(); it != metrics.end(); ++it) {
+      const nlohmann::json& m = it.value();
+      h += "<tr><td class=\"l\">" + HtmlEscape(it.key()) + "</td><td>" + Cell(Get(m, "mean")) + "</td><td>[" +
+           Cell(Get(m, "ci_low")) + ", " + Cell(Get(m, "ci_high")) + "]</td><td>" + Cell(Get(m, "n")) + "</td><td>" +
+           (Get(m, "higher_is_better").is_boolean() && Get(m, "higher_is_better").get<bool>() ? "higher" : "lower") +
+           "</td></tr>\n";
+    }
+  }
+  h += "</table>\n<h2>Runs</h2>\n<table>\n<tr><th class=\"l\">run</th><th class=\"l\">type</th><th class=\"l\">status</th>";
+  for (const char* c : kRunColumns) h += std::string("<th>") + c + "</th>";
+  h += "<th class=\"l\">video</th></tr>\n";
+  for (const EpisodeResult& r : results) {
+    h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\">" + HtmlEscape(r.id.run_id) +
+         "</td><td class=\"l\">" + HtmlEscape(r.id.scenario_type) + "</td><td class=\"l\">" +
+         (r.ok ? std::string("ok") : "failed: " + HtmlEscape(r.error)) + "</td>";
+    for (const char* c : kRunColumns) h += "<td>" + Cell(Get(r.metrics, c)) + "</td>";
+    const std::string video_rel = "scenarios/" + r.id.run_id + "/video.mp4";
+    if (FileExists((std::filesystem::path(out_dir) / video_rel).string())) {
+      h += "<td class=\"l\"><a href=\"" + HtmlEscape(video_rel) + "\">video.mp4</a></td>";
+    } else {
+      h += "<td class=\"l\">&ndash;</td>";
+    }
+    h += "</tr>\n";
+  }
+  h += "</table>\n</body></html>\n";
+  return h;
+}
+
+void WriteReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
+                     const std::vector<EpisodeResult>& results) {
+  WriteFileAtomic((std::filesystem::path(out_dir) / "report.html").string(), ReportHtml(out_dir, config, summary, results));
+}
+
+}  // namespace occloop

@@ -1,0 +1,29 @@
+// report.html of a batch (DESIGN.md "Outputs"): one static page, no scripts,
+// no timestamps (the same results give the same bytes): the batch's suite,
+// planner, perception and model; the suite metrics (mean and 95 % CI, n); one
+// row per run (status, error, key metrics, occupancy scores) with a link to
+// its video.mp4 when the run folder has one.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "runner/results.h"
+
+namespace occloop {
+
+/// The page's HTML. `summary` as BuildSummary returns it; `results` in suite
+/// order; `out_dir` is where the page goes (video links are relative to it).
+std::string ReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
+                       const std::vector<EpisodeResult>& results);
+
+/// Writes <out_dir>/report.html atomically.
+void WriteReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
+                     const std::vector<EpisodeResult>& results);
+
+/// Escapes &, <, >, " for HTML text and attributes.
+std::string HtmlEscape(const std::string& text);
+
+}  // namespace occloop
