@@ -175,6 +175,14 @@ const std::vector<SuiteMetricDefinition>& SuiteMetricDefinitions() {
       mean("emergency_stops", "emergency_stops", false),
       mean("driving_score", "driving_score", true),
       mean("distance_driven_m", "distance_driven_m", true),
+      // Online occupancy scores of model runs (runner/decision_sensors.h); absent (n = 0) otherwise.
+      mean("occupancy_miou", "occupancy_miou", true),
+      mean("occupancy_iou", "occupancy_iou", true),
+      mean("forecast_miou_1s", "forecast_miou_1s", true),
+      mean("forecast_miou_2s", "forecast_miou_2s", true),
+      mean("forecast_miou_3s", "forecast_miou_3s", true),
+      mean("forecast_miou_avg", "forecast_miou_avg", true),
+      mean("model_failures", "model_failures", false),
   };
   return defs;
 }

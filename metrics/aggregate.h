@@ -21,7 +21,9 @@
 // comfort_rate, ttc_violation_rate (min TTC < 0.95 s, nuPlan's bound), ade_m,
 // fde_m, emergency_stops, driving_score, distance_driven_m; and pooled ratios
 // (sum of numerators over sum of denominators, the bootstrap resampling runs)
-// at_fault_collisions_per_100km, gate_rejection_rate, fallback_success_rate.
+// at_fault_collisions_per_100km, gate_rejection_rate, fallback_success_rate;
+// and for model runs the per-run means of occupancy_miou, occupancy_iou,
+// forecast_miou_1s/2s/3s/avg and model_failures (n = 0 for runs without them).
 // A run whose value is null (e.g. ade_m without an expert) is left out of that
 // metric's n.
 #pragma once
