@@ -9,3 +9,12 @@ if(TARGET occloop AND TARGET occloop_sim AND TARGET occloop_scenarios)
     TIMEOUT 300)
   add_dependencies(datasets_gen_test occloop)
 endif()
+# NuScenesSampleSource reads a smoke-suite export generated (and cached in the
+# build folder) by the occloop binary.
+if(TARGET occloop)
+  occloop_add_test(NAME datasets_sample_source_test
+    SOURCES sample_source_test.cc
+    LIBS occloop_datasets occloop_core
+    TIMEOUT 300)
+  add_dependencies(datasets_sample_source_test occloop)
+endif()

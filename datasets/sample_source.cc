@@ -1,0 +1,371 @@
+#include "datasets/sample_source.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "core/camera_rig.h"
+#include "core/error.h"
+#include "core/io.h"
+#include "core/log.h"
+#include "core/time_base.h"
+#include "datasets/nuscenes.h"
+
+namespace occloop {
+namespace {
+
+namespace fs = std::filesystem;
+
+Isometry3 IsometryOf(const std::array<double, 3>& t, const std::array<double, 4>& q) {
+  Isometry3 X = Isometry3::Identity();
+  X.linear() = RotationFromWxyz(q);
+  X.translation() = Vec3(t[0], t[1], t[2]);
+  return X;
+}
+
+std::string Trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const size_t e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+// "samples/CAM_X/<stem>.jpg" -> "<folder>/CAM_X/<stem>.png"; "" when the
+// filename is not under samples/.
+std::string LabelPath(const std::string& filename, const std::string& folder) {
+  const std::string prefix = "samples/";
+  if (filename.compare(0, prefix.size(), prefix) != 0) return "";
+  fs::path p(filename.substr(prefix.size()));
+  p.replace_extension(".png");
+  return folder + "/" + p.string();
+}
+
+cv::Mat ReadImage(const std::string& path, int flags, int want_type, const char* field, int width, int height) {
+  const cv::Mat m = cv::imread(path, flags);
+  if (m.empty()) throw InputError(path, field, "missing or cannot be decoded");
+  if (m.type() != want_type) {
+    throw InputError(path, field, std::string("expected ") + (want_type == CV_16UC1 ? "a 16-bit one-channel PNG"
+                                                                                     : "an 8-bit one-channel PNG"));
+  }
+  if (m.cols != width || m.rows != height) {
+    throw InputError(path, field, "decoded " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
+                                      ", sample_data width/height say " + std::to_string(width) + "x" +
+                                      std::to_string(height));
+  }
+  return m;
+}
+
+model::EgoMotionSample MotionBetween(int64_t ta_us, const Isometry3& X_WA, int64_t tb_us, const Isometry3& X_WB,
+                                     bool in_b) {
+  const Pose2 X_AB = Pose2::FromIsometry3(X_WA.inverse() * X_WB);
+  const double dt = std::max(1e-3, (tb_us - ta_us) * 1e-6);
+  Vec2 d = X_AB.translation();
+  if (in_b) d = Pose2(0, 0, X_AB.yaw).Inverse().Rotate(d);
+  return model::EgoMotionSample{d.x() / dt, d.y() / dt, WrapAngle(X_AB.yaw) / dt};
+}
+
+}  // namespace
+
+std::vector<std::string> ReadSceneList(const std::string& path) {
+  if (!FileExists(path)) throw InputError(path, "split", "no such file");
+  std::istringstream in(ReadFileToString(path));
+  std::vector<std::string> names;
+  std::set<std::string> seen;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string name = Trim(line);
+    if (name.empty() || name[0] == '#') continue;
+    if (!seen.insert(name).second) {
+      throw InputError(path, "line " + std::to_string(line_no), "scene '" + name + "' is listed twice");
+    }
+    names.push_back(name);
+  }
+  if (names.empty()) throw InputError(path, "split", "lists no scene");
+  return names;
+}
+
+NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const NuScenesSampleOptions& options)
+    : dataroot_(dataroot), version_(options.version), options_(options) {
+  if (options.future_frames < 0 || options.future_frames > kHorizonWaypoints) {
+    throw InputError(dataroot, "future_frames", "must be 0.." + std::to_string(kHorizonWaypoints) + ", got " +
+                                                    std::to_string(options.future_frames));
+  }
+  if (options.history_frames < 0) {
+    throw InputError(dataroot, "history_frames", "must be >= 0, got " + std::to_string(options.history_frames));
+  }
+  if ((options.image_width > 0) != (options.image_height > 0) || options.image_width < 0 || options.image_height < 0) {
+    throw InputError(dataroot, "image size", "width and height must both be positive or both 0, got " +
+                                                 std::to_string(options.image_width) + "x" +
+                                                 std::to_string(options.image_height));
+  }
+  std::error_code ec;
+  if (!fs::is_directory(dataroot, ec)) throw InputError(dataroot, "data", "no such folder");
+  if (version_.empty()) {
+    std::vector<std::string> found;
+    for (const auto& e : fs::directory_iterator(dataroot, ec)) {
+      const std::string n = e.path().filename().string();
+      if (e.is_directory() && n.compare(0, 5, "v1.0-") == 0) found.push_back(n);
+    }
+    std::sort(found.begin(), found.end());
+    if (found.size() != 1) {
+      throw InputError(dataroot, "version", found.empty() ? std::string("no v1.0-* table folder (not an occloop gen tree?)")
+                                                          : "several table folders (" + found.front() + ", " +
+                                                                found[1] + ", ...); name one");
+    }
+    version_ = found.front();
+  }
+  const NuScenesTables t = ReadNuScenes(dataroot, version_);
+  const NuScenesIndex index(t);
+  const std::string scene_file = dataroot + "/" + version_ + "/scene.json";
+
+  std::set<std::string> have;
+  for (const NuScene& s : t.scene) have.insert(s.name);
+  for (const std::string& name : options.scenes) {
+    if (!have.count(name)) throw InputError(scene_file, "name", "the split's scene '" + name + "' is not in the tree");
+  }
+  const std::set<std::string> wanted(options.scenes.begin(), options.scenes.end());
+  const CameraRig ref_rig = NuScenesRig();
+  std::map<std::string, std::string> first_missing;
+  for (const NuScene& s : t.scene) {
+    if (!wanted.empty() && !wanted.count(s.name)) continue;
+    if (options.max_scenes >= 0 && static_cast<int>(scenes_.size()) >= options.max_scenes) break;
+    Scene sc;
+    sc.name = s.name;
+    bool have_rig = false;
+    for (const NuSample* smp : index.SceneSamples(s.token)) {
+      Keyframe kf;
+      kf.token = smp->token;
+      kf.timestamp_us = smp->timestamp;
+      kf.labels_path = dataroot + "/gts/" + s.name + "/" + smp->token + "/labels.npz";
+      const auto data = index.KeyframeData(smp->token);
+      const NuSampleData* ref = nullptr;
+      for (const char* ch : {"LIDAR_TOP", "CAM_FRONT"}) {
+        auto it = data.find(ch);
+        if (it != data.end()) {
+          ref = it->second;
+          break;
+        }
+      }
+      if (!ref && !data.empty()) ref = data.begin()->second;
+      std::string missing;  // skip reason
+      std::string message;
+      if (ref) {
+        const NuEgoPose& ep = index.ego_pose(ref->ego_pose_token);
+        kf.X_WE = IsometryOf(ep.translation, ep.rotation);
+      } else {
+        missing = "camera missing";
+        message = "sample " + smp->token + " has no keyframe sample_data";
+      }
+      auto lidar = data.find("LIDAR_TOP");
+      kf.X_EL = lidar != data.end()
+                    ? IsometryOf(index.calibrated_sensor(lidar->second->calibrated_sensor_token).translation,
+                                 index.calibrated_sensor(lidar->second->calibrated_sensor_token).rotation)
+                    : LidarTopInEgo();
+      CameraRig rig;
+      for (const CameraSpec& rc : ref_rig.cameras) {
+        if (!missing.empty()) break;
+        auto it = data.find(rc.name);
+        if (it == data.end()) {
+          missing = "camera missing";
+          message = "sample " + smp->token + ": no keyframe sample_data for " + rc.name;
+          break;
+        }
+        const NuSampleData& d = *it->second;
+        const NuCalibratedSensor& cs = index.calibrated_sensor(d.calibrated_sensor_token);
+        if (cs.camera_intrinsic.size() != 3 || d.width <= 0 || d.height <= 0) {
+          throw InputError(dataroot + "/" + version_ + "/calibrated_sensor.json", "camera_intrinsic",
+                           "calibrated_sensor " + cs.token + " of " + rc.name + " (sample_data " + d.token +
+                               ") needs a 3x3 matrix and a positive width and height");
+        }
+        CameraSpec cam;
+        cam.name = rc.name;
+        cam.intrinsics.fx = cs.camera_intrinsic[0][0];
+        cam.intrinsics.fy = cs.camera_intrinsic[1][1];
+        cam.intrinsics.cx = cs.camera_intrinsic[0][2];
+        cam.intrinsics.cy = cs.camera_intrinsic[1][2];
+        cam.intrinsics.width = d.width;
+        cam.intrinsics.height = d.height;
+        cam.X_EC = IsometryOf(cs.translation, cs.rotation);
+        rig.cameras.push_back(cam);
+        CameraFile f;
+        f.name = rc.name;
+        f.image = dataroot + "/" + d.filename;
+        const std::string depth = LabelPath(d.filename, "depth"), sem = LabelPath(d.filename, "semantic");
+        f.depth = depth.empty() ? "" : dataroot + "/" + depth;
+        f.semantic = sem.empty() ? "" : dataroot + "/" + sem;
+        f.width = d.width;
+        f.height = d.height;
+        if (!FileExists(f.image)) {
+          missing = "image missing";
+          message = f.image + " (sample_data " + d.token + ".filename): missing";
+        } else if (options.labels_2d && (f.depth.empty() || !FileExists(f.depth) || !FileExists(f.semantic))) {
+          missing = "2D labels missing";
+          message = (f.depth.empty() ? d.filename : f.depth) + ": no depth/semantic label PNG";
+        }
+        kf.cameras.push_back(std::move(f));
+      }
+      if (missing.empty()) kf.views_ok = true;
+      else kf.cameras.clear();
+      kf.labels_ok = !options.occupancy || FileExists(kf.labels_path);
+      if (missing.empty() && !kf.labels_ok) {
+        missing = "labels.npz missing";
+        message = kf.labels_path + ": missing";
+      }
+      if (!missing.empty()) {
+        ++skipped_[missing];
+        first_missing.emplace(missing, message);
+      }
+      if (!have_rig && kf.views_ok) {
+        sc.rig = rig;
+        have_rig = true;
+      }
+      sc.keyframes.push_back(std::move(kf));
+    }
+    for (size_t k = 0; k < sc.keyframes.size(); ++k) {
+      if (Usable(sc.keyframes[k])) samples_.push_back({scenes_.size(), static_cast<int>(k)});
+    }
+    scenes_.push_back(std::move(sc));
+  }
+  if (!skipped_.empty()) {
+    std::string what;
+    for (const auto& [reason, n] : skipped_) {
+      what += (what.empty() ? "" : "; ") + std::to_string(n) + " " + reason + " (first: " + first_missing[reason] + ")";
+    }
+    Log().warn("{}: skipped {} keyframes: {}", dataroot, num_skipped(), what);
+  }
+}
+
+int NuScenesSampleSource::num_skipped() const {
+  int n = 0;
+  for (const auto& [reason, c] : skipped_) n += c;
+  return n;
+}
+
+const std::string& NuScenesSampleSource::scene_name(size_t index) const { return scenes_[samples_.at(index).scene].name; }
+
+bool NuScenesSampleSource::Usable(const Keyframe& kf) const { return kf.views_ok && kf.labels_ok; }
+
+model::TrainingFrame NuScenesSampleSource::LoadFrame(const Keyframe& kf, const Keyframe& ref, bool views, bool labels_2d,
+                                                    bool occupancy) const {
+  model::TrainingFrame frame;
+  frame.X_WE = kf.X_WE;
+  if (views) {
+    for (const CameraFile& f : kf.cameras) {
+      const int W = options_.image_width > 0 ? options_.image_width : f.width;
+      const int H = options_.image_height > 0 ? options_.image_height : f.height;
+      model::LabeledView v;
+      cv::Mat bgr = cv::imread(f.image, cv::IMREAD_COLOR);
+      if (bgr.empty()) throw InputError(f.image, "filename", "missing or cannot be decoded");
+      if (bgr.cols != f.width || bgr.rows != f.height) {
+        throw InputError(f.image, "width/height", "decoded " + std::to_string(bgr.cols) + "x" +
+                                                      std::to_string(bgr.rows) + ", sample_data says " +
+                                                      std::to_string(f.width) + "x" + std::to_string(f.height));
+      }
+      if (bgr.cols != W || bgr.rows != H) cv::resize(bgr, bgr, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+      cv::Mat rgb;
+      cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+      v.image.width = W;
+      v.image.height = H;
+      v.image.data.resize(static_cast<size_t>(W) * H * 3);
+      for (int r = 0; r < H; ++r) {
+        std::copy(rgb.ptr<uint8_t>(r), rgb.ptr<uint8_t>(r) + W * 3, v.image.data.data() + static_cast<size_t>(r) * W * 3);
+      }
+      if (labels_2d) {
+        cv::Mat depth = ReadImage(f.depth, cv::IMREAD_UNCHANGED, CV_16UC1, "depth", f.width, f.height);
+        cv::Mat sem = ReadImage(f.semantic, cv::IMREAD_UNCHANGED, CV_8UC1, "semantic", f.width, f.height);
+        for (int r = 0; r < sem.rows; ++r) {
+          for (int c = 0; c < sem.cols; ++c) {
+            const uint8_t l = sem.at<uint8_t>(r, c);
+            if (l > kFreeLabel) {
+              throw InputError(f.semantic, "semantic", "class id " + std::to_string(l) + " at row " +
+                                                           std::to_string(r) + ", column " + std::to_string(c) +
+                                                           " (expected 0..17)");
+            }
+          }
+        }
+        if (depth.cols != W || depth.rows != H) {
+          cv::resize(depth, depth, cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+          cv::resize(sem, sem, cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+        }
+        v.depth_m.resize(static_cast<size_t>(W) * H);
+        v.semantic.resize(v.depth_m.size());
+        for (int r = 0; r < H; ++r) {
+          for (int c = 0; c < W; ++c) {
+            const size_t p = static_cast<size_t>(r) * W + c;
+            v.depth_m[p] = static_cast<float>(depth.at<uint16_t>(r, c) * 1e-3);
+            const uint8_t l = sem.at<uint8_t>(r, c);
+            v.semantic[p] = l == kFreeLabel ? 255 : l;
+          }
+        }
+      }
+      frame.views.push_back(std::move(v));
+    }
+  }
+  if (occupancy) {
+    Occ3dLabelArrays a = ReadOcc3dLabels(kf.labels_path);
+    frame.has_occupancy = true;
+    frame.occupancy.labels = std::move(a.semantics);
+    frame.occupancy.X_WE = Pose2::FromIsometry3(kf.X_WE);
+    frame.occupancy.t_s = (kf.timestamp_us - ref.timestamp_us) * 1e-6;
+    frame.camera_mask = std::move(a.mask_camera);
+  }
+  return frame;
+}
+
+model::TrainingSample NuScenesSampleSource::Get(size_t index) const {
+  const Ref& ref = samples_.at(index);
+  const Scene& sc = scenes_[ref.scene];
+  const auto& kfs = sc.keyframes;
+  const int k0 = ref.keyframe;
+  const Keyframe& cur = kfs[k0];
+  model::TrainingSample s;
+  s.token = cur.token;
+  s.rig = options_.image_width > 0 ? sc.rig.Scaled(options_.image_width, options_.image_height) : sc.rig;
+  s.current = LoadFrame(cur, cur, true, options_.labels_2d, options_.occupancy);
+  for (int h = 1; h <= options_.history_frames && k0 - h >= 0; ++h) {
+    const Keyframe& kf = kfs[k0 - h];
+    if (!kf.views_ok) break;
+    s.history.push_back(LoadFrame(kf, cur, true, options_.labels_2d, false));
+  }
+  for (int f = 1; f <= options_.future_frames && k0 + f < static_cast<int>(kfs.size()); ++f) {
+    const Keyframe& kf = kfs[k0 + f];
+    if (!Usable(kf)) break;
+    s.future.push_back(LoadFrame(kf, cur, options_.labels_2d, options_.labels_2d, options_.occupancy));
+  }
+  // Expert trajectory from the poses (every pose exists, whatever the files).
+  const Isometry3 X_EW = cur.X_WE.inverse();
+  for (int k = 1; k <= kHorizonWaypoints && k0 + k < static_cast<int>(kfs.size()); ++k) {
+    const Vec3 p = (X_EW * kfs[k0 + k].X_WE).translation();
+    s.future_trajectory.p_E[k - 1] = Vec2(p.x(), p.y());
+    s.num_future_waypoints = k;
+  }
+  // Route command (ST-P3) and ego state.
+  s.command = model::RouteCommand::kStraight;
+  if (k0 + kHorizonWaypoints < static_cast<int>(kfs.size())) {
+    const Keyframe& end = kfs[k0 + kHorizonWaypoints];
+    const Vec3 d = X_EW * end.X_WE * end.X_EL.translation() - cur.X_EL.translation();
+    const double right_m = -d.y();
+    if (right_m >= 2.0) s.command = model::RouteCommand::kRight;
+    else if (right_m <= -2.0) s.command = model::RouteCommand::kLeft;
+  }
+  std::vector<model::EgoMotionSample> motion;
+  const int n = static_cast<int>(kfs.size());
+  for (int k = k0 - 4; k <= k0; ++k) {
+    if (k < 0) continue;
+    if (k > 0) motion.push_back(MotionBetween(kfs[k - 1].timestamp_us, kfs[k - 1].X_WE, kfs[k].timestamp_us, kfs[k].X_WE, true));
+    else if (k + 1 < n) motion.push_back(MotionBetween(kfs[k].timestamp_us, kfs[k].X_WE, kfs[k + 1].timestamp_us, kfs[k + 1].X_WE, false));
+    else motion.push_back({});
+  }
+  s.ego_state = model::MakeEgoState(motion, s.command);
+  return s;
+}
+
+}  // namespace occloop
