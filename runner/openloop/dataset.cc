@@ -244,6 +244,20 @@ std::vector<model::EgoMotionSample> OpenLoopDataset::EgoMotion(size_t i) const {
   return out;
 }
 
+model::RouteCommand OpenLoopDataset::Command(size_t i) const {
+  const Keyframe* cur = KeyframeAt(i, 0);
+  const Keyframe* end = KeyframeAt(i, kHorizonWaypoints);
+  if (!cur->has_pose || !end || !end->has_pose) return model::RouteCommand::kStraight;
+  const Vec3 d = cur->X_WE.inverse() * end->X_WE * end->X_EL.translation() - cur->X_EL.translation();
+  return Stp3Command(Vec2(d.x(), d.y()));
+}
+
+model::EgoStateVector OpenLoopDataset::EgoState(size_t i) const {
+  std::vector<model::EgoMotionSample> motion = EgoMotion(i);
+  if (motion.empty()) motion.push_back({});
+  return model::MakeEgoState(motion, Command(i));
+}
+
 Status OpenLoopDataset::BuildObservation(size_t i, int history, model::Observation* obs, std::string* category) const {
   auto fail = [&](const std::string& cat, const std::string& msg) {
     if (category) *category = cat;
@@ -298,9 +312,19 @@ Status OpenLoopDataset::BuildObservation(size_t i, int history, model::Observati
       }
       const NuSampleData& d = *it->second;
       const std::string path = dataroot_ + "/" + d.filename;
-      const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+      if (!FileExists(path)) {
+        return fail("image unreadable", path + " (sample_data " + d.token + ".filename): missing");
+      }
+      std::string bytes;
+      try {
+        bytes = ReadFileToString(path);
+      } catch (const InputError& e) {
+        return fail("image unreadable", std::string(e.what()) + " (sample_data " + d.token + ".filename)");
+      }
+      const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data());
+      const cv::Mat bgr = bytes.empty() ? cv::Mat() : cv::imdecode(raw, cv::IMREAD_COLOR);
       if (bgr.empty()) {
-        return fail("image unreadable", path + " (sample_data " + d.token + ".filename): missing or cannot be decoded");
+        return fail("image unreadable", path + " (sample_data " + d.token + ".filename): cannot be decoded as an image");
       }
       if (bgr.cols != d.width || bgr.rows != d.height) {
         return fail("image size", path + ": decoded " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
@@ -325,17 +349,8 @@ Status OpenLoopDataset::BuildObservation(size_t i, int history, model::Observati
     }
     obs->frames.push_back(std::move(frame));
   }
-  // Route command from the lidar origin at t+3 s, ego state from the poses.
-  model::RouteCommand command = model::RouteCommand::kStraight;
-  const Keyframe* cur = KeyframeAt(i, 0);
-  const Keyframe* end = KeyframeAt(i, kHorizonWaypoints);
-  if (end && end->has_pose) {
-    const Isometry3 X_EW = cur->X_WE.inverse();
-    const Vec3 d = X_EW * end->X_WE * end->X_EL.translation() - cur->X_EL.translation();
-    command = Stp3Command(Vec2(d.x(), d.y()));
-  }
-  obs->command = command;
-  obs->ego_state = model::MakeEgoState(EgoMotion(i), command);
+  obs->command = Command(i);
+  obs->ego_state = EgoState(i);
   return Status::Ok();
 }
 

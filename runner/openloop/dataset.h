@@ -114,6 +114,11 @@ class OpenLoopDataset {
   /// and field (category in *category when given).
   Status BuildObservation(size_t i, int history, model::Observation* obs, std::string* category = nullptr) const;
 
+  /// The route command (ST-P3's rule above) and the 21-number ego state the
+  /// Observation carries (model::MakeEgoState layout).
+  model::RouteCommand Command(size_t i) const;
+  model::EgoStateVector EgoState(size_t i) const;
+
   /// The ego pose X_WE of sample i's keyframe `offset` away, if it exists in the scene.
   std::optional<Isometry3> KeyframePose(size_t i, int offset) const;
 
