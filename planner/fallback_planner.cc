@@ -10,11 +10,14 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/planners/rrt/RRT.h>
 #include <ompl/util/Console.h>
+#include <ompl/util/Exception.h>
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -122,6 +125,111 @@ class RouteGoal final : public ob::GoalRegion {
  private:
   const Region* region_;
   double lateral_m_, heading_rad_;
+};
+
+/// Exact nearest neighbour under the (Dubins) state-space distance, pruned by
+/// its Euclidean lower bound: a Dubins path is never shorter than the segment
+/// between its end positions. Same answer as NearestNeighborsLinear (the first
+/// minimum in insertion order) with far fewer Dubins evaluations; RRT only
+/// calls nearest().
+template <typename T>
+class DubinsPrunedNearest final : public ompl::NearestNeighborsLinear<T> {
+ public:
+  T nearest(const T& query) const override {
+    const auto& data = this->data_;
+    if (data.empty()) throw ompl::Exception("No elements found in nearest neighbors data structure");
+    const auto* q = query->state->template as<SE2State>();
+    euclid_.resize(data.size());
+    size_t first = 0;
+    for (size_t i = 0; i < data.size(); ++i) {
+      const auto* st = data[i]->state->template as<SE2State>();
+      euclid_[i] = std::hypot(st->getX() - q->getX(), st->getY() - q->getY());
+      if (euclid_[i] < euclid_[first]) first = i;
+    }
+    size_t best_i = first;
+    double best = this->distFun_(data[first], query);
+    for (size_t i = 0; i < data.size(); ++i) {
+      if (i == first || euclid_[i] > best + 1e-9) continue;
+      const double d = this->distFun_(data[i], query);
+      if (d < best || (d == best && i < best_i)) {
+        best = d;
+        best_i = i;
+      }
+    }
+    return data[best_i];
+  }
+
+ private:
+  mutable std::vector<double> euclid_;
+};
+
+/// Checks a motion at every validity_resolution_m along its one Dubins path
+/// (computed once), each state at arc length (Dubins distance from the start
+/// to the motion's start + arc length along the motion): two Dubins
+/// computations per motion instead of two per checked state.
+class TimedDubinsMotionValidator final : public ob::MotionValidator {
+ public:
+  using ValidAt = std::function<bool(const ob::State*, double arc_m)>;
+  TimedDubinsMotionValidator(const ob::SpaceInformationPtr& si, const ob::DubinsStateSpace* space,
+                             double radius_m, const ob::State* start, double resolution_m, ValidAt valid_at)
+      : ob::MotionValidator(si),
+        space_(space),
+        radius_m_(radius_m),
+        start_(start),
+        resolution_m_(resolution_m),
+        valid_at_(std::move(valid_at)) {}
+
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    return Check(s1, s2, nullptr);
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    return Check(s1, s2, &last_valid);
+  }
+
+ private:
+  bool Check(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>* last_valid) const {
+    // The public interpolate() overload takes a precomputed path when
+    // first_time is false (the path-only overload is protected).
+    ob::DubinsStateSpace::DubinsPath path = space_->dubins(s1, s2);
+    bool first_time = false;
+    const double len = path.length() * radius_m_;
+    const double s0 = space_->distance(start_, s1);
+    const int n = std::max(1, static_cast<int>(std::ceil(len / resolution_m_)));
+    ob::State* test = si_->allocState();
+    bool ok = true;
+    int i = 1;
+    for (; i <= n; ++i) {
+      const double t = static_cast<double>(i) / n;
+      if (i == n) {
+        si_->copyState(test, s2);
+      } else {
+        space_->interpolate(s1, s2, t, first_time, path, test);
+      }
+      if (!valid_at_(test, s0 + t * len)) {
+        ok = false;
+        break;
+      }
+    }
+    if (!ok && last_valid != nullptr) {
+      last_valid->second = static_cast<double>(i - 1) / n;
+      if (last_valid->first != nullptr) {
+        space_->interpolate(s1, s2, last_valid->second, first_time, path, last_valid->first);
+      }
+    }
+    si_->freeState(test);
+    if (ok) {
+      ++valid_;
+    } else {
+      ++invalid_;
+    }
+    return ok;
+  }
+
+  const ob::DubinsStateSpace* space_;
+  double radius_m_;
+  const ob::State* start_;
+  double resolution_m_;
+  ValidAt valid_at_;
 };
 
 }  // namespace
@@ -238,24 +346,40 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
   start->setXY(0.0, 0.0);
   start->setYaw(0.0);
   const ob::State* start_state = start.get();
-  si->setStateValidityChecker([&, start_state](const ob::State* state) {
+  // Valid at arc length arc_m from the start, reached at arc_m / v_plan.
+  const auto valid_at = [&](const ob::State* state, double arc_m) {
     if (!si->satisfiesBounds(state)) return false;
     const auto* st = state->as<SE2State>();
-    const double tau = space->distance(start_state, state) / v_plan;
-    return gate.CheckPose(X_WE * Pose2(st->getX(), st->getY(), st->getYaw()), tau, nullptr, c.clearance_m) ==
+    return gate.CheckPose(X_WE * Pose2(st->getX(), st->getY(), st->getYaw()), arc_m / v_plan, nullptr, c.clearance_m) ==
            PoseVerdict::kFree;
-  });
+  };
+  si->setStateValidityChecker(
+      [&, start_state](const ob::State* state) { return valid_at(state, space->distance(start_state, state)); });
   si->setStateValidityCheckingResolution(c.validity_resolution_m / space->getMaximumExtent());
+  si->setMotionValidator(std::make_shared<TimedDubinsMotionValidator>(si, space.get(), radius, start_state,
+                                                                      c.validity_resolution_m, valid_at));
   si->setup();
+
+  long iterations = 0;
+  bool clock_expired = false;
+  // Every return goes through here: the detail names the iteration count (and
+  // the clock, when the safety net fired), and the planning time is taken.
+  const auto finish = [&](FallbackStatus status, std::string detail) -> FallbackResult& {
+    result.status = status;
+    result.iterations = iterations;
+    result.budget_exceeded = clock_expired;
+    std::ostringstream os;
+    os << detail << " (" << iterations << " iterations";
+    if (clock_expired) os << "; budget_exceeded: wall-clock budget " << c.budget_ms << " ms ran out first";
+    os << ")";
+    result.detail = os.str();
+    result.planning_time_ms = elapsed_ms();
+    return result;
+  };
 
   std::string start_detail;
   const PoseVerdict start_verdict = gate.CheckPose(X_WE, 0.0, &start_detail);
-  if (start_verdict != PoseVerdict::kFree) {
-    result.status = FallbackStatus::kInfeasible;
-    result.detail = "start pose is invalid: " + start_detail;
-    result.planning_time_ms = elapsed_ms();
-    return result;
-  }
+  if (start_verdict != PoseVerdict::kFree) return finish(FallbackStatus::kInfeasible, "start pose is invalid: " + start_detail);
 
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
   pdef->addStartState(start);
@@ -263,35 +387,34 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
   auto rrt = std::make_shared<og::RRT>(si);
   rrt->setRange(c.range_m);
   rrt->setGoalBias(0.0);
-  rrt->setNearestNeighbors<ompl::NearestNeighborsLinear>();
+  rrt->setNearestNeighbors<DubinsPrunedNearest>();
   rrt->setProblemDefinition(pdef);
   rrt->setup();
 
-  long iterations = 0;
+  // The iteration cap ends the search deterministically; the clock (counted
+  // from the start of Plan) is only a safety net.
   const long cap = c.max_iterations;
-  const ob::PlannerTerminationCondition timed = ob::timedPlannerTerminationCondition(c.budget_ms * 1e-3);
-  bool clock_expired = false;
+  bool cap_reached = false;
   const ob::PlannerTerminationCondition ptc([&] {
-    ++iterations;
-    if (cap > 0 && iterations > cap) return true;
-    if (timed()) {
+    if (cap > 0 && iterations >= cap) {
+      cap_reached = true;
+      return true;
+    }
+    if (elapsed_ms() >= c.budget_ms) {
       clock_expired = true;
       return true;
     }
+    ++iterations;
     return false;
   });
   const ob::PlannerStatus status = rrt->solve(ptc);
-  result.iterations = iterations;
   const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION;
   const bool approx = status == ob::PlannerStatus::APPROXIMATE_SOLUTION;
   const FallbackStatus no_path_status =
-      clock_expired || (cap > 0 && iterations > cap) ? FallbackStatus::kTimeout : FallbackStatus::kInfeasible;
+      clock_expired || cap_reached ? FallbackStatus::kTimeout : FallbackStatus::kInfeasible;
 
   if (!exact && !(approx && c.use_approximate)) {
-    result.status = no_path_status;
-    result.detail = std::string("no path: OMPL status ") + status.asString();
-    result.planning_time_ms = elapsed_ms();
-    return result;
+    return finish(no_path_status, std::string("no path: OMPL status ") + status.asString());
   }
 
   // Greedy deterministic shortcut: from each kept state jump to the furthest
@@ -324,10 +447,7 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
   result.path_length_m = path_E.length_m();
   const double end_progress = route::Project(region.route_E, dense.back(), region.s_ego).s_m - region.s_ego;
   if (!exact && end_progress < c.min_approx_progress_m) {
-    result.status = no_path_status;
-    result.detail = "approximate path progresses only " + std::to_string(end_progress) + " m";
-    result.planning_time_ms = elapsed_ms();
-    return result;
+    return finish(no_path_status, "approximate path progresses only " + std::to_string(end_progress) + " m");
   }
 
   // Time parameterisation at 0.01 s.
@@ -351,16 +471,13 @@ FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput&
   result.trajectory = traj;
   result.gate = gate.Check(traj);
   if (!result.gate.accepted) {
-    result.status = FallbackStatus::kInfeasible;
-    result.detail = "path found but its trajectory fails the gate: " + result.gate.reason + " at " +
-                    std::to_string(result.gate.first_failure_s) + " s";
-    result.planning_time_ms = elapsed_ms();
-    return result;
+    return finish(FallbackStatus::kInfeasible, "path found but its trajectory fails the gate: " + result.gate.reason +
+                                                    " at " + std::to_string(result.gate.first_failure_s) + " s");
   }
-  result.status = exact ? FallbackStatus::kExactSolution : FallbackStatus::kApproximate;
   result.has_trajectory = true;
-  result.planning_time_ms = elapsed_ms();
-  return result;
+  std::ostringstream os;
+  os << (exact ? "exact" : "approximate") << " path of " << std::fixed << std::setprecision(1) << result.path_length_m << " m";
+  return finish(exact ? FallbackStatus::kExactSolution : FallbackStatus::kApproximate, os.str());
 }
 
 }  // namespace occloop

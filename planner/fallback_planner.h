@@ -1,7 +1,8 @@
 // The OMPL fallback: when the safety gate rejects the candidate, search a
 // car-like path (OMPL 1.5 DubinsStateSpace, forward only) from the ego pose
 // to a goal region ahead on the route, valid under the same checks as the
-// gate, within a time budget; then time-parameterise it into 6 waypoints.
+// gate, within a deterministic iteration budget; then time-parameterise it
+// into 6 waypoints.
 //
 // Problem (ego frame at the decision):
 //   state      SE(2) Dubins, turning radius max(1 / max_curvature_per_m,
@@ -17,10 +18,29 @@
 //   goal       route progress >= s_ego + max(goal_min_progress_m, v_plan * 3 s),
 //              |lateral| <= goal_lateral_m (the lane or an adjacent one),
 //              heading within goal_heading_rad of the route's.
-//   planner    geometric RRT (range range_m, linear nearest neighbours), then a
-//              deterministic greedy shortcut (furthest valid Dubins connection).
-//   budget     ompl::base::timedPlannerTerminationCondition(budget_ms), or'ed
-//              with an iteration cap when max_iterations > 0.
+//   planner    geometric RRT (range range_m; exact nearest neighbour under the
+//              Dubins distance, a linear scan pruned by the Euclidean lower
+//              bound; motions checked along one Dubins path each,
+//              by TimedDubinsMotionValidator), then a deterministic greedy
+//              shortcut (furthest valid Dubins connection).
+//   budget     max_iterations RRT iterations (default 500): this, not the
+//              clock, ends a search that finds no goal, so the result never
+//              depends on machine speed or load. budget_ms (default 50 ms,
+//              counted from the start of Plan) is only a safety net: when it
+//              fires before the cap, the search stops there, the result says
+//              budget_exceeded (FallbackResult, GateDecision, and
+//              "budget_exceeded" in the detail) and is no longer
+//              reproducible. The cap is checked first, so a search that
+//              reaches the cap is never affected by the clock.
+//              Calibration (this 2-core machine, shared with parallel builds,
+//              load average 7-10; default suite, idm+gate and
+//              constant-velocity+gate, 625 fallback calls): searches that ran
+//              the full 600 iterations took median 6-10 ms, p95 12-50 ms,
+//              max 57 ms; exact solutions needed median 7-33, p95 383-538,
+//              max 571 iterations. 500 keeps a worst case of ~45 ms under
+//              that load (~10 ms unloaded) inside the 50 ms budget, and finds
+//              >= 95 % of the solutions a 50 ms clock found. max_iterations
+//              = 0 restores a clock-only search (not reproducible).
 // Time parameterisation: speed from the current speed towards v_plan at
 // accel_mps2 / decel_mps2; on an approximate path, also slowing to stop at the
 // path's end (v <= sqrt(2 decel (L - s))); past an exact path's end the
@@ -33,8 +53,9 @@
 //                   path (>= min_approx_progress_m of progress) stops at its
 //                   end and passes the gate (a controlled stop short of the
 //                   blockage instead of an emergency stop)
-//   kTimeout        the budget (clock or iteration cap) ran out before the goal
-//                   was reached (and no approximate path was used)
+//   kTimeout        the iteration cap (or, with budget_exceeded, the clock's
+//                   safety net) ran out before the goal was reached (and no
+//                   approximate path was used)
 //   kInfeasible     the start pose is invalid, or the path's trajectory fails the gate
 //
 // Determinism: OMPL 1.5 seeds every default-constructed ompl::RNG from one
@@ -45,7 +66,8 @@
 // only used for goal biasing, which needs a sampleable goal; this goal region
 // is not sampleable, so it is never used. Hence the same inputs and seed give
 // the same path whenever the search ends by finding a solution or by the
-// iteration cap; a search cut off by the clock depends on machine speed.
+// iteration cap (the default); only a search cut off by the clock
+// (budget_exceeded) depends on machine speed.
 // OMPL's console messages go to occloop::Log() at debug level.
 #pragma once
 
@@ -76,8 +98,8 @@ bool IsFallbackSuccessName(std::string_view name);
 constexpr uint32_t kOmplProcessSeed = 20240601;
 
 struct FallbackConfig {
-  double budget_ms = 50.0;
-  long max_iterations = 0;             ///< RRT iterations; 0 = only the clock
+  double budget_ms = 50.0;             ///< wall-clock safety net (see "budget" above)
+  long max_iterations = 500;           ///< RRT iterations: the deterministic budget; 0 = only the clock
   uint32_t seed = 1;                   ///< per-call sampler seed
   double min_speed_mps = 2.0;
   double max_speed_mps = 8.0;
@@ -107,7 +129,10 @@ struct FallbackResult {
   bool has_trajectory = false;   ///< true for kExactSolution and kApproximate
   Trajectory trajectory;         ///< ego frame; meaningful when has_trajectory
   double planning_time_ms = 0.0; ///< wall time including setup (not deterministic)
-  long iterations = 0;           ///< termination-condition evaluations (~RRT iterations)
+  long iterations = 0;           ///< RRT iterations run (<= FallbackConfig.max_iterations)
+  /// The wall-clock safety net (budget_ms) ended the search before the
+  /// iteration cap: this result depends on machine speed and load.
+  bool budget_exceeded = false;
   double path_length_m = 0.0;
   std::string detail;
   GateResult gate;               ///< the gate's verdict on the trajectory, when one was made

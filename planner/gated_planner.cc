@@ -44,6 +44,8 @@ Trajectory GatedPlanner::Plan(const PlannerInput& input) {
     rec.fallback_status = fb.status;
     rec.fallback_status_name = FallbackStatusName(fb.status);
     rec.fallback_detail = fb.detail;
+    rec.fallback_iterations = fb.iterations;
+    rec.budget_exceeded = fb.budget_exceeded;
     rec.fallback_time_ms = fb.planning_time_ms;
     if (fb.has_trajectory) {
       rec.chosen = fb.trajectory;

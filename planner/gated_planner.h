@@ -35,7 +35,11 @@ struct GateDecision {
   bool fallback_ran = false;
   FallbackStatus fallback_status = FallbackStatus::kInfeasible;  ///< meaningful when fallback_ran
   std::string fallback_status_name;  ///< FallbackStatusName, "" when the fallback did not run
-  std::string fallback_detail;
+  std::string fallback_detail;     ///< FallbackResult.detail (iterations; "budget_exceeded" when the clock fired)
+  long fallback_iterations = 0;    ///< FallbackResult.iterations (deterministic)
+  /// The fallback's wall-clock safety net fired before its iteration cap:
+  /// this decision depends on machine speed (FallbackResult.budget_exceeded).
+  bool budget_exceeded = false;
   double gate_time_us = 0.0;       ///< timings: wall clock, not deterministic
   double fallback_time_ms = 0.0;
   double planning_time_ms = 0.0;   ///< whole Plan() call, inner planner included

@@ -31,7 +31,7 @@ function(occloop_add_test)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(dir core sim scenarios planner metrics render datasets model runner openloop apps)
+foreach(dir core sim scenarios planner metrics render datasets model train runner openloop regression apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

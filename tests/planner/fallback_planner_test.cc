@@ -80,26 +80,67 @@ TEST(FallbackPlanner, SameSeedSameTrajectory) {
   for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_EQ(a.trajectory.p_E[k], b.trajectory.p_E[k]) << k;
 }
 
-TEST(FallbackPlanner, ReportsTimeoutWhenBoxedIn) {
+TEST(FallbackPlanner, ReportsTimeoutWhenBoxedInAtTheIterationCapNotTheClock) {
+  const StaticMap map = BoxedIn();
+  const Perceived perceived;
+  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
+  SafetyGate gate;
+  gate.Prepare(in);
+  // Default config: the deterministic cap (500 iterations) ends the search
+  // well inside the 50 ms safety net.
+  const FallbackConfig config;
+  ASSERT_EQ(config.max_iterations, 500);
+  const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
+  EXPECT_EQ(r.status, FallbackStatus::kTimeout) << FallbackStatusName(r.status) << ": " << r.detail;
+  EXPECT_FALSE(r.has_trajectory);
+  EXPECT_EQ(r.iterations, 500);
+  EXPECT_FALSE(r.budget_exceeded) << r.planning_time_ms << " ms";
+  EXPECT_LT(r.planning_time_ms, config.budget_ms);
+  EXPECT_NE(r.detail.find("(500 iterations)"), std::string::npos) << r.detail;
+  EXPECT_EQ(r.detail.find("budget_exceeded"), std::string::npos) << r.detail;
+  // Same input, same outcome, iteration for iteration.
+  const FallbackResult again = FallbackPlanner(config).Plan(gate, in);
+  EXPECT_EQ(again.iterations, r.iterations);
+  EXPECT_EQ(again.detail, r.detail);
+}
+
+TEST(FallbackPlanner, TheClockIsASafetyNetThatReportsBudgetExceeded) {
   const StaticMap map = BoxedIn();
   const Perceived perceived;
   const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
   SafetyGate gate;
   gate.Prepare(in);
   FallbackConfig config;
+  config.max_iterations = 0;  // clock only
   config.budget_ms = 20.0;
   const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
   EXPECT_EQ(r.status, FallbackStatus::kTimeout) << FallbackStatusName(r.status) << ": " << r.detail;
   EXPECT_FALSE(r.has_trajectory);
+  EXPECT_TRUE(r.budget_exceeded);
+  EXPECT_GT(r.iterations, 500) << "20 ms should hold more iterations than the default cap";
   EXPECT_GE(r.planning_time_ms, 20.0);
   EXPECT_LT(r.planning_time_ms, 200.0);
-  // The same with an iteration cap instead of the clock: deterministic timeout.
+  EXPECT_NE(r.detail.find("budget_exceeded: wall-clock budget 20 ms"), std::string::npos) << r.detail;
+  // A cap reached before the clock: the clock never shows.
   config.budget_ms = 10000.0;
   config.max_iterations = 300;
   const FallbackResult capped = FallbackPlanner(config).Plan(gate, in);
   EXPECT_EQ(capped.status, FallbackStatus::kTimeout) << capped.detail;
-  EXPECT_GT(capped.iterations, 300);
-  EXPECT_EQ(FallbackPlanner(config).Plan(gate, in).iterations, capped.iterations);
+  EXPECT_EQ(capped.iterations, 300);
+  EXPECT_FALSE(capped.budget_exceeded);
+}
+
+TEST(FallbackStatus, OneVocabularyForPlannerRunnerAndMetrics) {
+  EXPECT_STREQ(FallbackStatusName(FallbackStatus::kExactSolution), "exact");
+  EXPECT_STREQ(FallbackStatusName(FallbackStatus::kApproximate), "approximate");
+  EXPECT_STREQ(FallbackStatusName(FallbackStatus::kTimeout), "timeout");
+  EXPECT_STREQ(FallbackStatusName(FallbackStatus::kInfeasible), "infeasible");
+  EXPECT_TRUE(IsFallbackSuccessName("exact"));
+  EXPECT_TRUE(IsFallbackSuccessName("approximate"));
+  EXPECT_FALSE(IsFallbackSuccessName("timeout"));
+  EXPECT_FALSE(IsFallbackSuccessName("infeasible"));
+  EXPECT_FALSE(IsFallbackSuccessName(""));
+  EXPECT_FALSE(IsFallbackSuccessName("exact_solution"));
 }
 
 TEST(FallbackPlanner, ApproximatePathStopsShortOfTheBlockageWhenEnabled) {
@@ -173,15 +214,17 @@ TEST(GatedPlanner, AcceptsFallsBackAndStops) {
     EXPECT_EQ(p.decisions(), 1);
     EXPECT_EQ(p.fallback_used(), 1);
   }
-  // Boxed in: emergency stop.
+  // Boxed in: the fallback runs to its iteration cap, then an emergency stop.
   {
     const StaticMap map = BoxedIn();
     FallbackConfig fc;
-    fc.budget_ms = 10.0;
     GatedPlanner p(std::make_unique<ConstantVelocityPlanner>(), GateConfig{}, fc);
     const Trajectory chosen = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
     EXPECT_EQ(p.last_record().source, "emergency_stop");
     EXPECT_EQ(p.last_record().fallback_status, FallbackStatus::kTimeout);
+    EXPECT_EQ(p.last_record().fallback_status_name, "timeout");
+    EXPECT_EQ(p.last_record().fallback_iterations, fc.max_iterations);
+    EXPECT_FALSE(p.last_record().budget_exceeded);
     EXPECT_EQ(chosen.p_E[5], EmergencyStopTrajectory(8.0, 8.0).p_E[5]);
     EXPECT_EQ(p.emergency_stops(), 1);
     p.Reset();
