@@ -73,13 +73,8 @@ void PreWorldConfig::Validate() const {
   Check(volume.channels > 0, "volume.channels", "expected > 0");
   Check(!encoder3d.channels.empty() && encoder3d.channels.size() == encoder3d.strides.size(), "encoder3d",
         "channels and strides must be non-empty lists of the same length");
-  Check(encoder3d.strides[0] == 1, "encoder3d.strides", "the first level must have stride 1 (full resolution)");
-  int vs = 1;
-  for (int s : encoder3d.strides) {
-    Check(s == 1 || s == 2, "encoder3d.strides", "expected 1 or 2");
-    vs *= s;
-  }
-  Check(volume.nx % vs == 0 && volume.ny % vs == 0, "encoder3d.strides", "the total stride must divide volume nx, ny");
+  Check(encoder3d.final_kernel == 1 || encoder3d.final_kernel == 3, "encoder3d.final_kernel", "expected 1 or 3");
+  for (int s : encoder3d.strides) Check(s == 1 || s == 2, "encoder3d.strides", "expected 1 or 2");
   Check(forecast.plan_hidden > 0, "forecast.plan_hidden", "expected > 0");
   Check(trajectory.channels.size() == 3, "trajectory.channels", "expected three conv widths");
   Check(occ_head.kernel == 1 || occ_head.kernel == 3, "occ_head.kernel", "expected 1 or 3");
@@ -128,6 +123,7 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     YamlMap e = m.Map("encoder3d");
     c.encoder3d.channels = e.List<int>("channels", true);
     c.encoder3d.strides = e.List<int>("strides", true);
+    Opt(e, "final_kernel", &c.encoder3d.final_kernel);
     e.Finish();
   }
   if (auto f = m.MaybeMap("forecast")) {
@@ -223,6 +219,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "encoder3d" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "channels" << YAML::Value << YAML::Flow << c.encoder3d.channels;
   e << YAML::Key << "strides" << YAML::Value << YAML::Flow << c.encoder3d.strides;
+  e << YAML::Key << "final_kernel" << YAML::Value << c.encoder3d.final_kernel;
   e << YAML::EndMap;
   e << YAML::Key << "forecast" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "use_ego_state" << YAML::Value << c.forecast.use_ego_state;

@@ -38,11 +38,16 @@ struct VolumeConfig {
   int channels = 8;  ///< LSS output and 3D-encoder output channels (PreWorld: 32)
 };
 
-/// 3D ResNet encoder (one basic block per level) + FPN back to the volume
-/// resolution + a final 3x3x3 conv.
+/// The volume encoder (fusion of the current and aligned history volumes),
+/// run as 2D BEV convolutions over height-stacked channels (the volume
+/// [C, X, Y, Z] viewed as [C * Z, X, Y]; MODEL.md "What the CPU budget looks
+/// like"): one ResNet basic block per level, an FPN back to the volume's X x Y
+/// resolution, and a final conv of `final_kernel`, output C * Z channels
+/// unstacked back to [C, X, Y, Z].
 struct Encoder3dConfig {
-  std::vector<int> channels;  ///< per level
-  std::vector<int> strides;   ///< per level (1 or 2)
+  std::vector<int> channels;  ///< BEV channels per level
+  std::vector<int> strides;   ///< per level (1 or 2, in x and y)
+  int final_kernel = 3;       ///< 1 or 3
 };
 
 /// The recursive forecasting module always runs kHorizonWaypoints (6) steps

@@ -30,9 +30,38 @@ torch::Tensor ImagesToTensor(const std::vector<const RgbImage*>& images, int wid
 /// Resolved occupancy source (kAuto -> head or PreWorld-S by stage).
 OccupancySource ResolveSource(OccupancySource source, const std::string& stage);
 
+/// LSS volumes (PreWorldNet::LiftFrame, before alignment and fusion) of the
+/// keyframes seen by the last Predict, so that a Predict on the next keyframe
+/// of the same episode reuses the previous call's current-frame volume as its
+/// history volume instead of running the image encoder on it again.
+///
+/// Keying: the LSS volume is a function of the keyframe's images at network
+/// resolution, the rig (intrinsics, X_EC) and the weights only (ego poses
+/// enter later, in the alignment), so an entry is keyed by a 64-bit hash of
+/// the exact float bytes of the network-resolution images and of the rig's
+/// numbers. Invalidation: any change of images or rig misses (a new episode,
+/// a history frame that is not the previous call's current frame); the cache
+/// belongs to one net whose weights do not change (PreWorldModel, eval only);
+/// it keeps the 1 + history_frames keyframes of the last call, nothing older.
+struct LiftCache {
+  struct Entry {
+    uint64_t key = 0;
+    torch::Tensor volume;  ///< [1, C, X, Y, Z]
+  };
+  std::vector<Entry> entries;
+  int64_t hits = 0, misses = 0;  ///< keyframes reused / lifted, over all calls
+};
+
+/// The LiftCache key of one keyframe: images [N, 3, H, W] float at network
+/// resolution, and the rig they were taken with.
+uint64_t LiftCacheKey(const torch::Tensor& images, const CameraRig& rig);
+
 /// Eval-mode prediction (no grad): 6 forecast steps, occupancy at steps
-/// 0, 2, 4, 6 (t .. t+3 s) upsampled to the Occ3D grid, trajectory.
-Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observation& obs, Prediction* out);
+/// 0, 2, 4, 6 (t .. t+3 s) upsampled to the Occ3D grid, trajectory. With a
+/// cache, keyframes whose LSS volume it holds are not lifted again (the
+/// result is the same as without it).
+Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observation& obs, Prediction* out,
+                      LiftCache* cache = nullptr);
 
 /// Nearest-neighbour upsampling of model-grid labels [X, Y, Z] to the Occ3D grid.
 std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSpec& model_grid);

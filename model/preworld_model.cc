@@ -2,7 +2,9 @@
 #include <torch/script.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <mutex>
 #include <stdexcept>
@@ -77,11 +79,14 @@ std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSp
   auto l = labels.to(torch::kUInt8).contiguous();
   const uint8_t* src = l.data_ptr<uint8_t>();
   std::vector<uint8_t> out(g.num_voxels());
-  for (int i = 0; i < g.nx; ++i)
-    for (int j = 0; j < g.ny; ++j) {
-      const uint8_t* row = src + (static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz;
-      uint8_t* dst = out.data() + g.Index(i, j, 0);
-      for (int k = 0; k < g.nz; ++k) dst[k] = row[k / fz];
+  std::vector<uint8_t> column(g.nz);
+  // One Occ3D column per model column, copied to its fx x fy block.
+  for (int I = 0; I < mg.nx; ++I)
+    for (int J = 0; J < mg.ny; ++J) {
+      const uint8_t* row = src + (static_cast<size_t>(I) * mg.ny + J) * mg.nz;
+      for (int k = 0; k < g.nz; ++k) column[k] = row[k / fz];
+      for (int i = I * fx; i < (I + 1) * fx; ++i)
+        for (int j = J * fy; j < (J + 1) * fy; ++j) std::memcpy(out.data() + g.Index(i, j, 0), column.data(), g.nz);
     }
   return out;
 }
@@ -117,6 +122,92 @@ torch::Tensor DownsampleLabels(const OccupancyGrid& occ, const OccGridSpec& mg) 
 
 namespace {
 
+// Four interleaved 64-bit multiply-xorshift lanes: ~0.3 ms for the 3.2 MB of
+// six 128x352 float images.
+uint64_t HashBytes(const void* data, size_t n, uint64_t seed) {
+  constexpr uint64_t kMul = 0x9E3779B97F4A7C15ULL;
+  const auto* b = static_cast<const uint8_t*>(data);
+  uint64_t h[4] = {seed ^ 0x243F6A8885A308D3ULL, seed ^ 0x13198A2E03707344ULL, seed ^ 0xA4093822299F31D0ULL,
+                   seed ^ 0x082EFA98EC4E6C89ULL};
+  size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    for (int l = 0; l < 4; ++l) {
+      uint64_t w;
+      std::memcpy(&w, b + i + 8 * l, 8);
+      h[l] = (h[l] ^ w) * kMul;
+      h[l] ^= h[l] >> 29;
+    }
+  }
+  uint64_t tail = n;
+  for (; i < n; ++i) tail = (tail ^ b[i]) * kMul;
+  uint64_t r = tail;
+  for (int l = 0; l < 4; ++l) {
+    r = (r ^ h[l]) * kMul;
+    r ^= r >> 31;
+  }
+  return r;
+}
+
+}  // namespace
+
+uint64_t LiftCacheKey(const torch::Tensor& images, const CameraRig& rig) {
+  auto im = images.contiguous();
+  std::vector<double> r;
+  for (const auto& cam : rig.cameras) {
+    const auto& K = cam.intrinsics;
+    r.insert(r.end(), {K.fx, K.fy, K.cx, K.cy, double(K.width), double(K.height)});
+    const auto& m = cam.X_EC.matrix();
+    for (int i = 0; i < 12; ++i) r.push_back(m(i % 3, i / 3));
+  }
+  const uint64_t h = HashBytes(r.data(), r.size() * sizeof(double), static_cast<uint64_t>(im.numel()));
+  return HashBytes(im.data_ptr(), static_cast<size_t>(im.numel()) * im.element_size(), h);
+}
+
+namespace {
+
+// F_t through the cache: keyframes it holds are not lifted; the others go
+// through the image encoder in one batch; the cache then holds this call's
+// keyframes.
+torch::Tensor EncodeVolumeCached(PreWorldNetImpl& net, const NetInputs& in, const CameraRig& rig, LiftCache* cache) {
+  const int64_t T = in.images.size(1);
+  std::vector<uint64_t> keys(T);
+  std::vector<torch::Tensor> vols(T);
+  std::vector<int64_t> missing;
+  for (int64_t t = 0; t < T; ++t) {
+    keys[t] = LiftCacheKey(in.images[0][t], rig);
+    for (const auto& e : cache->entries)
+      if (e.key == keys[t]) vols[t] = e.volume;
+    for (int64_t u = 0; u < t && !vols[t].defined(); ++u)
+      if (keys[u] == keys[t] && std::find(missing.begin(), missing.end(), u) == missing.end()) vols[t] = vols[u];
+    if (vols[t].defined()) {
+      ++cache->hits;
+      continue;
+    }
+    bool dup = false;  // a repeated frame (missing history) lifted once
+    for (int64_t u : missing) dup = dup || keys[u] == keys[t];
+    if (!dup) missing.push_back(t);
+  }
+  if (!missing.empty()) {
+    std::vector<torch::Tensor> ims;
+    for (int64_t t : missing) ims.push_back(in.images[0][t]);
+    auto lifted = net.LiftFrame(torch::stack(ims));  // [M, C, X, Y, Z]
+    for (size_t i = 0; i < missing.size(); ++i) vols[missing[i]] = lifted.narrow(0, static_cast<int64_t>(i), 1);
+    cache->misses += static_cast<int64_t>(missing.size());
+    for (int64_t t = 0; t < T; ++t)
+      if (!vols[t].defined())
+        for (int64_t u : missing)
+          if (keys[u] == keys[t]) vols[t] = vols[u];
+  }
+  cache->entries.clear();
+  for (int64_t t = 0; t < T; ++t) {
+    bool seen = false;
+    for (const auto& e : cache->entries) seen = seen || e.key == keys[t];
+    if (!seen) cache->entries.push_back({keys[t], vols[t]});
+  }
+  std::vector<torch::Tensor> history(vols.begin() + 1, vols.end());
+  return net.FuseVolumes(vols[0], history, in.X_hist_cur);
+}
+
 Pose2 WaypointPose(const Trajectory& traj, int k) {
   const Vec2 p = traj.p_E[k];
   const Vec2 prev = k == 0 ? Vec2(0, 0) : traj.p_E[k - 1];
@@ -127,7 +218,8 @@ Pose2 WaypointPose(const Trajectory& traj, int k) {
 
 }  // namespace
 
-Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observation& obs, Prediction* out) {
+Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observation& obs, Prediction* out,
+                      LiftCache* cache) {
   const auto t0 = std::chrono::steady_clock::now();
   Status st = ValidateObservation(obs, 0);
   if (!st.ok()) return st;
@@ -139,7 +231,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
   torch::NoGradGuard no_grad;
   net.eval();
   NetInputs in = BuildNetInputs(net, obs);
-  auto volume = net.EncodeVolume(in.images, in.X_hist_cur);
+  auto volume = cache ? EncodeVolumeCached(net, in, obs.rig, cache) : net.EncodeVolume(in.images, in.X_hist_cur);
   auto ego = net.EgoFeature(in.ego_state);
   std::vector<torch::Tensor> scores;  // per horizon [18, X, Y, Z] probabilities or labels
   std::vector<torch::Tensor> labels;
@@ -205,6 +297,67 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
 
 // ------------------------------------------------------------ checkpoints
 
+namespace {
+
+// The AdamW state by parameter index ("p<i>.step", "p<i>.exp_avg",
+// "p<i>.exp_avg_sq"), not through Optimizer::save, which keys its records by
+// the parameters' addresses: the same training then writes the same bytes.
+torch::optim::AdamW& AsAdamW(torch::optim::Optimizer& optimizer) {
+  auto* adamw = dynamic_cast<torch::optim::AdamW*>(&optimizer);
+  if (adamw == nullptr) throw std::invalid_argument("PreWorld checkpoints store AdamW state only");
+  return *adamw;
+}
+
+std::vector<torch::Tensor> OptimizerParams(torch::optim::Optimizer& optimizer) {
+  std::vector<torch::Tensor> params;
+  for (auto& group : optimizer.param_groups())
+    for (auto& p : group.params()) params.push_back(p);
+  return params;
+}
+
+void SaveAdamWState(torch::optim::Optimizer& optimizer, torch::serialize::OutputArchive* out) {
+  auto& adamw = AsAdamW(optimizer);
+  const std::vector<torch::Tensor> params = OptimizerParams(adamw);
+  out->write("num_params", c10::IValue(static_cast<int64_t>(params.size())));
+  for (size_t i = 0; i < params.size(); ++i) {
+    auto it = adamw.state().find(c10::guts::to_string(params[i].unsafeGetTensorImpl()));
+    if (it == adamw.state().end()) continue;
+    const auto& st = static_cast<const torch::optim::AdamWParamState&>(*it->second);
+    const std::string k = "p" + std::to_string(i) + ".";
+    out->write(k + "step", c10::IValue(st.step()));
+    out->write(k + "exp_avg", st.exp_avg());
+    out->write(k + "exp_avg_sq", st.exp_avg_sq());
+    if (st.max_exp_avg_sq().defined()) out->write(k + "max_exp_avg_sq", st.max_exp_avg_sq());
+  }
+}
+
+void LoadAdamWState(const std::string& path, torch::serialize::InputArchive& in, torch::optim::Optimizer* optimizer) {
+  auto& adamw = AsAdamW(*optimizer);
+  const std::vector<torch::Tensor> params = OptimizerParams(adamw);
+  c10::IValue v;
+  if (!in.try_read("num_params", v) || !v.isInt() || v.toInt() != static_cast<int64_t>(params.size())) {
+    throw InputError(path, "optimizer.num_params", "expected " + std::to_string(params.size()) + " parameters");
+  }
+  adamw.state().clear();
+  for (size_t i = 0; i < params.size(); ++i) {
+    const std::string k = "p" + std::to_string(i) + ".";
+    if (!in.try_read(k + "step", v)) continue;  // no step taken for this parameter yet
+    auto st = std::make_unique<torch::optim::AdamWParamState>();
+    torch::Tensor exp_avg, exp_avg_sq, max_sq;
+    if (!v.isInt() || !in.try_read(k + "exp_avg", exp_avg) || !in.try_read(k + "exp_avg_sq", exp_avg_sq) ||
+        !exp_avg.sizes().equals(params[i].sizes()) || !exp_avg_sq.sizes().equals(params[i].sizes())) {
+      throw InputError(path, "optimizer." + k + "exp_avg", "expected AdamW moments shaped like parameter " + std::to_string(i));
+    }
+    st->step(v.toInt());
+    st->exp_avg(exp_avg);
+    st->exp_avg_sq(exp_avg_sq);
+    if (in.try_read(k + "max_exp_avg_sq", max_sq)) st->max_exp_avg_sq(max_sq);
+    adamw.state()[c10::guts::to_string(params[i].unsafeGetTensorImpl())] = std::move(st);
+  }
+}
+
+}  // namespace
+
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, PreWorldNetImpl& net,
                     torch::optim::Optimizer* optimizer) {
   torch::serialize::OutputArchive archive;
@@ -216,7 +369,7 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, PreWorl
   archive.write("model", model_archive);
   if (optimizer) {
     torch::serialize::OutputArchive opt_archive;
-    optimizer->save(opt_archive);
+    SaveAdamWState(*optimizer, &opt_archive);
     archive.write("optimizer", opt_archive);
   }
   const std::string tmp = path + ".tmp";
@@ -263,7 +416,7 @@ void LoadCheckpointWeights(const std::string& path, PreWorldNetImpl& net, torch:
   }
   if (optimizer) {
     torch::serialize::InputArchive opt_archive;
-    if (archive.try_read("optimizer", opt_archive)) optimizer->load(opt_archive);
+    if (archive.try_read("optimizer", opt_archive)) LoadAdamWState(path, opt_archive, optimizer);
   }
 }
 
@@ -278,9 +431,9 @@ class PreWorldModel final : public WorldModel {
 
   Status Predict(const Observation& obs, Prediction* out) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (threads_ > 0) torch::set_num_threads(threads_);
+    if (threads_ > 0 && torch::get_num_threads() != threads_) torch::set_num_threads(threads_);
     try {
-      return PredictWithNet(*net_, source_, obs, out);
+      return PredictWithNet(*net_, source_, obs, out, &cache_);
     } catch (const c10::Error& e) {
       return {StatusCode::kInternal, std::string("PreWorld forward failed: ") + e.what_without_backtrace()};
     }
@@ -293,6 +446,7 @@ class PreWorldModel final : public WorldModel {
   OccupancySource source_;
   std::string name_;
   int threads_;
+  LiftCache cache_;  // consecutive keyframes reuse the history volume
   std::mutex mutex_;
 };
 

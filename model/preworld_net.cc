@@ -56,6 +56,10 @@ LiftGeometry ComputeLiftGeometry(const std::vector<CameraSpec>& cameras, int ima
   g.rows = torch::tensor(rows, opts);
   g.context_rows = torch::tensor(ctx_rows, opts);
   g.voxels = torch::tensor(voxels, opts);
+  const int64_t P = static_cast<int64_t>(voxels.size());
+  g.pool = torch::sparse_coo_tensor(torch::stack({g.voxels, torch::arange(P, opts)}), torch::ones({P}),
+                                    {static_cast<int64_t>(grid.num_voxels()), P})
+               .coalesce();
   g.num_cameras = static_cast<int>(cameras.size());
   g.num_bins = D;
   g.feat_h = feat_h;
@@ -73,9 +77,10 @@ torch::Tensor LiftToVolume(const torch::Tensor& depth, const torch::Tensor& cont
   }
   auto d_rows = depth.reshape({B, N * D * h * w}).index_select(1, geometry.rows);                  // [B, P]
   auto c_rows = context.permute({0, 1, 3, 4, 2}).reshape({B, N * h * w, C}).index_select(1, geometry.context_rows);  // [B, P, C]
-  auto feat = d_rows.unsqueeze(-1) * c_rows;
-  auto out = torch::zeros({B, static_cast<int64_t>(grid.num_voxels()), C}, feat.options());
-  out.index_add_(1, geometry.voxels, feat);
+  auto feat = d_rows.unsqueeze(-1) * c_rows;  // [B, P, C]
+  std::vector<torch::Tensor> outs;
+  for (int64_t b = 0; b < B; ++b) outs.push_back(torch::mm(geometry.pool, feat[b]));  // [V, C]
+  auto out = torch::stack(outs);
   return out.view({B, grid.nx, grid.ny, grid.nz, C}).permute({0, 4, 1, 2, 3}).contiguous();
 }
 
@@ -249,28 +254,6 @@ struct Bottleneck2dImpl : nn::Module {
 };
 TORCH_MODULE(Bottleneck2d);
 
-struct BasicBlock3dImpl : nn::Module {
-  BasicBlock3dImpl(int in, int out, std::vector<int64_t> stride) {
-    const bool strided = stride[0] != 1 || stride[1] != 1 || stride[2] != 1;
-    conv1 = register_module("conv1", nn::Conv3d(nn::Conv3dOptions(in, out, 3).stride(stride).padding(1).bias(false)));
-    bn1 = register_module("bn1", nn::BatchNorm3d(out));
-    conv2 = register_module("conv2", nn::Conv3d(nn::Conv3dOptions(out, out, 3).padding(1).bias(false)));
-    bn2 = register_module("bn2", nn::BatchNorm3d(out));
-    if (in != out || strided) {
-      down = register_module("down", nn::Sequential(nn::Conv3d(nn::Conv3dOptions(in, out, 1).stride(stride).bias(false)),
-                                                    nn::BatchNorm3d(out)));
-    }
-  }
-  torch::Tensor forward(torch::Tensor x) {
-    auto y = torch::relu(bn1(conv1(x)));
-    y = bn2(conv2(y));
-    return torch::relu(y + (down ? down->forward(x) : x));
-  }
-  nn::Conv3d conv1{nullptr}, conv2{nullptr};
-  nn::BatchNorm3d bn1{nullptr}, bn2{nullptr};
-  nn::Sequential down{nullptr};
-};
-TORCH_MODULE(BasicBlock3d);
 
 void PushConvBnRelu2d(nn::Sequential& s, int in, int out, int k, int stride = 1) {
   s->push_back(nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(k / 2).bias(false)));
@@ -323,39 +306,52 @@ torch::Tensor ImageEncoderImpl::forward(const torch::Tensor& x) {
   return neck->forward(torch::cat({hi, lo}, 1));
 }
 
-Encoder3dImpl::Encoder3dImpl(int in_channels, int out_channels, const Encoder3dConfig& c, const VolumeConfig& v) {
-  int in = in_channels;
-  int nz = v.nz;
+Encoder3dImpl::Encoder3dImpl(int in_channels, int out_ch, const Encoder3dConfig& c, const VolumeConfig& v)
+    : nz(v.nz), out_channels(out_ch) {
+  int in = in_channels * nz;
+  const int out_bev = out_ch * nz;
   for (size_t l = 0; l < c.channels.size(); ++l) {
-    std::vector<int64_t> stride = {c.strides[l], c.strides[l], c.strides[l]};
-    if (c.strides[l] == 2 && nz % 2 != 0) stride[2] = 1;  // thin volumes keep their height
-    nz /= static_cast<int>(stride[2]);
-    levels.push_back(register_module("level" + std::to_string(l), nn::Sequential(BasicBlock3d(in, c.channels[l], stride))));
-    laterals.push_back(register_module("lateral" + std::to_string(l),
-                                       nn::Conv3d(nn::Conv3dOptions(c.channels[l], out_channels, 1))));
+    levels.push_back(register_module("level" + std::to_string(l),
+                                     nn::Sequential(BasicBlock2d(in, c.channels[l], c.strides[l]))));
+    laterals.push_back(
+        register_module("lateral" + std::to_string(l), nn::Conv2d(nn::Conv2dOptions(c.channels[l], out_bev, 1))));
     in = c.channels[l];
   }
+  if (c.strides[0] != 1) {
+    // No level at full resolution: the FPN's finest lateral is the input itself.
+    input_lateral = register_module("input_lateral", nn::Conv2d(nn::Conv2dOptions(in_channels * nz, out_bev, 1)));
+  }
   final_conv = register_module(
-      "final_conv", nn::Sequential(nn::Conv3d(nn::Conv3dOptions(out_channels, out_channels, 3).padding(1)), nn::ReLU()));
+      "final_conv",
+      nn::Sequential(nn::Conv2d(nn::Conv2dOptions(out_bev, out_bev, c.final_kernel).padding(c.final_kernel / 2)),
+                     nn::ReLU()));
 }
 
 torch::Tensor Encoder3dImpl::forward(const torch::Tensor& x) {
+  const int64_t B = x.size(0), C = x.size(1), X = x.size(2), Y = x.size(3), Z = x.size(4);
+  // [B, C, X, Y, Z] -> [B, C * Z, X, Y] (channel c * Z + z).
+  auto y = x.permute({0, 1, 4, 2, 3}).reshape({B, C * Z, X, Y});
+  const torch::Tensor input = y;
   std::vector<torch::Tensor> outs;
-  auto y = x;
   for (auto& l : levels) {
     y = l->forward(y);
     outs.push_back(y);
   }
+  auto up = [](const torch::Tensor& t, int64_t h, int64_t w) {
+    if (t.size(2) == h && t.size(3) == w) return t;
+    return F::interpolate(t, F::InterpolateFuncOptions()
+                                 .size(std::vector<int64_t>{h, w})
+                                 .mode(torch::kBilinear)
+                                 .align_corners(false));
+  };
   auto top = laterals.back()->forward(outs.back());
   for (int l = static_cast<int>(outs.size()) - 2; l >= 0; --l) {
-    auto& o = outs[l];
-    top = F::interpolate(top, F::InterpolateFuncOptions()
-                                  .size(std::vector<int64_t>{o.size(2), o.size(3), o.size(4)})
-                                  .mode(torch::kTrilinear)
-                                  .align_corners(false)) +
-          laterals[l]->forward(o);
+    top = up(top, outs[l].size(2), outs[l].size(3)) + laterals[l]->forward(outs[l]);
   }
-  return final_conv->forward(top);
+  top = up(top, X, Y);
+  if (input_lateral) top = top + input_lateral->forward(input);
+  top = final_conv->forward(top);
+  return top.view({B, out_channels, Z, X, Y}).permute({0, 1, 3, 4, 2}).contiguous();
 }
 
 // ------------------------------------------------------------------ net
@@ -469,8 +465,21 @@ torch::Tensor PreWorldNetImpl::EncodeVolume(const torch::Tensor& images, const t
   auto flat = images.reshape({B * T, images.size(2), 3, images.size(4), images.size(5)});
   auto vols = LiftFrame(flat);  // [B*T, C, X, Y, Z]
   vols = vols.view({B, T, vols.size(1), grid.nx, grid.ny, grid.nz});
-  std::vector<torch::Tensor> parts = {vols.select(1, 0)};
-  for (int64_t h = 1; h < T; ++h) parts.push_back(AlignVolume(vols.select(1, h), X_hist_cur.select(1, h - 1), grid));
+  std::vector<torch::Tensor> history;
+  for (int64_t h = 1; h < T; ++h) history.push_back(vols.select(1, h));
+  return FuseVolumes(vols.select(1, 0), history, X_hist_cur);
+}
+
+torch::Tensor PreWorldNetImpl::FuseVolumes(const torch::Tensor& current, const std::vector<torch::Tensor>& history,
+                                           const torch::Tensor& X_hist_cur) {
+  if (static_cast<int>(history.size()) != config.history_frames || X_hist_cur.size(1) != config.history_frames) {
+    throw std::invalid_argument("PreWorldNet::FuseVolumes: " + std::to_string(history.size()) +
+                                " history volumes, expected " + std::to_string(config.history_frames));
+  }
+  std::vector<torch::Tensor> parts = {current};
+  for (size_t h = 0; h < history.size(); ++h) {
+    parts.push_back(AlignVolume(history[h], X_hist_cur.select(1, static_cast<int64_t>(h)), grid));
+  }
   return encoder3d->forward(torch::cat(parts, 1));
 }
 
@@ -485,13 +494,47 @@ torch::Tensor PreWorldNetImpl::ForecastStep(const torch::Tensor& volume, const t
   return volume + ChannelLinear(fusion_out, F::softplus(hdn));
 }
 
+namespace {
+// A Conv3d whose stride equals its kernel (non-overlapping patches, no
+// padding) as one matrix product over the patches: the same function as the
+// module's forward (trailing voxels that do not fill a patch are dropped), without
+// libtorch's slow_conv3d CPU path.
+torch::Tensor PatchConv3d(const nn::Conv3d& conv, const torch::Tensor& x) {
+  const auto& k = conv->options.kernel_size();
+  const int64_t B = x.size(0), C = x.size(1);
+  const int64_t kx = k->at(0), ky = k->at(1), kz = k->at(2);
+  const int64_t X = x.size(2) / kx, Y = x.size(3) / ky, Z = x.size(4) / kz;
+  auto p = x.narrow(2, 0, X * kx).narrow(3, 0, Y * ky).narrow(4, 0, Z * kz);
+  p = p.reshape({B, C, X, kx, Y, ky, Z, kz}).permute({0, 2, 4, 6, 1, 3, 5, 7}).reshape({B * X * Y * Z, C * kx * ky * kz});
+  const int64_t O = conv->weight.size(0);
+  auto y = conv->bias.defined() ? torch::addmm(conv->bias, p, conv->weight.view({O, -1}).t())
+                                : torch::mm(p, conv->weight.view({O, -1}).t());
+  return y.view({B, X, Y, Z, O}).permute({0, 4, 1, 2, 3});
+}
+}  // namespace
+
 torch::Tensor PreWorldNetImpl::TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature) {
-  auto pooled = traj_convs->forward(volume).mean({2, 3, 4});
+  torch::Tensor y = volume;
+  for (const auto& m : traj_convs->children()) {
+    if (auto conv = std::dynamic_pointer_cast<nn::Conv3dImpl>(m)) y = PatchConv3d(nn::Conv3d(conv), y);
+    else y = torch::relu(y);
+  }
+  auto pooled = y.mean({2, 3, 4});
   auto fused = ego_feature + ego_fusion_head->forward(torch::cat({ego_feature, pooled}, 1));
   return traj_head->forward(fused);
 }
 
-torch::Tensor PreWorldNetImpl::OccupancyLogits(const torch::Tensor& volume) { return occ_head->forward(volume); }
+torch::Tensor PreWorldNetImpl::OccupancyLogits(const torch::Tensor& volume) {
+  if (config.occ_head.kernel != 1) return occ_head->forward(volume);
+  // All convolutions are 1x1x1: per-voxel products (patches of one voxel).
+  torch::Tensor y = volume;
+  for (const auto& m : occ_head->children()) {
+    if (auto conv = std::dynamic_pointer_cast<nn::Conv3dImpl>(m)) y = PatchConv3d(nn::Conv3d(conv), y);
+    else if (auto bn = std::dynamic_pointer_cast<nn::BatchNorm3dImpl>(m)) y = bn->forward(y);
+    else y = torch::relu(y);
+  }
+  return y;
+}
 
 torch::Tensor PreWorldNetImpl::Fields(const torch::Tensor& volume) {
   auto density = F::softplus(ChannelLinear(density2, F::softplus(ChannelLinear(density1, volume))));

@@ -33,6 +33,7 @@ struct LiftGeometry {
   torch::Tensor rows;         ///< int64 [P] frustum rows inside the volume
   torch::Tensor context_rows; ///< int64 [P] their flattened [N, h, w] pixel
   torch::Tensor voxels;       ///< int64 [P] their flat voxel index
+  torch::Tensor pool;         ///< sparse COO [V, P] float, coalesced: pool[voxels[p], p] = 1
   int num_cameras = 0, num_bins = 0, feat_h = 0, feat_w = 0;
 };
 
@@ -44,7 +45,8 @@ LiftGeometry ComputeLiftGeometry(const std::vector<CameraSpec>& cameras, int ima
                                  int feat_h, const ViewTransformerConfig& view, const OccGridSpec& grid);
 
 /// Sum-pools depth[b, n, d, v, u] * context[b, n, :, v, u] into the volume
-/// [B, C, X, Y, Z] (index_add over the precomputed indices).
+/// [B, C, X, Y, Z]: gathers of the precomputed rows, then the sparse product
+/// pool x features (differentiable in depth and context).
 torch::Tensor LiftToVolume(const torch::Tensor& depth, const torch::Tensor& context, const LiftGeometry& geometry,
                            const OccGridSpec& grid);
 
@@ -88,11 +90,15 @@ struct ImageEncoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(ImageEncoder);
 
+/// The volume encoder as BEV convolutions over height-stacked channels
+/// (Encoder3dConfig): [B, in_channels, X, Y, Z] -> [B, out_channels, X, Y, Z].
 struct Encoder3dImpl : torch::nn::Module {
   Encoder3dImpl(int in_channels, int out_channels, const Encoder3dConfig& c, const VolumeConfig& v);
   torch::Tensor forward(const torch::Tensor& x);
+  int nz = 1, out_channels = 0;
   std::vector<torch::nn::Sequential> levels;
-  std::vector<torch::nn::Conv3d> laterals;
+  std::vector<torch::nn::Conv2d> laterals;
+  torch::nn::Conv2d input_lateral{nullptr};  ///< when the first level is strided
   torch::nn::Sequential final_conv{nullptr};
 };
 TORCH_MODULE(Encoder3d);
@@ -111,6 +117,11 @@ struct PreWorldNetImpl : torch::nn::Module {
   torch::Tensor EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur);
   /// The LSS volume of one keyframe's images [B, N, 3, H, W] (before fusion).
   torch::Tensor LiftFrame(const torch::Tensor& images);
+  /// F_t from the current keyframe's LSS volume [B, C, X, Y, Z] and the
+  /// history keyframes' LSS volumes (newest first, each in its own ego frame),
+  /// aligned by X_{E_h E_0} [B, T - 1, 4, 4] and fused by the encoder.
+  torch::Tensor FuseVolumes(const torch::Tensor& current, const std::vector<torch::Tensor>& history,
+                            const torch::Tensor& X_hist_cur);
   /// plan_head: ego state [B, 21] -> [B, C]; zeros when use_ego_state is off.
   torch::Tensor EgoFeature(const torch::Tensor& ego_state);
   /// One forecasting step: F + fusion_head([F, broadcast(ego)]).

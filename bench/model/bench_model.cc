@@ -7,7 +7,9 @@
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 
 #include "core/log.h"
@@ -22,12 +24,13 @@ namespace {
 std::string ConfigPath(const std::string& name) { return std::string(OCCLOOP_ROOT_DIR) + "/model/configs/" + name + ".yaml"; }
 
 namespace {
-// Multiply-adds x 2 of the convolutions and linear layers of one Predict
-// (two keyframes through the image encoder and lift; 3D encoder; occupancy
-// head at t, t+1, t+2, t+3 s; six forecasting steps and trajectory heads).
-double InferenceFlops(const PreWorldConfig& c) {
+// Multiply-adds x 2 of the convolutions and linear layers of one Predict:
+// `lifted` keyframes through the image encoder and lift (2 cold, 1 when the
+// history volume comes from the cache); BEV volume encoder; occupancy head at
+// t, t+1, t+2, t+3 s; six forecasting steps and trajectory heads.
+double InferenceFlops(const PreWorldConfig& c, int lifted) {
   const auto& b = c.backbone;
-  const double images = c.num_cameras * (1.0 + c.history_frames);
+  const double images = c.num_cameras * static_cast<double>(lifted);
   double h = c.image_height / 2.0, w = c.image_width / 2.0;
   double f = 2 * h * w * 27 * 3 * b.stem_channels;  // stem
   if (b.stem_pool) h /= 2, w /= 2;
@@ -56,16 +59,21 @@ double InferenceFlops(const PreWorldConfig& c) {
   f += 2 * fh * fw * c.view.num_bins() * c.volume.channels;  // lift outer product
   f *= images;
   const double V = double(c.volume.nx) * c.volume.ny * c.volume.nz;
-  const int C = c.volume.channels;
-  double v = V;
-  int cin = C * (1 + c.history_frames);
+  const double A = double(c.volume.nx) * c.volume.ny;  // BEV cells
+  const int C = c.volume.channels, Z = c.volume.nz;
+  // BEV volume encoder over height-stacked channels.
+  double a = A;
+  int cin = C * Z * (1 + c.history_frames);
+  const int cout = C * Z;
   for (size_t l = 0; l < c.encoder3d.channels.size(); ++l) {
     const int co = c.encoder3d.channels[l];
-    if (c.encoder3d.strides[l] == 2) v /= (c.volume.nz % 2 == 0 ? 8 : 4);
-    f += 2 * v * 27 * (cin * co + co * co) + 2 * v * cin * co + 2 * v * co * C;
+    if (c.encoder3d.strides[l] == 2) a /= 4;
+    f += 2 * a * 9 * (cin * co + co * co) + 2 * a * cin * co + 2 * a * co * cout;
     cin = co;
   }
-  f += 2 * V * 27 * C * C;  // final conv
+  if (c.encoder3d.strides[0] != 1) f += 2 * A * C * Z * (1 + c.history_frames) * cout;  // input lateral
+  const int fk = c.encoder3d.final_kernel;
+  f += 2 * A * fk * fk * cout * cout;  // final conv
   const auto& oh = c.occ_head;
   const double head = 2 * V * (oh.kernel * oh.kernel * oh.kernel * C * oh.hidden1 + oh.hidden1 * oh.hidden2 +
                                oh.hidden2 * kNumOcc3dClasses);
@@ -94,22 +102,58 @@ void BM_MatmulPeak(benchmark::State& state) {
 }
 BENCHMARK(BM_MatmulPeak)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// A closed loop's keyframe sequence: observation k has image set k as its
+// current frame and image set k - 1 as its history (cyclic over kSeq, each set
+// the synthetic frame with its first byte changed), so that with the model's
+// lift cache each Predict lifts one keyframe, as on consecutive keyframes.
+constexpr int kSeq = 8;
+std::vector<Observation> ObservationSequence(const PreWorldConfig& c) {
+  Observation base = MakeObservation(c);
+  std::vector<std::vector<RgbImage>> sets(kSeq, base.frames[0].images);
+  for (int k = 0; k < kSeq; ++k)
+    for (auto& im : sets[k]) im.data[0] = static_cast<uint8_t>(17 * k);
+  std::vector<Observation> seq(kSeq, base);
+  for (int k = 0; k < kSeq; ++k) {
+    seq[k].frames[0].images = sets[k];
+    for (size_t h = 1; h < seq[k].frames.size(); ++h) seq[k].frames[h].images = sets[(k + kSeq - h) % kSeq];
+  }
+  return seq;
+}
+
+// Arg 0: intra-op threads; arg 1: 1 = consecutive keyframes (history volume
+// from the cache), 0 = cold (every keyframe lifted: the same observation is
+// never repeated and a fresh model is used... here the cache is defeated by
+// predicting on observations whose frames were never seen).
 void BM_Inference(benchmark::State& state, const std::string& name) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
   c.train.threads = static_cast<int>(state.range(0));
-  auto m = MakeUntrainedPreWorldModel(c);
-  Observation obs = MakeObservation(c);
+  const bool warm = state.range(1) != 0;
+  torch::set_num_threads(c.train.threads);
+  PreWorldNet net(c);
+  net->eval();
+  std::vector<Observation> seq = ObservationSequence(c);
+  LiftCache cache;
   Prediction p;
-  if (!m->Predict(obs, &p).ok()) state.SkipWithError("predict failed");
-  for (auto _ : state) m->Predict(obs, &p);
-  const double flops = InferenceFlops(c);
+  if (!PredictWithNet(*net, OccupancySource::kHead, seq[0], &p, warm ? &cache : nullptr).ok()) {
+    state.SkipWithError("predict failed");
+  }
+  size_t k = 1;
+  std::vector<double> ms;
+  for (auto _ : state) {
+    PredictWithNet(*net, OccupancySource::kHead, seq[k++ % kSeq], &p, warm ? &cache : nullptr);
+    ms.push_back(p.latency_ms);
+  }
+  std::sort(ms.begin(), ms.end());
+  const double flops = InferenceFlops(c, warm ? 1 : 1 + c.history_frames);
+  state.counters["median_ms"] = ms[ms.size() / 2];
   state.counters["GFLOP"] = flops * 1e-9;
-  state.counters["GFLOP/s"] = benchmark::Counter(flops * 1e-9 * state.iterations(), benchmark::Counter::kIsRate);
-  state.counters["params_M"] = PreWorldParameterCount(c) * 1e-6;
+  state.counters["GFLOP/s"] = flops * 1e-9 / (ms[ms.size() / 2] * 1e-3);
+  state.counters["params_M"] = CountParameters(*net) * 1e-6;
+  if (warm) state.counters["cache_hits"] = static_cast<double>(cache.hits);
 }
-BENCHMARK_CAPTURE(BM_Inference, tiny, std::string("tiny"))->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK_CAPTURE(BM_Inference, small, std::string("small"))->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
-BENCHMARK_CAPTURE(BM_Inference, paper, std::string("paper"))->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(BM_Inference, tiny, std::string("tiny"))->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+BENCHMARK_CAPTURE(BM_Inference, small, std::string("small"))->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Inference, paper, std::string("paper"))->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 void BM_Train(benchmark::State& state, const std::string& name, TrainStage stage) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
@@ -140,21 +184,83 @@ BENCHMARK_CAPTURE(BM_Train, small_finetune, std::string("small"), TrainStage::kF
 }  // namespace
 }  // namespace occloop::model
 
-// OCCLOOP_PROFILE=<config> writes a Chrome trace of one Predict to
-// /tmp/occloop_<config>_predict.json instead of benchmarking.
+namespace occloop::model {
+namespace {
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+// Median wall time (ms) of fn over reps calls; prints the median CPU time of
+// this thread too (on a loaded machine the wall time includes waiting for a
+// core; with one intra-op thread the CPU time is the compute).
+template <typename Fn>
+std::string MedianMs(int reps, Fn fn) {
+  std::vector<double> ms, cpu;
+  for (int r = 0; r < reps; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
+    fn();
+    cpu.push_back(ThreadCpuMs() - c0);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  std::sort(cpu.begin(), cpu.end());
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%8.2f ms wall %8.2f ms cpu", ms[ms.size() / 2], cpu[cpu.size() / 2]);
+  return buf;
+}
+
+// Time per stage of one Predict (medians of 15), then a Chrome trace.
+void Profile(const std::string& cfg) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath(cfg));
+  torch::set_num_threads(c.train.threads);
+  PreWorldNet net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  std::vector<Observation> seq = ObservationSequence(c);
+  NetInputs in = BuildNetInputs(*net, seq[0]);
+  auto cur = in.images[0][0].unsqueeze(0);
+  torch::Tensor lss, vol, ego, v2;
+  const int reps = 15;
+  std::printf("%-28s %s\n", "build inputs", MedianMs(reps, [&] { in = BuildNetInputs(*net, seq[0]); }).c_str());
+  std::printf("%-28s %s\n", "cache key (1 keyframe)", MedianMs(reps, [&] { LiftCacheKey(in.images[0][0], seq[0].rig); }).c_str());
+  auto x = (cur.reshape({c.num_cameras, 3, c.image_height, c.image_width}) - net->image_mean) / net->image_std;
+  torch::Tensor feat;
+  std::printf("%-28s %s\n", "image encoder (6 images)", MedianMs(reps, [&] { feat = net->image_encoder->forward(x); }).c_str());
+  std::printf("%-28s %s\n", "depth net (6 images)", MedianMs(reps, [&] { net->depth_net->forward(feat); }).c_str());
+  std::printf("%-28s %s\n", "LiftFrame (6 images)", MedianMs(reps, [&] { lss = net->LiftFrame(cur); }).c_str());
+  std::vector<torch::Tensor> hist(c.history_frames, lss);
+  std::printf("%-28s %s\n", "AlignVolume", MedianMs(reps, [&] { AlignVolume(lss, in.X_hist_cur.select(1, 0), net->grid); }).c_str());
+  std::printf("%-28s %s\n", "FuseVolumes (align+encoder)", MedianMs(reps, [&] { vol = net->FuseVolumes(lss, hist, in.X_hist_cur); }).c_str());
+  ego = net->EgoFeature(in.ego_state);
+  std::printf("%-28s %s\n", "ForecastStep x6", MedianMs(reps, [&] { v2 = vol; for (int s = 0; s < 6; ++s) v2 = net->ForecastStep(v2, ego); }).c_str());
+  std::printf("%-28s %s\n", "TrajectoryOffset x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) net->TrajectoryOffset(vol, ego); }).c_str());
+  std::printf("%-28s %s\n", "OccupancyLogits+argmax x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLogits(vol)[0].argmax(0); }).c_str());
+  std::printf("%-28s %s\n", "Fields+PreWorld-S x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) SelfSupervisedOccupancy(net->Fields(vol), 1.0); }).c_str());
+  auto labels = net->OccupancyLogits(vol)[0].argmax(0);
+  std::printf("%-28s %s\n", "UpsampleLabels x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) UpsampleLabels(labels, net->grid); }).c_str());
+  Prediction p;
+  std::printf("%-28s %s\n", "Predict cold (2 keyframes)", MedianMs(reps, [&] { PredictWithNet(*net, OccupancySource::kHead, seq[1], &p); }).c_str());
+  LiftCache cache;
+  size_t k = 0;
+  std::printf("%-28s %s\n", "Predict consecutive (cache)", MedianMs(reps, [&] { PredictWithNet(*net, OccupancySource::kHead, seq[k++ % kSeq], &p, &cache); }).c_str());
+  std::printf("GFLOP cold %.3f, consecutive %.3f; parameters %lld\n", InferenceFlops(c, 1 + c.history_frames) * 1e-9,
+              InferenceFlops(c, 1) * 1e-9, static_cast<long long>(CountParameters(*net)));
+  {
+    torch::autograd::profiler::RecordProfile guard(std::string("/tmp/occloop_") + cfg + "_predict.json");
+    PredictWithNet(*net, OccupancySource::kHead, seq[k++ % kSeq], &p, &cache);
+  }
+}
+}  // namespace
+}  // namespace occloop::model
+
+// OCCLOOP_PROFILE=<config> prints the time per stage of Predict and writes a
+// Chrome trace of one to /tmp/occloop_<config>_predict.json instead of
+// benchmarking.
 int main(int argc, char** argv) {
   if (const char* cfg = std::getenv("OCCLOOP_PROFILE")) {
-    using namespace occloop::model;
-    PreWorldConfig c = LoadPreWorldConfig(ConfigPath(cfg));
-    auto m = MakeUntrainedPreWorldModel(c);
-    Observation obs = MakeObservation(c);
-    Prediction p;
-    m->Predict(obs, &p);
-    {
-      torch::autograd::profiler::RecordProfile guard(std::string("/tmp/occloop_") + cfg + "_predict.json");
-      m->Predict(obs, &p);
-    }
-    std::printf("latency %.1f ms\n", p.latency_ms);
+    occloop::model::Profile(cfg);
     return 0;
   }
   benchmark::Initialize(&argc, argv);

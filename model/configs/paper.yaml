@@ -24,9 +24,10 @@ volume:
   ny: 200
   nz: 16
   channels: 32
-encoder3d:
-  channels: [32, 64, 128]
+encoder3d:                # BEV convolutions over the 32 x 16 height-stacked channels
+  channels: [256, 256, 512]
   strides: [1, 2, 2]
+  final_kernel: 3
 forecast:
   use_ego_state: true
   plan_hidden: 256

@@ -9,10 +9,10 @@ backbone:
   stem_channels: 16
   stem_pool: true
   block: basic
-  channels: [16, 32, 64, 128]
-  blocks: [1, 1, 1, 1]
-  strides: [1, 2, 2, 2]   # feature stride 16: 22 x 8 per camera
-  neck_channels: 64
+  channels: [16, 32, 64]
+  blocks: [1, 1, 1]
+  strides: [2, 2, 2]      # feature stride 16: 22 x 8 per camera
+  neck_channels: 48
 view:
   depth_min_m: 1.0
   depth_max_m: 45.0
@@ -22,9 +22,10 @@ volume:
   ny: 50
   nz: 4                   # 1.6 m voxels
   channels: 16
-encoder3d:
-  channels: [16, 32]
-  strides: [1, 2]
+encoder3d:                # BEV convolutions over the 16 x 4 height-stacked channels
+  channels: [32, 64]
+  strides: [2, 2]
+  final_kernel: 1
 forecast:
   use_ego_state: true
   plan_hidden: 128

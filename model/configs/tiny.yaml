@@ -5,13 +5,13 @@ image_height: 64
 num_cameras: 6
 history_frames: 1
 backbone:
-  stem_channels: 16
+  stem_channels: 8
   stem_pool: false
   block: basic
-  channels: [16, 32, 64]
+  channels: [8, 16, 32]
   blocks: [1, 1, 1]
   strides: [2, 2, 2]      # feature stride 8: 22 x 8 per camera
-  neck_channels: 32
+  neck_channels: 16
 view:
   depth_min_m: 1.0
   depth_max_m: 45.0
@@ -20,17 +20,18 @@ volume:
   nx: 50
   ny: 50
   nz: 4                   # 1.6 m voxels, upsampled x4 to the Occ3D grid
-  channels: 16
-encoder3d:
+  channels: 8
+encoder3d:                # BEV convolutions over the 8 x 4 height-stacked channels
   channels: [16, 32]
-  strides: [1, 2]
+  strides: [2, 2]
+  final_kernel: 1
 forecast:
   use_ego_state: true
   plan_hidden: 64
 trajectory:
   channels: [16, 32, 32]
 occ_head:
-  kernel: 3
+  kernel: 1
   hidden1: 16
   hidden2: 8
 render:

@@ -17,3 +17,16 @@ target_compile_definitions(runner_batch_test PRIVATE
 add_dependencies(runner_batch_test occloop)
 add_test(NAME runner_batch_test COMMAND runner_batch_test WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(runner_batch_test PROPERTIES TIMEOUT 400 ENVIRONMENT "SUMO_HOME=/usr/share/sumo" LABELS "slow")
+
+# Closed-loop runs with a world model (untrained tiny PreWorld from
+# model/configs/tiny.yaml) and with oracle-occupancy, through the built
+# `occloop` binary. Test hook used: OCCLOOP_TEST_MODEL_FAULT
+# (runner/model_runtime.h) makes the model fail at chosen decisions.
+find_package(OpenCV REQUIRED COMPONENTS core videoio)
+add_executable(runner_loop_test runner_loop_test.cc)
+target_link_libraries(runner_loop_test PRIVATE occloop_test_main occloop_core ${OpenCV_LIBS} occloop_warnings)
+target_include_directories(runner_loop_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(runner_loop_test PRIVATE OCCLOOP_BIN="$<TARGET_FILE:occloop>")
+add_dependencies(runner_loop_test occloop)
+add_test(NAME runner_loop_test COMMAND runner_loop_test WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(runner_loop_test PROPERTIES TIMEOUT 400 ENVIRONMENT "SUMO_HOME=/usr/share/sumo" LABELS "slow")
