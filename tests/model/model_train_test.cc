@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "core/camera_rig.h"
@@ -53,13 +54,22 @@ double Miou(WorldModel& m, const std::vector<TrainingSample>& samples) {
     EXPECT_TRUE(st.ok()) << st.ToString();
     acc.Add(p.occupancy.grids[0], s.current.occupancy, s.current.camera_mask);
   }
+  std::printf("IoU car %.3f driveable %.3f, mIoU %.3f\n", acc.Iou(4), acc.Iou(11), acc.Miou());
   return acc.Miou();
 }
 
-// Not yet passing: after 60 + 60 epochs (about 5 minutes on the shared 2-core
-// machine) the losses fall by 86 % / 71 % and the mIoU is 0.0 (PreWorld-S) /
-// 0.45 (head); it needs more steps than a unit test can afford. Run with
-// --gtest_also_run_disabled_tests.
+// Not yet passing (issue 5 is open on it). Measured 2026-12-16 on the 2-core
+// machine with the BEV-encoder tiny config, lr 3e-3, one sample per step:
+//   60 + 60 epochs (54 s): pretrain loss -84 %, PreWorld-S mIoU 0.0 (the
+//     ground layer's density has median 0.33 /m, far below tau 2.125 /m: the
+//     rendering losses are met by diffuse density); finetune loss -80 %,
+//     mIoU 0.08.
+//   200 + 200 epochs: pretrain loss -91 %, mIoU 0.0; finetune loss -99.7 %,
+//     mIoU 0.0 in eval mode. Fine-tuning from scratch, the voxel accuracy
+//     with batch statistics (train mode) is 0.989 but with the running
+//     statistics (eval mode) 0.749 after 60 epochs (0.978 vs 0.979 after
+//     30): batch norm's running averages stop describing one-sample batches.
+// Run with --gtest_also_run_disabled_tests.
 TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
   PreWorldConfig c = TinyConfig();
   c.train.lr = 3e-3;
@@ -68,7 +78,9 @@ TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
   TrainOptions o;
   o.stage = TrainStage::kPretrain;
   o.out_path = pre;
-  o.epochs = 60;
+  const char* env_epochs = std::getenv("OVERFIT_EPOCHS");
+  const int epochs = env_epochs ? std::atoi(env_epochs) : 60;
+  o.epochs = epochs;
   o.progress = false;
   o.on_epoch = [](const EpochStats& e) {
     if (e.epoch % 10 == 0 || e.epoch == 1) {
@@ -77,7 +89,7 @@ TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
     }
   };
   TrainResult r = Train(c, o, src, nullptr);
-  ASSERT_EQ(r.epochs.size(), 60u);
+  ASSERT_EQ(r.epochs.size(), static_cast<size_t>(epochs));
   const double pre_first = r.epochs.front().loss, pre_last = r.epochs.back().loss;
   std::printf("pretrain loss %.4f -> %.4f\n", pre_first, pre_last);
   auto pre_model = LoadPreWorldModel(pre);
@@ -87,7 +99,7 @@ TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
   o.stage = TrainStage::kFinetune;
   o.out_path = fine;
   o.init_path = pre;
-  o.epochs = 60;
+  o.epochs = epochs;
   r = Train(c, o, src, nullptr);
   const double fine_first = r.epochs.front().loss, fine_last = r.epochs.back().loss;
   std::printf("finetune loss %.4f -> %.4f\n", fine_first, fine_last);
