@@ -154,6 +154,7 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*l, "silog", &c.loss.silog);
     Opt(*l, "semantic", &c.loss.semantic);
     Opt(*l, "rgb", &c.loss.rgb);
+    Opt(*l, "distortion", &c.loss.distortion);
     Opt(*l, "silog_variance_focus", &c.loss.silog_variance_focus);
     Opt(*l, "focal", &c.loss.focal);
     Opt(*l, "lovasz", &c.loss.lovasz);
@@ -245,6 +246,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "silog" << YAML::Value << c.loss.silog;
   e << YAML::Key << "semantic" << YAML::Value << c.loss.semantic;
   e << YAML::Key << "rgb" << YAML::Value << c.loss.rgb;
+  e << YAML::Key << "distortion" << YAML::Value << c.loss.distortion;
   e << YAML::Key << "silog_variance_focus" << YAML::Value << c.loss.silog_variance_focus;
   e << YAML::Key << "focal" << YAML::Value << c.loss.focal;
   e << YAML::Key << "lovasz" << YAML::Value << c.loss.lovasz;

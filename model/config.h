@@ -77,6 +77,7 @@ struct RenderConfig {
 
 struct LossConfig {
   double silog = 1.0, semantic = 1.0, rgb = 1.0;       ///< pre-training
+  double distortion = 0.01;                            ///< pre-training: the code's distortion regulariser
   double silog_variance_focus = 0.85;
   double focal = 1.0, lovasz = 1.0, sem_scal = 1.0, geo_scal = 1.0, trajectory = 1.0;  ///< fine-tuning
   double focal_gamma = 2.0, focal_alpha = 0.25, focal_scale = 100.0;

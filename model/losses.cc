@@ -38,6 +38,16 @@ torch::Tensor SemanticCrossEntropy(const torch::Tensor& logits, const torch::Ten
 
 torch::Tensor RgbL1Loss(const torch::Tensor& pred, const torch::Tensor& gt) { return (pred - gt).abs().mean(); }
 
+torch::Tensor DistortionLoss(const torch::Tensor& weights, const torch::Tensor& t, double delta) {
+  const auto tw = t.view({1, -1}).to(weights.dtype());
+  const auto wt = weights * tw;
+  const auto W_before = weights.cumsum(1) - weights;  // sum_{j<i} w_j
+  const auto S_before = wt.cumsum(1) - wt;            // sum_{j<i} w_j t_j
+  const auto bi = 2.0 * (weights * (tw * W_before - S_before)).sum(1);
+  const auto uni = (delta / 3.0) * weights.pow(2).sum(1);
+  return (bi + uni).mean();
+}
+
 torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target, const torch::Tensor& class_weights,
                         double gamma, double alpha, double scale) {
   auto s = FlattenScores(logits);

@@ -25,6 +25,16 @@ torch::Tensor SemanticCrossEntropy(const torch::Tensor& logits, const torch::Ten
 /// mean |pred - gt| over all entries.
 torch::Tensor RgbL1Loss(const torch::Tensor& pred, const torch::Tensor& gt);
 
+/// Mip-NeRF 360's distortion regulariser of ray weights [R, M] at uniform
+/// sample distances t [M] (ascending, spacing delta, metres), each weight
+/// spread over its interval [t - delta/2, t + delta/2], mean over rays:
+///   sum_{i,j} w_i w_j |t_i - t_j| + (1/3) sum_i w_i^2 delta,
+/// the double sum in DVGO-v2's O(M) form 2 sum_i w_i (t_i W_<i - S_<i) with
+/// W_<i = sum_{j<i} w_j, S_<i = sum_{j<i} w_j t_j. Small when each ray's
+/// weight sits in one short interval (a sharp surface), large when it is
+/// spread along the ray.
+torch::Tensor DistortionLoss(const torch::Tensor& weights, const torch::Tensor& t, double delta);
+
 /// Focal loss on voxel logits [B, K, X, Y, Z] with targets [B, X, Y, Z]:
 /// scale * mean over non-ignored voxels of w_y * alpha * (1 - p_y)^gamma * (-log p_y).
 torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target, const torch::Tensor& class_weights,

@@ -253,7 +253,8 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
   auto params = net->parameters();
 
   for (int epoch = start_epoch + 1; epoch <= total_epochs; ++epoch) {
-    const int steps_cfg = ForecastStepsForEpoch(opt.stage, epoch);
+    const int curriculum = ForecastStepsForEpoch(opt.stage, epoch);
+    const int steps_cfg = opt.max_forecast_steps >= 0 ? std::min(curriculum, opt.max_forecast_steps) : curriculum;
     std::vector<size_t> order(train.size());
     std::iota(order.begin(), order.end(), 0);
     std::mt19937_64 shuffle_rng(static_cast<uint64_t>(config.train.seed) * 1000003ULL + epoch);
@@ -288,9 +289,22 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       auto add = [&](const std::string& k, const torch::Tensor& v) {
         terms[k] = terms.count(k) ? terms[k] + v : v;
       };
+      // Fine-tuning: the occupancy head runs once on the volumes of every
+      // supervised step stacked along the batch dimension, so its batch norm
+      // normalises with statistics over all the steps, the same quantity its
+      // running averages (used by Predict at every horizon) estimate. Per-step
+      // calls normalise each step by its own statistics, which the recursion
+      // learns to exploit: the step volumes drift in scale, and eval-mode
+      // predictions (running statistics) part from train-mode ones.
+      std::vector<torch::Tensor> step_logits, volumes;
+      if (opt.stage == TrainStage::kFinetune) {
+        volumes = {volume};
+        for (int step = 1; step <= K; ++step) volumes.push_back(net->ForecastStep(volumes.back(), ego));
+        step_logits = net->OccupancyLogits(torch::cat(volumes, 0)).split(1, 0);
+      }
       for (int step = 0; step <= K; ++step) {
         const TrainingFrame& frame = step == 0 ? s.current : s.future[step - 1];
-        if (step > 0) volume = net->ForecastStep(volume, ego);
+        if (step > 0) volume = volumes.empty() ? net->ForecastStep(volume, ego) : volumes[step];
         if (opt.stage == TrainStage::kPretrain) {
           auto fields = net->Fields(volume)[0];
           std::vector<RayBatch> batches = {
@@ -312,8 +326,13 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
           add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
           add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
           add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
+          if (L.distortion > 0) {
+            const int64_t M = r.weights.size(1);
+            auto t = torch::arange(M, r.weights.options()) * config.render.step_m + config.render.near_m;
+            add("dist", L.distortion * DistortionLoss(r.weights, t, config.render.step_m));
+          }
         } else {
-          auto logits = net->OccupancyLogits(volume);
+          const auto& logits = step_logits[step];
           auto target = DownsampleLabels(frame.occupancy, net->grid).unsqueeze(0);
           add("focal", L.focal * FocalLoss(logits, target, cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
           add("lovasz", L.lovasz * LovaszSoftmax(torch::softmax(logits, 1), target, kFreeLabel));

@@ -117,6 +117,10 @@ struct TrainOptions {
   int epochs = -1;               ///< -1: the config's epochs for the stage
   int threads = 0;               ///< 0: config train.threads
   bool progress = true;          ///< log a progress line every few seconds
+  /// Caps the curriculum's forecast steps (ForecastStepsForEpoch); -1: no cap.
+  /// 0 supervises the current keyframe only (3D occupancy without forecasting,
+  /// the paper's 3D-task setting).
+  int max_forecast_steps = -1;
   std::function<void(const EpochStats&)> on_epoch;
 };
 

@@ -131,6 +131,21 @@ TEST(LossTest, RgbL1MatchesHandValue) {
   EXPECT_NEAR(RgbL1Loss(p, g).item<double>(), 0.1, 1e-12);
 }
 
+TEST(LossTest, DistortionMatchesHandValue) {
+  // Ray a: w = [0.5, 0, 0.5] at t = [1, 2, 3], delta 1:
+  //   pairs 2 * 0.5 * 0.5 * |1 - 3| = 1, own intervals (0.25 + 0.25) / 3 -> 1 + 1/6.
+  // Ray b: all weight in one interval: 1 / 3. Mean: (7/6 + 1/3) / 2 = 0.75.
+  auto w = torch::tensor({0.5, 0.0, 0.5, 0.0, 1.0, 0.0}, torch::kFloat64).view({2, 3});
+  auto t = torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64);
+  EXPECT_NEAR(DistortionLoss(w, t, 1.0).item<double>(), 0.75, 1e-12);
+  // The O(M) form equals the double sum on random weights.
+  auto r = torch::rand({4, 7}, torch::kFloat64);
+  auto ts = torch::arange(7, torch::kFloat64) * 0.3 + 0.5;
+  auto pair = (r.unsqueeze(2) * r.unsqueeze(1) * (ts.view({1, 7, 1}) - ts.view({1, 1, 7})).abs()).sum({1, 2});
+  auto brute = (pair + 0.3 / 3.0 * r.pow(2).sum(1)).mean();
+  EXPECT_NEAR(DistortionLoss(r, ts, 0.3).item<double>(), brute.item<double>(), 1e-12);
+}
+
 // Two voxels, two classes: voxel a p = [0.25, 0.75], label 1; voxel b p = [0.5, 0.5], label 0.
 torch::Tensor TwoVoxelLogits() {
   auto l = torch::zeros({1, 2, 1, 1, 2}, torch::kFloat64);

@@ -1,6 +1,7 @@
 // Training end to end on the tiny config: overfitting a 2-sample synthetic
-// dataset in both stages, checkpoints, resume, determinism.
+// dataset in both stages, eval mode against train mode after fine-tuning.
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -8,7 +9,9 @@
 
 #include "core/camera_rig.h"
 #include "model/config.h"
+#include "model/preworld_internal.h"
 #include "model/preworld_model.h"
+#include "model/preworld_net.h"
 #include "model/trainer.h"
 #include "model/world_model.h"
 #include "tests/model/synthetic_scene.h"
@@ -58,58 +61,103 @@ double Miou(WorldModel& m, const std::vector<TrainingSample>& samples) {
   return acc.Miou();
 }
 
-// Not yet passing (issue 5 is open on it). Measured 2026-12-16 on the 2-core
-// machine with the BEV-encoder tiny config, lr 3e-3, one sample per step:
-//   60 + 60 epochs (54 s): pretrain loss -84 %, PreWorld-S mIoU 0.0 (the
-//     ground layer's density has median 0.33 /m, far below tau 2.125 /m: the
-//     rendering losses are met by diffuse density); finetune loss -80 %,
-//     mIoU 0.08.
-//   200 + 200 epochs: pretrain loss -91 %, mIoU 0.0; finetune loss -99.7 %,
-//     mIoU 0.0 in eval mode. Fine-tuning from scratch, the voxel accuracy
-//     with batch statistics (train mode) is 0.989 but with the running
-//     statistics (eval mode) 0.749 after 60 epochs (0.978 vs 0.979 after
-//     30): batch norm's running averages stop describing one-sample batches.
-// Run with --gtest_also_run_disabled_tests.
-TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
+struct OverfitRun {
+  double first_loss = 0, last_loss = 0, miou = 0;
+};
+
+// Trains `stage` for `epochs` on the two samples (from `init` when given) and
+// scores the current-frame occupancy of the resulting checkpoint in eval mode.
+OverfitRun Overfit(TrainStage stage, int epochs, const std::string& out, const std::string& init = "") {
   PreWorldConfig c = TinyConfig();
   c.train.lr = 3e-3;
   InMemorySampleSource src(TwoSamples());
-  const std::string pre = TempPath("pre.ckpt"), fine = TempPath("fine.ckpt");
   TrainOptions o;
-  o.stage = TrainStage::kPretrain;
-  o.out_path = pre;
-  const char* env_epochs = std::getenv("OVERFIT_EPOCHS");
-  const int epochs = env_epochs ? std::atoi(env_epochs) : 60;
+  o.stage = stage;
+  o.out_path = out;
+  o.init_path = init;
   o.epochs = epochs;
   o.progress = false;
   o.on_epoch = [](const EpochStats& e) {
-    if (e.epoch % 10 == 0 || e.epoch == 1) {
+    if (e.epoch % 20 == 0 || e.epoch == 1) {
       std::printf("epoch %d steps %d loss %.4f samples/s %.2f\n", e.epoch, e.forecast_steps, e.loss, e.samples_per_s);
       std::fflush(stdout);
     }
   };
-  TrainResult r = Train(c, o, src, nullptr);
-  ASSERT_EQ(r.epochs.size(), static_cast<size_t>(epochs));
-  const double pre_first = r.epochs.front().loss, pre_last = r.epochs.back().loss;
-  std::printf("pretrain loss %.4f -> %.4f\n", pre_first, pre_last);
-  auto pre_model = LoadPreWorldModel(pre);
-  const double pre_miou = Miou(*pre_model, TwoSamples());
-  std::printf("pretrain PreWorld-S mIoU %.4f\n", pre_miou);
+  const TrainResult r = Train(c, o, src, nullptr);
+  EXPECT_EQ(r.epochs.size(), static_cast<size_t>(epochs));
+  OverfitRun run;
+  run.first_loss = r.epochs.front().loss;
+  run.last_loss = r.epochs.back().loss;
+  auto model = LoadPreWorldModel(out);
+  run.miou = Miou(*model, TwoSamples());
+  std::printf("%s: loss %.4f -> %.4f, mIoU %.4f\n", TrainStageName(stage), run.first_loss, run.last_loss,
+              run.miou);
+  return run;
+}
 
+// Fine-tuning two samples from scratch for 60 epochs, the occupancy the
+// network predicts in eval mode (batch-norm running statistics, as Predict
+// runs it) agrees with the train-mode prediction (batch statistics) it was
+// fitted with. It did not when the occupancy head's batch norm ran once per
+// forecast step (voxel accuracy 0.75 eval vs 0.99 train); the trainer now runs
+// it once on all the steps (model/README.md, Training).
+TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
+  PreWorldConfig c = TinyConfig();
+  c.train.lr = 3e-3;
+  InMemorySampleSource src(TwoSamples());
+  const std::string fine = TempPath("evalmode.ckpt");
+  TrainOptions o;
   o.stage = TrainStage::kFinetune;
   o.out_path = fine;
-  o.init_path = pre;
-  o.epochs = epochs;
-  r = Train(c, o, src, nullptr);
-  const double fine_first = r.epochs.front().loss, fine_last = r.epochs.back().loss;
-  std::printf("finetune loss %.4f -> %.4f\n", fine_first, fine_last);
-  auto fine_model = LoadPreWorldModel(fine);
-  const double fine_miou = Miou(*fine_model, TwoSamples());
-  std::printf("finetune mIoU %.4f\n", fine_miou);
-  EXPECT_LE(pre_last, 0.1 * pre_first);
-  EXPECT_GE(pre_miou, 0.9);
-  EXPECT_LE(fine_last, 0.1 * fine_first);
-  EXPECT_GE(fine_miou, 0.9);
+  o.epochs = 60;
+  o.progress = false;
+  Train(c, o, src, nullptr);
+  PreWorldNet net(c);
+  LoadCheckpointWeights(fine, *net, nullptr);
+  torch::NoGradGuard no_grad;
+  for (size_t i = 0; i < TwoSamples().size(); ++i) {
+    const TrainingSample& s = TwoSamples()[i];
+    const auto target = DownsampleLabels(s.current.occupancy, net->grid);
+    double accuracy[2];
+    for (int mode = 0; mode < 2; ++mode) {
+      net->train(mode == 0);
+      const NetInputs in = BuildNetInputs(*net, ObservationFromSample(s));
+      const auto labels = net->OccupancyLogits(net->EncodeVolume(in.images, in.X_hist_cur)).argmax(1)[0];
+      accuracy[mode] = (labels == target).to(torch::kFloat64).mean().item<double>();
+    }
+    std::printf("sample %zu voxel accuracy: train mode %.3f, eval mode %.3f\n", i, accuracy[0], accuracy[1]);
+    EXPECT_GE(accuracy[0], 0.95) << i;
+    EXPECT_GE(accuracy[1], accuracy[0] - 0.02) << i;
+  }
+  std::remove(fine.c_str());
+}
+
+// Not yet passing (issue 5 stays open on it): the paper's two stages on two
+// samples, each loss falling by >= 90 % and the current-frame occupancy of
+// each stage's checkpoint (PreWorld-S after pre-training, the occupancy head
+// after fine-tuning; eval mode) reaching mIoU >= 0.9. Measured 2026-12-16
+// (lr 3e-3, one sample per step):
+//   pre-training 150 epochs: loss -89 %, PreWorld-S mIoU 0.0. The ground
+//     voxels' density (median 0.39 /m) does not separate from the free
+//     voxels' (0.38 /m), both far below tau = 2.125 /m; capped at 0 forecast
+//     steps the loss falls -94 % and a car's voxels reach 3.3 /m, but the
+//     ground stays at 0.35 /m (rays meet it at the boundary of two 1.6 m
+//     layers, where trilinear sampling blends them). The distortion
+//     regulariser (0.01) changed neither.
+//   fine-tuning from it: 150 epochs loss -98.6 %, mIoU 0.88 (car 0.75,
+//     driveable 0.78); from 60 pre-training epochs, 200 epochs loss -99.6 %,
+//     mIoU 0.75 (car 0.17); without the distortion term in pre-training
+//     (150 + 150) mIoU 0.94. The remaining gap is eval mode: batch norm with
+//     one sample per step normalises each sample by its own statistics.
+// Run with --gtest_also_run_disabled_tests.
+TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
+  const std::string pre = TempPath("pre.ckpt"), fine = TempPath("fine.ckpt");
+  const OverfitRun p = Overfit(TrainStage::kPretrain, 150, pre);
+  EXPECT_LE(p.last_loss, 0.1 * p.first_loss);
+  EXPECT_GE(p.miou, 0.9);
+  const OverfitRun f = Overfit(TrainStage::kFinetune, 150, fine, pre);
+  EXPECT_LE(f.last_loss, 0.1 * f.first_loss);
+  EXPECT_GE(f.miou, 0.9);
   std::remove(pre.c_str());
   std::remove(fine.c_str());
 }
