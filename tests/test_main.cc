@@ -4,6 +4,11 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/base_sink.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <mutex>
 
 #include "core/log.h"
@@ -26,6 +31,34 @@ class FailOnWarningSink final : public spdlog::sinks::base_sink<std::mutex> {
   void flush_() override {}
 };
 }  // namespace
+
+pid_t StartProcess(const std::string& binary, const std::vector<std::string>& args, const std::string& log_file,
+                   const std::vector<std::pair<std::string, std::string>>& env, bool new_group) {
+  std::vector<std::string> all = {binary};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (new_group) setpgid(0, 0);
+    FILE* f = std::fopen(log_file.c_str(), "w");
+    if (f != nullptr) {
+      dup2(fileno(f), 1);
+      dup2(fileno(f), 2);
+    }
+    for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int WaitProcess(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
 
 ExpectWarnings::ExpectWarnings() {
   std::lock_guard<std::mutex> lock(g_mutex);

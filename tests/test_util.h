@@ -1,7 +1,11 @@
 // Shared helpers for the test suites.
 #pragma once
 
+#include <sys/types.h>
+
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace occloop::testing {
 
@@ -13,6 +17,15 @@ class ExpectWarnings {
   ExpectWarnings(const ExpectWarnings&) = delete;
   ExpectWarnings& operator=(const ExpectWarnings&) = delete;
 };
+
+/// Starts `binary` with `args` (fork + execv), its stdout and stderr to
+/// `log_file`, with `env` added to its environment; with new_group the child
+/// leads its own process group (so a test can kill it and its children).
+pid_t StartProcess(const std::string& binary, const std::vector<std::string>& args, const std::string& log_file,
+                   const std::vector<std::pair<std::string, std::string>>& env = {}, bool new_group = false);
+
+/// Waits for `pid`: its exit status, or 128 + the signal that ended it.
+int WaitProcess(pid_t pid);
 
 inline std::string SourceDir() { return OCCLOOP_SOURCE_DIR; }
 inline std::string TestDataDir() { return OCCLOOP_TEST_DATA_DIR; }

@@ -29,35 +29,13 @@ const std::string kSmokeSuite = testing::SourceDir() + "/scenarios/suites/smoke.
 std::string BaseDir() { return testing::BinaryDir() + "/runner_batch_test"; }
 std::string Cache() { return BaseDir() + "/.cache"; }
 
-/// Starts occloop with `args`; stdout+stderr to `log_file`. With new_group the
-/// child leads its own process group (so the test can kill it and its workers).
+/// Starts occloop with `args`; stdout+stderr to `log_file` (testing::StartProcess).
 pid_t StartOccloop(const std::vector<std::string>& args, const std::string& log_file,
                    const std::vector<std::pair<std::string, std::string>>& env = {}, bool new_group = false) {
-  std::vector<std::string> all = {OCCLOOP_BIN};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (new_group) setpgid(0, 0);
-    FILE* f = std::fopen(log_file.c_str(), "w");
-    if (f != nullptr) {
-      dup2(fileno(f), 1);
-      dup2(fileno(f), 2);
-    }
-    for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return testing::StartProcess(OCCLOOP_BIN, args, log_file, env, new_group);
 }
 
-int Wait(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+int Wait(pid_t pid) { return testing::WaitProcess(pid); }
 
 /// Runs occloop to completion; returns its exit code, output in *output.
 int RunOccloop(const std::vector<std::string>& args, std::string* output,

@@ -38,26 +38,9 @@ int RunOccloop(const std::vector<std::string>& args, std::string* output,
                const std::vector<std::pair<std::string, std::string>>& env = {}) {
   static int counter = 0;
   const std::string log = BaseDir() + "/cmd-" + std::to_string(counter++) + ".log";
-  std::vector<std::string> all = {OCCLOOP_BIN};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::fopen(log.c_str(), "w");
-    if (f != nullptr) {
-      dup2(fileno(f), 1);
-      dup2(fileno(f), 2);
-    }
-    for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
+  const int code = testing::WaitProcess(testing::StartProcess(OCCLOOP_BIN, args, log, env));
   if (output != nullptr) *output = ReadFileToString(log);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return code;
 }
 
 std::vector<nlohmann::json> Steps(const std::string& run_dir) {
