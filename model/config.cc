@@ -148,6 +148,13 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*r, "rays_per_frame", &c.render.rays_per_frame);
     Opt(*r, "neighbor_frames", &c.render.neighbor_frames);
     Opt(*r, "density_threshold", &c.render.density_threshold);
+    std::string sampling = "trilinear";
+    Opt(*r, "sampling", &sampling);
+    if (sampling == "nearest") {
+      c.render.sampling = FieldSampling::kNearest;
+    } else if (sampling != "trilinear") {
+      throw InputError(file_label, "render.sampling", "expected trilinear or nearest, got '" + sampling + "'");
+    }
     r->Finish();
   }
   if (auto l = m.MaybeMap("loss")) {
@@ -241,6 +248,8 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "rays_per_frame" << YAML::Value << c.render.rays_per_frame;
   e << YAML::Key << "neighbor_frames" << YAML::Value << c.render.neighbor_frames;
   e << YAML::Key << "density_threshold" << YAML::Value << c.render.density_threshold;
+  e << YAML::Key << "sampling" << YAML::Value
+    << (c.render.sampling == FieldSampling::kNearest ? "nearest" : "trilinear");
   e << YAML::EndMap;
   e << YAML::Key << "loss" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "silog" << YAML::Value << c.loss.silog;

@@ -66,6 +66,16 @@ struct OccHeadConfig {
   int hidden1 = 16, hidden2 = 8;
 };
 
+/// How rendering samples the per-voxel fields along a ray.
+/// kTrilinear (the paper, 0.4 m voxels) blends the two voxel centres around a
+/// sample, so a voxel's density reaches half a voxel beyond its faces. With
+/// 1.6 m voxels that is 0.8 m: the ground layer's (z -1..0.6 m) density
+/// reaches up to the layer-1 centre at 1.4 m, just under the cameras (1.5 m),
+/// and a ray from a camera loses its light within metres (rendering the
+/// ground-truth occupancy gave median depth 1.3 m against 5.5 m labelled).
+/// kNearest samples the voxel holding the point: surfaces stay on voxel faces.
+enum class FieldSampling { kTrilinear, kNearest };
+
 struct RenderConfig {
   double near_m = 0.5;
   double far_m = 60.0;
@@ -73,6 +83,7 @@ struct RenderConfig {
   int rays_per_frame = 512;     ///< rays sampled per supervised keyframe
   int neighbor_frames = 0;      ///< also supervise t with rays of up to this many neighbours each side
   double density_threshold = 8.5;  ///< PreWorld-S: occupied when density >= this
+  FieldSampling sampling = FieldSampling::kTrilinear;  ///< YAML `sampling: trilinear | nearest`
 };
 
 struct LossConfig {

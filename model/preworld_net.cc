@@ -104,7 +104,8 @@ namespace {
 // plain C++ (the points carry no gradient): on this
 // libtorch build it is ~10x faster than grid_sample's 3D CPU kernel or
 // gathers (index_select) of the 8 corners, forward and backward.
-torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points, const OccGridSpec& g) {
+torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points, const OccGridSpec& g,
+                        bool nearest = false) {
   const int64_t P = points.size(0);
   auto pts = points.detach().to(torch::kFloat64).contiguous();
   const double* p = pts.data_ptr<double>();
@@ -119,6 +120,11 @@ torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points
     int64_t i0[3];
     double f[3];
     for (int a = 0; a < 3; ++a) {
+      if (nearest) {  // the voxel holding the point: all weight on the lower corner
+        i0[a] = static_cast<int64_t>(std::floor((p[3 * r + a] - lo[a]) / g.voxel_size_m));
+        f[a] = 0.0;
+        continue;
+      }
       const double u = (p[3 * r + a] - lo[a]) / g.voxel_size_m - 0.5;
       const double fl = std::floor(u);
       i0[a] = static_cast<int64_t>(fl);
@@ -135,6 +141,7 @@ torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points
           const int64_t k = i0[2] + cz;
           if (k < 0 || k >= n[2]) continue;
           const double w = (cx ? f[0] : 1 - f[0]) * (cy ? f[1] : 1 - f[1]) * (cz ? f[2] : 1 - f[2]);
+          if (w == 0.0) continue;
           rows.push_back(r);
           cols.push_back((i * n[1] + j) * n[2] + k);
           vals.push_back(w);
@@ -185,9 +192,10 @@ RenderOutput Composite(const torch::Tensor& sigma, const torch::Tensor& t, doubl
   return out;
 }
 
-torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& points, const OccGridSpec& grid) {
+torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& points, const OccGridSpec& grid,
+                           FieldSampling sampling) {
   auto values = fields.reshape({fields.size(0), -1}).t().contiguous();  // [V, K]
-  return Trilinear(values, points, grid);
+  return Trilinear(values, points, grid, sampling == FieldSampling::kNearest);
 }
 
 RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& origins, const torch::Tensor& dirs,
@@ -196,7 +204,7 @@ RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& orig
   const int64_t R = origins.size(0);
   auto t = torch::arange(M, fields.options()) * config.step_m + config.near_m;  // [M]
   auto pts = origins.unsqueeze(1) + dirs.unsqueeze(1) * t.view({1, M, 1});      // [R, M, 3]
-  auto s = SampleFields(fields, pts.view({R * M, 3}), grid).view({R, M, fields.size(0)});
+  auto s = SampleFields(fields, pts.view({R * M, 3}), grid, config.sampling).view({R, M, fields.size(0)});
   auto sigma = s.select(2, 0);
   auto values = s.narrow(2, 1, fields.size(0) - 1);
   return Composite(sigma, t, config.step_m, values);

@@ -68,9 +68,11 @@ struct RenderOutput {
 /// semantic logits then RGB; may be undefined for depth only).
 RenderOutput Composite(const torch::Tensor& sigma, const torch::Tensor& t, double delta, const torch::Tensor& values);
 
-/// Trilinear sampling of fields [K, X, Y, Z] at ego points [P, 3] (zeros
-/// outside the grid) -> [P, K].
-torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& points, const OccGridSpec& grid);
+/// Sampling of fields [K, X, Y, Z] at ego points [P, 3] (zeros outside the
+/// grid) -> [P, K]: trilinear between voxel centres, or the value of the voxel
+/// holding the point (RenderConfig::sampling).
+torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& points, const OccGridSpec& grid,
+                           FieldSampling sampling = FieldSampling::kTrilinear);
 
 /// Renders fields [1 + 17 + 3, X, Y, Z] (density >= 0, semantic logits, RGB)
 /// along rays (origins [R, 3], unit directions [R, 3], ego frame).

@@ -42,6 +42,7 @@ render:
   rays_per_frame: 1024
   neighbor_frames: 1
   density_threshold: 2.125
+  sampling: nearest       # 1.6 m voxels: trilinear blending would lift the ground's density to camera height (model/config.h)
 train:
   lr: 1.0e-4
   weight_decay: 1.0e-2

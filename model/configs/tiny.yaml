@@ -43,6 +43,7 @@ render:
   # tau scaled with the voxel size so that one voxel at tau has the optical
   # depth of the paper's (8.5 /m at 0.4 m): 8.5 * 0.4 / 1.6.
   density_threshold: 2.125
+  sampling: nearest       # 1.6 m voxels: trilinear blending would lift the ground's density to camera height (model/config.h)
 train:
   lr: 1.0e-4
   weight_decay: 1.0e-2

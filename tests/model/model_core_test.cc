@@ -11,10 +11,12 @@
 #include <filesystem>
 #include <numeric>
 
+#include "core/camera_rig.h"
 #include "core/error.h"
 #include "core/io.h"
 #include "model/losses.h"
 #include "model/preworld_internal.h"
+#include "model/preworld_net.h"
 #include "model/trainer.h"
 #include "tests/model/synthetic_scene.h"
 #include "tests/test_util.h"
@@ -129,6 +131,54 @@ TEST(LossTest, SemanticCrossEntropyMatchesHandValue) {
 TEST(LossTest, RgbL1MatchesHandValue) {
   auto p = torch::tensor({0.5, 0.2, 0.9}, torch::kFloat64), g = torch::tensor({0.4, 0.4, 0.9}, torch::kFloat64);
   EXPECT_NEAR(RgbL1Loss(p, g).item<double>(), 0.1, 1e-12);
+}
+
+// Rendering the ground-truth occupancy of a synthetic sample (density 50 /m
+// in occupied voxels of the 1.6 m tiny grid) along labelled pixels gives back
+// their depth labels. With trilinear sampling it does not: the ground layer's
+// density blends up to the layer-1 centre at 1.4 m, just under the cameras,
+// and rays stop within metres (median relative error 0.72 measured).
+TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsWithNearestSampling) {
+  PreWorldConfig c = LoadPreWorldConfig(occloop::testing::SourceDir() + "/model/configs/tiny.yaml");
+  ASSERT_EQ(c.render.sampling, FieldSampling::kNearest);
+  const CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
+  const TrainingSample s = occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, 0, 0, "gt");
+  const OccGridSpec grid = ModelGridSpec(c.volume);
+  const auto labels = DownsampleLabels(s.current.occupancy, grid);
+  auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
+  fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
+  std::vector<float> o, d, z, depth;
+  for (size_t ci = 0; ci < rig.cameras.size(); ++ci) {
+    const auto& cam = rig.cameras[ci];
+    const auto& K = cam.intrinsics;
+    for (int y = 0; y < K.height; y += 5)
+      for (int x = 0; x < K.width; x += 7) {
+        const float label = s.current.views[ci].depth_m[y * K.width + x];
+        if (!(label > 0)) continue;
+        const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+        const Vec3 dir = (cam.X_EC.linear() * d_C).normalized();
+        const Vec3 org = cam.X_EC.translation();
+        o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
+        d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
+        z.push_back(float(1.0 / d_C.norm()));
+        depth.push_back(label);
+      }
+  }
+  const int64_t n = static_cast<int64_t>(depth.size());
+  ASSERT_GT(n, 300);
+  auto rel_error = [&](const RenderConfig& rc) {
+    const RenderOutput r = RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}), rc, grid);
+    const auto pred = r.range * torch::tensor(z);
+    return ((pred - torch::tensor(depth)).abs() / torch::tensor(depth)).median().item<double>();
+  };
+  EXPECT_LT(rel_error(c.render), 0.1);
+  RenderConfig trilinear = c.render;
+  trilinear.sampling = FieldSampling::kTrilinear;
+  EXPECT_GT(rel_error(trilinear), 0.5);
+  // Nearest sampling returns the value of the voxel holding the point.
+  auto f = torch::arange(static_cast<int64_t>(grid.num_voxels()), torch::kFloat).view({1, grid.nx, grid.ny, grid.nz});
+  auto p = torch::tensor({grid.x_min_m + 3.3f * 1.6f, grid.y_min_m + 7.9f * 1.6f, grid.z_min_m + 2.05f * 1.6f}).view({1, 3});
+  EXPECT_EQ(SampleFields(f, p, grid, FieldSampling::kNearest)[0][0].item<float>(), static_cast<float>(grid.Index(3, 7, 2)));
 }
 
 TEST(LossTest, DistortionMatchesHandValue) {

@@ -136,19 +136,17 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
 // samples, each loss falling by >= 90 % and the current-frame occupancy of
 // each stage's checkpoint (PreWorld-S after pre-training, the occupancy head
 // after fine-tuning; eval mode) reaching mIoU >= 0.9. Measured 2026-12-16
-// (lr 3e-3, one sample per step):
-//   pre-training 150 epochs: loss -89 %, PreWorld-S mIoU 0.0. The ground
-//     voxels' density (median 0.39 /m) does not separate from the free
-//     voxels' (0.38 /m), both far below tau = 2.125 /m; capped at 0 forecast
-//     steps the loss falls -94 % and a car's voxels reach 3.3 /m, but the
-//     ground stays at 0.35 /m (rays meet it at the boundary of two 1.6 m
-//     layers, where trilinear sampling blends them). The distortion
-//     regulariser (0.01) changed neither.
-//   fine-tuning from it: 150 epochs loss -98.6 %, mIoU 0.88 (car 0.75,
-//     driveable 0.78); from 60 pre-training epochs, 200 epochs loss -99.6 %,
-//     mIoU 0.75 (car 0.17); without the distortion term in pre-training
-//     (150 + 150) mIoU 0.94. The remaining gap is eval mode: batch norm with
-//     one sample per step normalises each sample by its own statistics.
+// (lr 3e-3, one sample per step, 150 + 150 epochs, 160 s):
+//   with nearest field sampling (tiny.yaml now; see model/config.h
+//   FieldSampling): pre-training loss -92 %, PreWorld-S mIoU 0.19 (driveable
+//   0.76, car 0.00); fine-tuning from it loss -91 %, mIoU 0.55 (driveable
+//   1.00, car 0.25).
+//   before, with trilinear sampling: pre-training loss -89 %, mIoU 0.0 (the
+//   ground's density 0.39 /m, no higher than free voxels'); fine-tuning from
+//   it mIoU 0.88 with the distortion term in pre-training, 0.94 without.
+// Fine-tuning alone fits (FineTunedEvalModeMatchesTrainMode: voxel accuracy
+// 0.99); what is missing is the small classes (the car: 6 model voxels) and a
+// pre-training that puts their density past tau.
 // Run with --gtest_also_run_disabled_tests.
 TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
   const std::string pre = TempPath("pre.ckpt"), fine = TempPath("fine.ckpt");
