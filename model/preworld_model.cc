@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstring>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 
@@ -172,31 +173,25 @@ torch::Tensor EncodeVolumeCached(PreWorldNetImpl& net, const NetInputs& in, cons
   const int64_t T = in.images.size(1);
   std::vector<uint64_t> keys(T);
   std::vector<torch::Tensor> vols(T);
-  std::vector<int64_t> missing;
+  std::vector<int64_t> missing;            // the first keyframe of each key the cache lacks
+  std::map<uint64_t, int64_t> lift_index;  // key -> its row in the lifted batch
   for (int64_t t = 0; t < T; ++t) {
     keys[t] = LiftCacheKey(in.images[0][t], rig);
     for (const auto& e : cache->entries)
       if (e.key == keys[t]) vols[t] = e.volume;
-    for (int64_t u = 0; u < t && !vols[t].defined(); ++u)
-      if (keys[u] == keys[t] && std::find(missing.begin(), missing.end(), u) == missing.end()) vols[t] = vols[u];
     if (vols[t].defined()) {
       ++cache->hits;
-      continue;
+    } else if (lift_index.emplace(keys[t], static_cast<int64_t>(missing.size())).second) {
+      missing.push_back(t);  // a repeated frame (missing history) is lifted once
     }
-    bool dup = false;  // a repeated frame (missing history) lifted once
-    for (int64_t u : missing) dup = dup || keys[u] == keys[t];
-    if (!dup) missing.push_back(t);
   }
   if (!missing.empty()) {
     std::vector<torch::Tensor> ims;
     for (int64_t t : missing) ims.push_back(in.images[0][t]);
     auto lifted = net.LiftFrame(torch::stack(ims));  // [M, C, X, Y, Z]
-    for (size_t i = 0; i < missing.size(); ++i) vols[missing[i]] = lifted.narrow(0, static_cast<int64_t>(i), 1);
-    cache->misses += static_cast<int64_t>(missing.size());
     for (int64_t t = 0; t < T; ++t)
-      if (!vols[t].defined())
-        for (int64_t u : missing)
-          if (keys[u] == keys[t]) vols[t] = vols[u];
+      if (!vols[t].defined()) vols[t] = lifted.narrow(0, lift_index.at(keys[t]), 1);
+    cache->misses += static_cast<int64_t>(missing.size());
   }
   cache->entries.clear();
   for (int64_t t = 0; t < T; ++t) {

@@ -183,6 +183,8 @@ RenderOutput Composite(const torch::Tensor& sigma, const torch::Tensor& t, doubl
   auto alpha = 1 - torch::exp(-sd);
   auto transmittance = torch::exp(-(torch::cumsum(sd, 1) - sd));
   out.weights = transmittance * alpha;
+  out.t = t;
+  out.delta = delta;
   out.range = (out.weights * t.unsqueeze(0)).sum(1);
   if (values.defined()) {
     auto wv = (out.weights.unsqueeze(-1) * values).sum(1);

@@ -58,6 +58,8 @@ torch::Tensor AlignVolume(const torch::Tensor& volume, const torch::Tensor& X_PQ
 
 struct RenderOutput {
   torch::Tensor weights;   ///< [R, M] w_m = T_m (1 - exp(-sigma_m delta))
+  torch::Tensor t;         ///< [M] the sample distances (metres along the unit ray)
+  double delta = 0.0;      ///< their spacing
   torch::Tensor range;     ///< [R] sum_m w_m t_m (metres along the unit ray)
   torch::Tensor semantic;  ///< [R, 17] sum_m w_m logits_m
   torch::Tensor rgb;       ///< [R, 3] sum_m w_m rgb_m

@@ -326,11 +326,7 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
           add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
           add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
           add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
-          if (L.distortion > 0) {
-            const int64_t M = r.weights.size(1);
-            auto t = torch::arange(M, r.weights.options()) * config.render.step_m + config.render.near_m;
-            add("dist", L.distortion * DistortionLoss(r.weights, t, config.render.step_m));
-          }
+          if (L.distortion > 0) add("dist", L.distortion * DistortionLoss(r.weights, r.t, r.delta));
         } else {
           const auto& logits = step_logits[step];
           auto target = DownsampleLabels(frame.occupancy, net->grid).unsqueeze(0);

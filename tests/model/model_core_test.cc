@@ -431,6 +431,42 @@ TEST(PreWorldModelTest, UntrainedModelPredictsFourHorizonsOnTheOcc3dGrid) {
   EXPECT_GT(p.latency_ms, 0.0);
 }
 
+// In the loop, keyframe k's history is keyframe k - 1: with the lift cache the
+// second prediction lifts only its current keyframe and predicts what a
+// prediction without the cache predicts.
+TEST(LiftCacheTest, ConsecutiveKeyframesReuseTheHistoryVolumeAndPredictTheSame) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  torch::set_num_threads(1);
+  torch::manual_seed(3);
+  PreWorldNet net(c);
+  const CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
+  const occloop::testing::SyntheticScene scene = occloop::testing::TwoTestScenes()[0];
+  const Observation first = ObservationFromSample(occloop::testing::MakeSyntheticSample(scene, rig, 1, 1, 0, "k1", false));
+  const Observation second = ObservationFromSample(occloop::testing::MakeSyntheticSample(scene, rig, 2, 1, 0, "k2", false));
+  LiftCache cache;
+  Prediction a, b, plain;
+  ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, first, &a, &cache).ok());
+  EXPECT_EQ(cache.misses, 2);
+  EXPECT_EQ(cache.hits, 0);
+  ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, second, &b, &cache).ok());
+  EXPECT_EQ(cache.misses, 3);  // only keyframe 2 was lifted
+  EXPECT_EQ(cache.hits, 1);    // keyframe 1 came from the cache
+  ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, second, &plain).ok());
+  ASSERT_EQ(b.occupancy.grids.size(), plain.occupancy.grids.size());
+  for (size_t h = 0; h < b.occupancy.grids.size(); ++h) {
+    const auto& x = b.occupancy.grids[h].labels;
+    const auto& y = plain.occupancy.grids[h].labels;
+    ASSERT_EQ(x.size(), y.size());
+    size_t differ = 0;
+    for (size_t v = 0; v < x.size(); ++v) differ += x[v] != y[v];
+    EXPECT_EQ(differ, 0u) << "horizon " << h;
+  }
+  for (int k = 0; k < kHorizonWaypoints; ++k) {
+    EXPECT_NEAR(b.trajectory.p_E[k].x(), plain.trajectory.p_E[k].x(), 1e-5) << k;
+    EXPECT_NEAR(b.trajectory.p_E[k].y(), plain.trajectory.p_E[k].y(), 1e-5) << k;
+  }
+}
+
 TEST(CheckpointTest, SavedAndLoadedModelGivesIdenticalPredictions) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
   c.train.threads = 1;
