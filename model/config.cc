@@ -81,9 +81,10 @@ void PreWorldConfig::Validate() const {
   Check(render.near_m > 0 && render.far_m > render.near_m && render.step_m > 0 && render.rays_per_frame > 0 &&
             render.neighbor_frames >= 0,
         "render", "expected 0 < near_m < far_m, step_m > 0, rays_per_frame > 0, neighbor_frames >= 0");
+  Check(render.alpha_init > 0 && render.alpha_init < 1, "render.alpha_init", "expected 0 < alpha_init < 1");
   Check(train.lr > 0 && train.weight_decay >= 0 && train.grad_clip > 0 && train.pretrain_epochs >= 0 &&
-            train.finetune_epochs >= 0 && train.threads >= 1,
-        "train", "expected lr > 0, weight_decay >= 0, grad_clip > 0, epochs >= 0, threads >= 1");
+            train.finetune_epochs >= 0 && train.threads >= 1 && train.batch_size >= 1,
+        "train", "expected lr > 0, weight_decay >= 0, grad_clip > 0, epochs >= 0, threads >= 1, batch_size >= 1");
 }
 
 PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::string& file_label) {
@@ -147,6 +148,7 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*r, "step_m", &c.render.step_m);
     Opt(*r, "rays_per_frame", &c.render.rays_per_frame);
     Opt(*r, "neighbor_frames", &c.render.neighbor_frames);
+    Opt(*r, "alpha_init", &c.render.alpha_init);
     Opt(*r, "density_threshold", &c.render.density_threshold);
     std::string sampling = "trilinear";
     Opt(*r, "sampling", &sampling);
@@ -162,6 +164,8 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*l, "semantic", &c.loss.semantic);
     Opt(*l, "rgb", &c.loss.rgb);
     Opt(*l, "distortion", &c.loss.distortion);
+    Opt(*l, "entropy", &c.loss.entropy);
+    Opt(*l, "lss_depth", &c.loss.lss_depth);
     Opt(*l, "silog_variance_focus", &c.loss.silog_variance_focus);
     Opt(*l, "focal", &c.loss.focal);
     Opt(*l, "lovasz", &c.loss.lovasz);
@@ -182,6 +186,7 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*t, "finetune_epochs", &c.train.finetune_epochs);
     Opt(*t, "seed", &c.train.seed);
     Opt(*t, "threads", &c.train.threads);
+    Opt(*t, "batch_size", &c.train.batch_size);
     t->Finish();
   }
   m.Finish();
@@ -247,6 +252,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "step_m" << YAML::Value << c.render.step_m;
   e << YAML::Key << "rays_per_frame" << YAML::Value << c.render.rays_per_frame;
   e << YAML::Key << "neighbor_frames" << YAML::Value << c.render.neighbor_frames;
+  e << YAML::Key << "alpha_init" << YAML::Value << c.render.alpha_init;
   e << YAML::Key << "density_threshold" << YAML::Value << c.render.density_threshold;
   e << YAML::Key << "sampling" << YAML::Value
     << (c.render.sampling == FieldSampling::kNearest ? "nearest" : "trilinear");
@@ -256,6 +262,8 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "semantic" << YAML::Value << c.loss.semantic;
   e << YAML::Key << "rgb" << YAML::Value << c.loss.rgb;
   e << YAML::Key << "distortion" << YAML::Value << c.loss.distortion;
+  e << YAML::Key << "entropy" << YAML::Value << c.loss.entropy;
+  e << YAML::Key << "lss_depth" << YAML::Value << c.loss.lss_depth;
   e << YAML::Key << "silog_variance_focus" << YAML::Value << c.loss.silog_variance_focus;
   e << YAML::Key << "focal" << YAML::Value << c.loss.focal;
   e << YAML::Key << "lovasz" << YAML::Value << c.loss.lovasz;
@@ -275,6 +283,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "finetune_epochs" << YAML::Value << c.train.finetune_epochs;
   e << YAML::Key << "seed" << YAML::Value << c.train.seed;
   e << YAML::Key << "threads" << YAML::Value << c.train.threads;
+  e << YAML::Key << "batch_size" << YAML::Value << c.train.batch_size;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -82,13 +82,23 @@ struct RenderConfig {
   double step_m = 0.4;
   int rays_per_frame = 512;     ///< rays sampled per supervised keyframe
   int neighbor_frames = 0;      ///< also supervise t with rays of up to this many neighbours each side
-  double density_threshold = 8.5;  ///< PreWorld-S: occupied when density >= this
+  /// The density field d (the attribute head's softplus output) becomes an
+  /// extinction the way the authors' renderer (RenderOcc's NerfHead, DVGO's
+  /// Raw2Alpha) makes it: optical depth per voxel length softplus(d + shift),
+  /// shift = log(alpha_init / (1 - alpha_init)), so sigma (1/m) =
+  /// softplus(d + shift) / voxel_size_m. With alpha_init 1e-6 (the code's) a
+  /// fresh field is transparent, voxels no ray reaches stay so, and d is a
+  /// log-extinction: d = 8.5 is an optical depth of 0.005 per voxel.
+  double alpha_init = 1e-6;
+  double density_threshold = 8.5;  ///< PreWorld-S: occupied when d >= this (the code's test_threshold)
   FieldSampling sampling = FieldSampling::kTrilinear;  ///< YAML `sampling: trilinear | nearest`
 };
 
 struct LossConfig {
   double silog = 1.0, semantic = 1.0, rgb = 1.0;       ///< pre-training
   double distortion = 0.01;                            ///< pre-training: the code's distortion regulariser
+  double lss_depth = 0.05;                             ///< pre-training: BEVDet's LSS depth loss (loss_depth_weight)
+  double entropy = 0.01;                               ///< pre-training: the code's entropy of each ray's final transmittance
   double silog_variance_focus = 0.85;
   double focal = 1.0, lovasz = 1.0, sem_scal = 1.0, geo_scal = 1.0, trajectory = 1.0;  ///< fine-tuning
   double focal_gamma = 2.0, focal_alpha = 0.25, focal_scale = 100.0;
@@ -103,6 +113,10 @@ struct TrainConfig {
   int finetune_epochs = 18;
   int seed = 0;
   int threads = 2;
+  /// Samples per optimiser step (the authors: 2 per GPU on 8 GPUs). Batch
+  /// norm normalises with the batch's statistics, so with one sample per step
+  /// its running averages (eval mode) describe no batch it trained on.
+  int batch_size = 1;
 };
 
 struct PreWorldConfig {

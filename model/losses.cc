@@ -19,7 +19,7 @@ torch::Tensor NegLog(const torch::Tensor& x) { return -torch::log(x.clamp_min(1e
 torch::Tensor SilogLoss(const torch::Tensor& pred_depth, const torch::Tensor& gt_depth, double variance_focus) {
   auto valid = gt_depth > 0;
   if (valid.sum().item<int64_t>() == 0) return pred_depth.sum() * 0;
-  auto d = torch::log(pred_depth.masked_select(valid).clamp_min(1e-3)) - torch::log(gt_depth.masked_select(valid));
+  auto d = torch::log(pred_depth.masked_select(valid) + 1e-7) - torch::log(gt_depth.masked_select(valid));
   auto v = (d * d).mean() - variance_focus * d.mean().pow(2);
   return torch::sqrt(v.clamp_min(1e-12));
 }
@@ -46,6 +46,22 @@ torch::Tensor DistortionLoss(const torch::Tensor& weights, const torch::Tensor& 
   const auto bi = 2.0 * (weights * (tw * W_before - S_before)).sum(1);
   const auto uni = (delta / 3.0) * weights.pow(2).sum(1);
   return (bi + uni).mean();
+}
+
+torch::Tensor LssDepthLoss(const torch::Tensor& depth_probs, const torch::Tensor& bins) {
+  const int64_t D = depth_probs.size(1);
+  auto pred = depth_probs.permute({0, 2, 3, 1}).reshape({-1, D});
+  auto b = bins.reshape({-1});
+  auto valid = (b >= 0).nonzero().squeeze(1);
+  if (valid.numel() == 0) return depth_probs.sum() * 0;
+  pred = pred.index_select(0, valid);
+  auto target = torch::one_hot(b.index_select(0, valid), D).to(pred.dtype());
+  return torch::binary_cross_entropy(pred, target, {}, at::Reduction::Sum) / static_cast<double>(valid.numel());
+}
+
+torch::Tensor TransmittanceEntropyLoss(const torch::Tensor& transmittance_last) {
+  const auto T = transmittance_last.clamp(1e-6, 1 - 1e-6);
+  return (-(T * torch::log(T) + (1 - T) * torch::log(1 - T))).mean();
 }
 
 torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target, const torch::Tensor& class_weights,

@@ -12,7 +12,8 @@ namespace occloop::model {
 constexpr int64_t kIgnoreLabel = 255;
 
 /// Scale-invariant log depth loss over pixels with gt > 0:
-/// d = log(pred) - log(gt); sqrt(mean(d^2) - lambda * mean(d)^2).
+/// d = log(pred + 1e-7) - log(gt) (the code's 1e-7 keeps a transparent ray's depth, 0, differentiable);
+/// sqrt(mean(d^2) - lambda * mean(d)^2).
 /// Zero (with gradient) when no pixel is valid.
 torch::Tensor SilogLoss(const torch::Tensor& pred_depth, const torch::Tensor& gt_depth, double variance_focus = 0.85);
 
@@ -34,6 +35,19 @@ torch::Tensor RgbL1Loss(const torch::Tensor& pred, const torch::Tensor& gt);
 /// weight sits in one short interval (a sharp surface), large when it is
 /// spread along the ray.
 torch::Tensor DistortionLoss(const torch::Tensor& weights, const torch::Tensor& t, double delta);
+
+/// BEVDet's LSS depth loss (BEVStereo's get_depth_loss, used by the authors'
+/// pre-training): binary cross-entropy between the depth distributions
+/// [M, D, h, w] and one-hot bins [M, h, w] (int64, -1 = no label), summed
+/// over the bins and averaged over labelled feature pixels. Zero (with
+/// gradient) when no pixel is labelled.
+torch::Tensor LssDepthLoss(const torch::Tensor& depth_probs, const torch::Tensor& bins);
+
+/// The code's entropy regulariser on each ray's final transmittance T
+/// (RenderOutput::transmittance_last), mean over rays of the binary entropy
+/// -(T log T + (1 - T) log(1 - T)), T clamped to [1e-6, 1 - 1e-6]: small when
+/// every ray is either stopped or passes clear through.
+torch::Tensor TransmittanceEntropyLoss(const torch::Tensor& transmittance_last);
 
 /// Focal loss on voxel logits [B, K, X, Y, Z] with targets [B, X, Y, Z]:
 /// scale * mean over non-ignored voxels of w_y * alpha * (1 - p_y)^gamma * (-log p_y).

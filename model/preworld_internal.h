@@ -9,6 +9,7 @@
 
 #include "model/preworld_model.h"
 #include "model/preworld_net.h"
+#include "model/trainer.h"
 #include "model/world_model.h"
 
 namespace occloop::model {
@@ -69,6 +70,15 @@ std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSp
 /// Occ3D labels -> model grid [X, Y, Z] int64: a block is occupied when any
 /// of its voxels is, with the most frequent occupied class (ties: lower id).
 torch::Tensor DownsampleLabels(const OccupancyGrid& occ, const OccGridSpec& model_grid);
+
+/// BEVDet's depth labels for the LSS depth loss (LssDepthLoss): per camera and
+/// feature pixel, the nearest labelled depth among the label pixels it covers
+/// (pixel (x, y) of a W x H label image falls in feature pixel
+/// (x * feat_w / W, y * feat_h / H)), as bin floor((d - depth_min) / step);
+/// -1 where no pixel is labelled or the depth is outside the bins.
+/// [N, feat_h, feat_w] int64.
+torch::Tensor LssDepthBins(const TrainingFrame& frame, const CameraRig& rig, int64_t feat_h, int64_t feat_w,
+                           const ViewTransformerConfig& view);
 
 struct CheckpointMeta {
   PreWorldConfig config;

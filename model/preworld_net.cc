@@ -186,6 +186,7 @@ RenderOutput Composite(const torch::Tensor& sigma, const torch::Tensor& t, doubl
   out.t = t;
   out.delta = delta;
   out.range = (out.weights * t.unsqueeze(0)).sum(1);
+  out.transmittance_last = torch::exp(-sd.sum(1));
   if (values.defined()) {
     auto wv = (out.weights.unsqueeze(-1) * values).sum(1);
     out.semantic = wv.narrow(1, 0, kNumSemantic);
@@ -200,6 +201,11 @@ torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& poi
   return Trilinear(values, points, grid, sampling == FieldSampling::kNearest);
 }
 
+torch::Tensor DensityToSigma(const torch::Tensor& density, const RenderConfig& config, const OccGridSpec& grid) {
+  const double shift = std::log(config.alpha_init / (1.0 - config.alpha_init));
+  return torch::nn::functional::softplus(density + shift) / grid.voxel_size_m;
+}
+
 RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& origins, const torch::Tensor& dirs,
                           const RenderConfig& config, const OccGridSpec& grid) {
   const int64_t M = static_cast<int64_t>(std::floor((config.far_m - config.near_m) / config.step_m));
@@ -207,7 +213,7 @@ RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& orig
   auto t = torch::arange(M, fields.options()) * config.step_m + config.near_m;  // [M]
   auto pts = origins.unsqueeze(1) + dirs.unsqueeze(1) * t.view({1, M, 1});      // [R, M, 3]
   auto s = SampleFields(fields, pts.view({R * M, 3}), grid, config.sampling).view({R, M, fields.size(0)});
-  auto sigma = s.select(2, 0);
+  auto sigma = DensityToSigma(s.select(2, 0), config, grid);
   auto values = s.narrow(2, 1, fields.size(0) - 1);
   return Composite(sigma, t, config.step_m, values);
 }
@@ -452,7 +458,7 @@ void PreWorldNetImpl::SetRig(const std::vector<CameraSpec>& cameras) {
   rig_key_ = key;
 }
 
-torch::Tensor PreWorldNetImpl::LiftFrame(const torch::Tensor& images) {
+torch::Tensor PreWorldNetImpl::LiftFrame(const torch::Tensor& images, torch::Tensor* depth_out) {
   if (rig_key_.empty()) throw std::logic_error("PreWorldNet::LiftFrame: SetRig was never called");
   const int64_t B = images.size(0), N = images.size(1);
   auto x = (images.reshape({B * N, 3, images.size(3), images.size(4)}) - image_mean) / image_std;
@@ -462,10 +468,12 @@ torch::Tensor PreWorldNetImpl::LiftFrame(const torch::Tensor& images) {
   const int64_t h = out.size(2), w = out.size(3);
   auto depth = torch::softmax(out.narrow(1, 0, D), 1).view({B, N, D, h, w});
   auto context = out.narrow(1, D, config.volume.channels).reshape({B, N, config.volume.channels, h, w});
+  if (depth_out) *depth_out = depth;
   return LiftToVolume(depth, context, geometry_, grid);
 }
 
-torch::Tensor PreWorldNetImpl::EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur) {
+torch::Tensor PreWorldNetImpl::EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur,
+                                            torch::Tensor* depth) {
   const int64_t B = images.size(0), T = images.size(1);
   if (T != 1 + config.history_frames) {
     throw std::invalid_argument("PreWorldNet::EncodeVolume: " + std::to_string(T) + " keyframes, expected 1 + " +
@@ -473,7 +481,9 @@ torch::Tensor PreWorldNetImpl::EncodeVolume(const torch::Tensor& images, const t
   }
   // One pass of the image encoder over all keyframes.
   auto flat = images.reshape({B * T, images.size(2), 3, images.size(4), images.size(5)});
-  auto vols = LiftFrame(flat);  // [B*T, C, X, Y, Z]
+  torch::Tensor all_depth;
+  auto vols = LiftFrame(flat, depth ? &all_depth : nullptr);  // [B*T, C, X, Y, Z]
+  if (depth) *depth = all_depth.view({B, T, all_depth.size(1), all_depth.size(2), all_depth.size(3), all_depth.size(4)}).select(1, 0);
   vols = vols.view({B, T, vols.size(1), grid.nx, grid.ny, grid.nz});
   std::vector<torch::Tensor> history;
   for (int64_t h = 1; h < T; ++h) history.push_back(vols.select(1, h));

@@ -63,6 +63,7 @@ struct RenderOutput {
   torch::Tensor range;     ///< [R] sum_m w_m t_m (metres along the unit ray)
   torch::Tensor semantic;  ///< [R, 17] sum_m w_m logits_m
   torch::Tensor rgb;       ///< [R, 3] sum_m w_m rgb_m
+  torch::Tensor transmittance_last;  ///< [R] exp(-sum_m sigma_m delta): light left after the last sample
 };
 
 /// Compositing along rays from per-sample density sigma [R, M] (1/m), sample
@@ -76,8 +77,13 @@ RenderOutput Composite(const torch::Tensor& sigma, const torch::Tensor& t, doubl
 torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& points, const OccGridSpec& grid,
                            FieldSampling sampling = FieldSampling::kTrilinear);
 
-/// Renders fields [1 + 17 + 3, X, Y, Z] (density >= 0, semantic logits, RGB)
-/// along rays (origins [R, 3], unit directions [R, 3], ego frame).
+/// Extinction sigma (1/m) of density-field values d (RenderConfig::alpha_init):
+/// softplus(d + log(alpha_init / (1 - alpha_init))) / voxel_size_m.
+torch::Tensor DensityToSigma(const torch::Tensor& density, const RenderConfig& config, const OccGridSpec& grid);
+
+/// Renders fields [1 + 17 + 3, X, Y, Z] (density field d >= 0, semantic
+/// logits, RGB) along rays (origins [R, 3], unit directions [R, 3], ego
+/// frame): d is sampled, then turned into sigma by DensityToSigma.
 RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& origins, const torch::Tensor& dirs,
                           const RenderConfig& config, const OccGridSpec& grid);
 
@@ -118,9 +124,13 @@ struct PreWorldNetImpl : torch::nn::Module {
 
   /// The current keyframe's volume F_t [B, C, X, Y, Z] from images
   /// [B, T, N, 3, H, W] and X_{E_h E_0} [B, T - 1, 4, 4] (history h from current).
-  torch::Tensor EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur);
-  /// The LSS volume of one keyframe's images [B, N, 3, H, W] (before fusion).
-  torch::Tensor LiftFrame(const torch::Tensor& images);
+  /// When `depth` is given it receives the current keyframe's depth
+  /// distributions [B, N, D, h, w] (softmax over the bins), for the LSS depth loss.
+  torch::Tensor EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur,
+                             torch::Tensor* depth = nullptr);
+  /// The LSS volume of one keyframe's images [B, N, 3, H, W] (before fusion);
+  /// `depth`, when given, receives the depth distributions [B, N, D, h, w].
+  torch::Tensor LiftFrame(const torch::Tensor& images, torch::Tensor* depth = nullptr);
   /// F_t from the current keyframe's LSS volume [B, C, X, Y, Z] and the
   /// history keyframes' LSS volumes (newest first, each in its own ego frame),
   /// aligned by X_{E_h E_0} [B, T - 1, 4, 4] and fused by the encoder.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -79,6 +80,33 @@ double MiouAccumulator::Miou() const {
     }
   }
   return n ? sum / n : 0.0;
+}
+
+torch::Tensor LssDepthBins(const TrainingFrame& frame, const CameraRig& rig, int64_t feat_h, int64_t feat_w,
+                           const ViewTransformerConfig& view) {
+  const int64_t N = static_cast<int64_t>(frame.views.size());
+  std::vector<float> nearest(static_cast<size_t>(N * feat_h * feat_w), std::numeric_limits<float>::infinity());
+  for (int64_t c = 0; c < N; ++c) {
+    const auto& K = rig.cameras[c].intrinsics;
+    const auto& dep = frame.views[c].depth_m;
+    for (int y = 0; y < K.height; ++y) {
+      const int64_t v = y * feat_h / K.height;
+      for (int x = 0; x < K.width; ++x) {
+        const float d = dep[static_cast<size_t>(y) * K.width + x];
+        if (!(d > 0)) continue;
+        float& n = nearest[static_cast<size_t>((c * feat_h + v) * feat_w + x * feat_w / K.width)];
+        n = std::min(n, d);
+      }
+    }
+  }
+  const int64_t D = view.num_bins();
+  std::vector<int64_t> bins(nearest.size(), -1);
+  for (size_t i = 0; i < nearest.size(); ++i) {
+    if (!std::isfinite(nearest[i])) continue;
+    const double k = std::floor((nearest[i] - view.depth_min_m) / view.depth_step_m);
+    if (k >= 0 && k < D) bins[i] = static_cast<int64_t>(k);
+  }
+  return torch::tensor(bins).view({N, feat_h, feat_w});
 }
 
 namespace {
@@ -185,6 +213,19 @@ RayBatch Concat(const std::vector<RayBatch>& bs) {
   return out;
 }
 
+// A rig's numbers (intrinsics, extrinsics): samples batched together must
+// share them.
+std::vector<double> RigNumbers(const CameraRig& rig) {
+  std::vector<double> r;
+  for (const auto& cam : rig.cameras) {
+    const auto& K = cam.intrinsics;
+    r.insert(r.end(), {K.fx, K.fy, K.cx, K.cy, double(K.width), double(K.height)});
+    const auto& m = cam.X_EC.matrix();
+    for (int i = 0; i < 12; ++i) r.push_back(m(i % 3, i / 3));
+  }
+  return r;
+}
+
 struct ClassWeights {
   torch::Tensor semantic;  // [17] 2D
   torch::Tensor voxel;     // [18] 3D, free = focal_free_weight
@@ -265,107 +306,173 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     const auto t0 = std::chrono::steady_clock::now();
     auto last_log = t0;
     net->train();
-    for (size_t it = 0; it < order.size(); ++it) {
-      TrainingSample s = train.Get(order[it]);
-      std::mt19937_64 rng(static_cast<uint64_t>(config.train.seed) * 0x9E3779B97F4A7C15ULL ^
-                          (static_cast<uint64_t>(epoch) << 32) ^ order[it]);
-      Observation obs = ObservationFromSample(s);
-      Status st = ValidateObservation(obs, 0);
-      if (!st.ok()) throw InputError(s.token, "sample", st.message());
-      NetInputs in = BuildNetInputs(*net, obs);
-      auto volume = net->EncodeVolume(in.images, in.X_hist_cur);
-      auto ego = net->EgoFeature(in.ego_state);
-      int K = std::min<int>(steps_cfg, static_cast<int>(s.future.size()));
-      if (opt.stage == TrainStage::kFinetune) {
-        K = std::min(K, s.num_future_waypoints);
-        for (int k = 0; k < K; ++k)
-          if (!s.future[k].has_occupancy) {
-            K = k;
-            break;
-          }
-        if (!s.current.has_occupancy) throw InputError(s.token, "occupancy", "fine-tuning needs 3D labels");
+    size_t done = 0;  // samples of this epoch trained on
+    while (done < order.size()) {
+      // One optimiser step on up to batch_size consecutive samples of the
+      // shuffled order that share a rig (one lift geometry per forward).
+      std::vector<TrainingSample> batch;
+      std::vector<NetInputs> inputs;
+      std::vector<std::mt19937_64> rngs;
+      while (done + batch.size() < order.size() && static_cast<int>(batch.size()) < config.train.batch_size) {
+        const size_t index = order[done + batch.size()];
+        TrainingSample s = train.Get(index);
+        Observation obs = ObservationFromSample(s);
+        Status st = ValidateObservation(obs, 0);
+        if (!st.ok()) throw InputError(s.token, "sample", st.message());
+        if (!batch.empty() && RigNumbers(s.rig) != RigNumbers(batch.front().rig)) break;
+        inputs.push_back(BuildNetInputs(*net, obs));
+        rngs.emplace_back(static_cast<uint64_t>(config.train.seed) * 0x9E3779B97F4A7C15ULL ^
+                          (static_cast<uint64_t>(epoch) << 32) ^ index);
+        batch.push_back(std::move(s));
       }
-      std::map<std::string, torch::Tensor> terms;
-      auto add = [&](const std::string& k, const torch::Tensor& v) {
-        terms[k] = terms.count(k) ? terms[k] + v : v;
-      };
-      // Fine-tuning: the occupancy head runs once on the volumes of every
-      // supervised step stacked along the batch dimension, so its batch norm
-      // normalises with statistics over all the steps, the same quantity its
-      // running averages (used by Predict at every horizon) estimate. Per-step
-      // calls normalise each step by its own statistics, which the recursion
-      // learns to exploit: the step volumes drift in scale, and eval-mode
-      // predictions (running statistics) part from train-mode ones.
-      std::vector<torch::Tensor> step_logits, volumes;
-      if (opt.stage == TrainStage::kFinetune) {
-        volumes = {volume};
-        for (int step = 1; step <= K; ++step) volumes.push_back(net->ForecastStep(volumes.back(), ego));
-        step_logits = net->OccupancyLogits(torch::cat(volumes, 0)).split(1, 0);
+      const int64_t B = static_cast<int64_t>(batch.size());
+      std::vector<torch::Tensor> ims, poses, states;
+      for (const auto& in : inputs) {
+        ims.push_back(in.images);
+        poses.push_back(in.X_hist_cur);
+        states.push_back(in.ego_state);
       }
-      for (int step = 0; step <= K; ++step) {
-        const TrainingFrame& frame = step == 0 ? s.current : s.future[step - 1];
-        if (step > 0) volume = volumes.empty() ? net->ForecastStep(volume, ego) : volumes[step];
-        if (opt.stage == TrainStage::kPretrain) {
-          auto fields = net->Fields(volume)[0];
-          std::vector<RayBatch> batches = {
-              SampleRays(frame, s.rig, Isometry3::Identity(), config.render.rays_per_frame, false, rng)};
-          if (step == 0) {
-            const Isometry3 X_GW = s.current.X_WE.inverse();
-            for (int n = 0; n < config.render.neighbor_frames; ++n) {
-              if (n < static_cast<int>(s.history.size()))
-                batches.push_back(SampleRays(s.history[n], s.rig, X_GW * s.history[n].X_WE,
-                                             config.render.rays_per_frame, true, rng));
-              if (n < static_cast<int>(s.future.size()))
-                batches.push_back(SampleRays(s.future[n], s.rig, X_GW * s.future[n].X_WE,
-                                             config.render.rays_per_frame, true, rng));
+      const bool lss_depth = opt.stage == TrainStage::kPretrain && L.lss_depth > 0;
+      torch::Tensor depth_probs;  // [B, N, D, h, w] of the current keyframes
+      auto volume = net->EncodeVolume(torch::cat(ims), torch::cat(poses), lss_depth ? &depth_probs : nullptr);
+      auto ego = net->EgoFeature(torch::cat(states));
+      // Forecast steps supervised per sample.
+      std::vector<int> K(B);
+      for (int64_t b = 0; b < B; ++b) {
+        const TrainingSample& s = batch[b];
+        K[b] = std::min<int>(steps_cfg, static_cast<int>(s.future.size()));
+        if (opt.stage == TrainStage::kFinetune) {
+          K[b] = std::min(K[b], s.num_future_waypoints);
+          for (int k = 0; k < K[b]; ++k)
+            if (!s.future[k].has_occupancy) {
+              K[b] = k;
+              break;
             }
-          }
-          RayBatch rays = Concat(batches);
-          if (!rays.origins.defined()) continue;
-          RenderOutput r = RenderFields(fields, rays.origins, rays.dirs, config.render, net->grid);
-          add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
-          add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
-          add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
-          if (L.distortion > 0) add("dist", L.distortion * DistortionLoss(r.weights, r.t, r.delta));
-        } else {
-          const auto& logits = step_logits[step];
-          auto target = DownsampleLabels(frame.occupancy, net->grid).unsqueeze(0);
-          add("focal", L.focal * FocalLoss(logits, target, cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
-          add("lovasz", L.lovasz * LovaszSoftmax(torch::softmax(logits, 1), target, kFreeLabel));
-          add("sem_scal", L.sem_scal * SemScalLoss(logits, target));
-          add("geo_scal", L.geo_scal * GeoScalLoss(logits, target, kFreeLabel));
-          if (step > 0) {
-            auto off = net->TrajectoryOffset(volume, ego);
-            const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
-            const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
-            auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
-            add("traj", L.trajectory * TrajectoryL2Loss(off.unsqueeze(1), gt_t));
+          if (!s.current.has_occupancy) throw InputError(s.token, "occupancy", "fine-tuning needs 3D labels");
+        }
+      }
+      const int K_max = *std::max_element(K.begin(), K.end());
+      std::vector<torch::Tensor> volumes = {volume};  // [B, C, X, Y, Z] per step
+      for (int step = 1; step <= K_max; ++step) volumes.push_back(net->ForecastStep(volumes.back(), ego));
+      // Fine-tuning: the occupancy head runs once on the volumes of every
+      // supervised (sample, step) stacked along the batch dimension, so its
+      // batch norm normalises with statistics over all of them, the quantity
+      // its running averages (used by Predict at every horizon) estimate.
+      // Per-step calls normalise each step by its own statistics, which the
+      // recursion learns to exploit: the step volumes drift in scale, and
+      // eval-mode predictions (running statistics) part from train-mode ones.
+      std::vector<std::vector<torch::Tensor>> logits(B);  // [sample][step] [1, 18, X, Y, Z]
+      if (opt.stage == TrainStage::kFinetune) {
+        std::vector<torch::Tensor> parts;
+        for (int64_t b = 0; b < B; ++b)
+          for (int step = 0; step <= K[b]; ++step) parts.push_back(volumes[step].narrow(0, b, 1));
+        auto all = net->OccupancyLogits(torch::cat(parts)).split(1, 0);
+        size_t i = 0;
+        for (int64_t b = 0; b < B; ++b)
+          for (int step = 0; step <= K[b]; ++step) logits[b].push_back(all[i++]);
+      }
+      // Each sample's loss: the mean over its supervised steps of the
+      // weighted terms (plus the LSS depth loss of its current keyframe); the
+      // batch's: the mean over its samples. Step-major, so that each step's
+      // fields are rendered while they are fresh (computing all steps' fields
+      // first made them 4x slower here: new memory for every tensor).
+      std::vector<std::map<std::string, torch::Tensor>> per_sample(B);
+      for (int step = 0; step <= K_max; ++step) {
+        const torch::Tensor fields = opt.stage == TrainStage::kPretrain ? net->Fields(volumes[step]) : torch::Tensor();
+        const torch::Tensor offsets = opt.stage == TrainStage::kFinetune && step > 0
+                                          ? net->TrajectoryOffset(volumes[step], ego)
+                                          : torch::Tensor();
+        for (int64_t b = 0; b < B; ++b) {
+          if (step > K[b]) continue;
+          const TrainingSample& s = batch[b];
+          std::mt19937_64& rng = rngs[b];
+          auto& mine = per_sample[b];
+          auto add = [&](const std::string& k, const torch::Tensor& v) { mine[k] = mine.count(k) ? mine[k] + v : v; };
+          const TrainingFrame& frame = step == 0 ? s.current : s.future[step - 1];
+          if (opt.stage == TrainStage::kPretrain) {
+            std::vector<RayBatch> rays_of = {
+                SampleRays(frame, s.rig, Isometry3::Identity(), config.render.rays_per_frame, false, rng)};
+            if (step == 0) {
+              const Isometry3 X_GW = s.current.X_WE.inverse();
+              for (int n = 0; n < config.render.neighbor_frames; ++n) {
+                if (n < static_cast<int>(s.history.size()))
+                  rays_of.push_back(SampleRays(s.history[n], s.rig, X_GW * s.history[n].X_WE,
+                                               config.render.rays_per_frame, true, rng));
+                if (n < static_cast<int>(s.future.size()))
+                  rays_of.push_back(SampleRays(s.future[n], s.rig, X_GW * s.future[n].X_WE,
+                                               config.render.rays_per_frame, true, rng));
+              }
+            }
+            RayBatch rays = Concat(rays_of);
+            if (!rays.origins.defined()) continue;
+            RenderOutput r = RenderFields(fields[b], rays.origins, rays.dirs, config.render, net->grid);
+            add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
+            add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
+            add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
+            if (L.distortion > 0) add("dist", L.distortion * DistortionLoss(r.weights, r.t, r.delta));
+            if (L.entropy > 0) add("entropy", L.entropy * TransmittanceEntropyLoss(r.transmittance_last));
+          } else {
+            const auto& lg = logits[b][step];
+            auto target = DownsampleLabels(frame.occupancy, net->grid).unsqueeze(0);
+            add("focal", L.focal * FocalLoss(lg, target, cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
+            add("lovasz", L.lovasz * LovaszSoftmax(torch::softmax(lg, 1), target, kFreeLabel));
+            add("sem_scal", L.sem_scal * SemScalLoss(lg, target));
+            add("geo_scal", L.geo_scal * GeoScalLoss(lg, target, kFreeLabel));
+            if (step > 0) {
+              const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
+              const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
+              auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
+              add("traj", L.trajectory * TrajectoryL2Loss(offsets.narrow(0, b, 1).unsqueeze(1), gt_t));
+            }
           }
         }
       }
-      if (terms.empty()) continue;
-      torch::Tensor total;
-      for (auto& [k, v] : terms) {
-        v = v / (K + 1);
-        total = total.defined() ? total + v : v;
+      std::map<std::string, torch::Tensor> terms;
+      int64_t supervised = 0;
+      std::vector<double> sample_loss;
+      for (int64_t b = 0; b < B; ++b) {
+        const TrainingSample& s = batch[b];
+        auto& mine = per_sample[b];
+        if (mine.empty()) continue;
+        for (auto& [k, v] : mine) v = v / (K[b] + 1);
+        // The LSS depth loss is on the current keyframe's images only.
+        if (lss_depth) {
+          const auto probs = depth_probs[b];
+          mine["lss_depth"] = L.lss_depth * LssDepthLoss(probs, LssDepthBins(s.current, s.rig, probs.size(2),
+                                                                               probs.size(3), config.view));
+        }
+        double total_b = 0;
+        for (auto& [k, v] : mine) {
+          const double x = v.item<double>();
+          total_b += x;
+          stats.terms[k] += x;
+          terms[k] = terms.count(k) ? terms[k] + v : v;
+        }
+        sample_loss.push_back(total_b);
+        ++supervised;
       }
-      optimizer.zero_grad();
-      total.backward();
-      torch::nn::utils::clip_grad_norm_(params, config.train.grad_clip);
-      optimizer.step();
-      stats.loss += total.item<double>();
-      for (auto& [k, v] : terms) stats.terms[k] += v.item<double>();
+      done += batch.size();
+      if (supervised > 0) {
+        torch::Tensor total;
+        for (auto& [k, v] : terms) total = total.defined() ? total + v : v;
+        total = total / static_cast<double>(supervised);
+        optimizer.zero_grad();
+        total.backward();
+        torch::nn::utils::clip_grad_norm_(params, config.train.grad_clip);
+        optimizer.step();
+        for (double x : sample_loss) stats.loss += x;
+      }
       const auto now = std::chrono::steady_clock::now();
       const double elapsed = std::chrono::duration<double>(now - t0).count();
-      if (opt.progress && (std::chrono::duration<double>(now - last_log).count() > 5.0 || it + 1 == order.size())) {
+      if (opt.progress && (std::chrono::duration<double>(now - last_log).count() > 5.0 || done == order.size())) {
         last_log = now;
-        const double sps = (it + 1) / std::max(elapsed, 1e-9);
+        const double sps = done / std::max(elapsed, 1e-9);
         const double remaining =
-            ((total_epochs - epoch) * static_cast<double>(order.size()) + (order.size() - it - 1)) / sps;
+            ((total_epochs - epoch) * static_cast<double>(order.size()) + (order.size() - done)) / sps;
         std::string t;
-        for (auto& [k, v] : stats.terms) t += fmt::format(" {} {:.4f}", k, v / (it + 1));
+        for (auto& [k, v] : stats.terms) t += fmt::format(" {} {:.4f}", k, v / done);
         Log().info("[{}] epoch {}/{} sample {}/{} steps {} loss {:.4f} ({} ) {:.2f} samples/s ETA {}", stage, epoch,
-                   total_epochs, it + 1, order.size(), steps_cfg, stats.loss / (it + 1), t, sps,
+                   total_epochs, done, order.size(), steps_cfg, stats.loss / done, t, sps,
                    FormatDuration(remaining));
       }
     }

@@ -10,9 +10,11 @@ target_compile_definitions(occloop_test_main PUBLIC
   OCCLOOP_TEST_DATA_DIR="${OCCLOOP_ROOT}/tests/data"
   OCCLOOP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
-# occloop_add_test(NAME name SOURCES a.cc ... LIBS lib ... [LABELS l ...] [TIMEOUT s])
+# occloop_add_test(NAME name SOURCES a.cc ... LIBS lib ... [LABELS l ...] [TIMEOUT s] [COST c])
+# COST (ctest's scheduling weight) makes `ctest -j` start a long binary first,
+# even on a clean clone without ctest's recorded timings.
 function(occloop_add_test)
-  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "NAME;TIMEOUT;COST" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE occloop_test_main ${T_LIBS} occloop_warnings)
   if(NOT T_TIMEOUT)
@@ -24,6 +26,9 @@ function(occloop_add_test)
   set(props TIMEOUT ${T_TIMEOUT} ENVIRONMENT "SUMO_HOME=/usr/share/sumo" RESOURCE_LOCK ${T_NAME})
   if(T_LABELS)
     list(APPEND props LABELS "${T_LABELS}")
+  endif()
+  if(T_COST)
+    list(APPEND props COST ${T_COST})
   endif()
   gtest_discover_tests(${T_NAME}
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}

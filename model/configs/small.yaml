@@ -41,7 +41,7 @@ render:
   step_m: 0.8
   rays_per_frame: 1024
   neighbor_frames: 1
-  density_threshold: 2.125
+  density_threshold: 8.5   # on the density field d (model/config.h RenderConfig::alpha_init), as the code
   sampling: nearest       # 1.6 m voxels: trilinear blending would lift the ground's density to camera height (model/config.h)
 train:
   lr: 1.0e-4

@@ -40,9 +40,7 @@ render:
   step_m: 0.8             # half a voxel
   rays_per_frame: 256
   neighbor_frames: 0
-  # tau scaled with the voxel size so that one voxel at tau has the optical
-  # depth of the paper's (8.5 /m at 0.4 m): 8.5 * 0.4 / 1.6.
-  density_threshold: 2.125
+  density_threshold: 8.5   # on the density field d (model/config.h RenderConfig::alpha_init), as the code
   sampling: nearest       # 1.6 m voxels: trilinear blending would lift the ground's density to camera height (model/config.h)
 train:
   lr: 1.0e-4

@@ -80,7 +80,9 @@ TEST(VolumeRenderingTest, GradientsAgreeWithFiniteDifferences) {
   g.x_min_m = -2, g.x_max_m = 2, g.y_min_m = -2, g.y_max_m = 2, g.z_min_m = -1, g.z_max_m = 1;
   g.voxel_size_m = 1.0, g.nx = 4, g.ny = 4, g.nz = 2;
   auto fields = torch::rand({kNumFields, 4, 4, 2}, torch::kFloat64);
-  fields.select(0, 0).mul_(2.0);
+  // Density-field values around -log(alpha_init) = 13.8, where sigma
+  // (softplus(d - 13.8) / voxel) is between e^-2 and e^2 per voxel.
+  fields.select(0, 0).mul_(4.0).add_(11.8);
   RenderConfig rc;
   rc.near_m = 0.1, rc.far_m = 3.0, rc.step_m = 0.23;
   auto o = torch::tensor({{-1.7, -0.3, 0.1}, {0.2, 1.1, -0.4}, {1.3, -1.2, 0.3}}, torch::kFloat64);
@@ -113,10 +115,11 @@ TEST(VolumeRenderingTest, GradientsAgreeWithFiniteDifferences) {
 // ------------------------------------------------------------------ losses
 
 TEST(LossTest, SilogMatchesHandValue) {
-  // d = [ln 2, 0] (the third pixel has no label): sqrt(mean d^2 - 0.85 mean(d)^2).
+  // d = [ln(2 + 1e-7), ln(1 + 1e-7)] (the code adds 1e-7 to the rendered
+  // depth; the third pixel has no label): sqrt(mean d^2 - 0.85 mean(d)^2).
   auto pred = torch::tensor({2.0, 1.0, 5.0}, torch::kFloat64);
   auto gt = torch::tensor({1.0, 1.0, 0.0}, torch::kFloat64);
-  EXPECT_NEAR(SilogLoss(pred, gt, 0.85).item<double>(), 0.3716587702, 1e-9);
+  EXPECT_NEAR(SilogLoss(pred, gt, 0.85).item<double>(), 0.3716587574, 1e-9);
 }
 
 TEST(LossTest, SemanticCrossEntropyMatchesHandValue) {
@@ -133,11 +136,12 @@ TEST(LossTest, RgbL1MatchesHandValue) {
   EXPECT_NEAR(RgbL1Loss(p, g).item<double>(), 0.1, 1e-12);
 }
 
-// Rendering the ground-truth occupancy of a synthetic sample (density 50 /m
-// in occupied voxels of the 1.6 m tiny grid) along labelled pixels gives back
-// their depth labels. With trilinear sampling it does not: the ground layer's
-// density blends up to the layer-1 centre at 1.4 m, just under the cameras,
-// and rays stop within metres (median relative error 0.72 measured).
+// Rendering the ground-truth occupancy of a synthetic sample (density field
+// 50 in occupied voxels of the 1.6 m tiny grid, 0 elsewhere) along labelled
+// pixels gives back their depth labels. With trilinear sampling it does not:
+// the ground layer's density blends up to the layer-1 centre at 1.4 m, just
+// under the cameras, and rays stop early (median relative error 0.26
+// measured; 0.72 with sigma = d, before the code's activation).
 TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsWithNearestSampling) {
   PreWorldConfig c = LoadPreWorldConfig(occloop::testing::SourceDir() + "/model/configs/tiny.yaml");
   ASSERT_EQ(c.render.sampling, FieldSampling::kNearest);
@@ -171,14 +175,66 @@ TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsWithNearestSampling) {
     const auto pred = r.range * torch::tensor(z);
     return ((pred - torch::tensor(depth)).abs() / torch::tensor(depth)).median().item<double>();
   };
-  EXPECT_LT(rel_error(c.render), 0.1);
+  const double nearest_error = rel_error(c.render);
   RenderConfig trilinear = c.render;
   trilinear.sampling = FieldSampling::kTrilinear;
-  EXPECT_GT(rel_error(trilinear), 0.5);
+  const double trilinear_error = rel_error(trilinear);
+  std::printf("median relative depth error: nearest %.3f, trilinear %.3f\n", nearest_error, trilinear_error);
+  EXPECT_LT(nearest_error, 0.1);
+  EXPECT_GT(trilinear_error, 0.2);
   // Nearest sampling returns the value of the voxel holding the point.
   auto f = torch::arange(static_cast<int64_t>(grid.num_voxels()), torch::kFloat).view({1, grid.nx, grid.ny, grid.nz});
   auto p = torch::tensor({grid.x_min_m + 3.3f * 1.6f, grid.y_min_m + 7.9f * 1.6f, grid.z_min_m + 2.05f * 1.6f}).view({1, 3});
   EXPECT_EQ(SampleFields(f, p, grid, FieldSampling::kNearest)[0][0].item<float>(), static_cast<float>(grid.Index(3, 7, 2)));
+}
+
+TEST(LossTest, TransmittanceEntropyMatchesHandValue) {
+  // H(T) = -(T ln T + (1 - T) ln(1 - T)); T = 1 is clamped to 1 - 1e-6.
+  // (ln 2 + H(1 - 1e-6) + H(0.1)) / 3.
+  auto T = torch::tensor({0.5, 1.0, 0.1}, torch::kFloat64);
+  EXPECT_NEAR(TransmittanceEntropyLoss(T).item<double>(), 0.339414989820, 1e-10);
+}
+
+TEST(LossTest, LssDepthLossMatchesHandValue) {
+  // Three feature pixels of one camera, 3 bins. Pixel 0 (bin 0):
+  // -ln 0.5 - 2 ln 0.75; pixel 1 (bin 1): -2 ln 0.9 - ln 0.8; pixel 2 has no
+  // label. Mean over the two labelled pixels.
+  auto probs = torch::tensor({0.5, 0.1, 0.3, 0.25, 0.8, 0.3, 0.25, 0.1, 0.4}, torch::kFloat64).view({1, 3, 1, 3});
+  auto bins = torch::tensor({0, 1, -1}, torch::kInt64).view({1, 1, 3});
+  EXPECT_NEAR(LssDepthLoss(probs, bins).item<double>(), 0.851187954047, 1e-10);
+  auto none = torch::full({1, 1, 3}, -1, torch::kInt64);
+  EXPECT_EQ(LssDepthLoss(probs, none).item<double>(), 0.0);
+}
+
+TEST(LssDepthBinsTest, NearestLabelledDepthOfEachFeaturePixel) {
+  // 4 x 2 label images, a 2 x 1 feature map: feature pixel u covers label
+  // columns 2u, 2u + 1. Bins of 0.5 m from 1 m (88 bins to 45 m).
+  const CameraRig rig = NuScenesRig().Scaled(4, 2);
+  TrainingFrame f;
+  f.views.resize(rig.cameras.size());
+  for (auto& v : f.views) v.depth_m.assign(8, 0.0f);
+  f.views[0].depth_m = {3.0f, 0.0f, 10.0f, 12.0f, 2.6f, 5.0f, 0.0f, 11.0f};
+  f.views[1].depth_m = {50.0f, 0.0f, 0.0f, 0.9f, 0.0f, 0.0f, 0.0f, 0.0f};
+  const ViewTransformerConfig view;
+  const auto bins = LssDepthBins(f, rig, 1, 2, view);
+  ASSERT_EQ(bins.sizes(), (std::vector<int64_t>{static_cast<int64_t>(rig.cameras.size()), 1, 2}));
+  EXPECT_EQ(bins[0][0][0].item<int64_t>(), 3);   // min(3.0, 2.6, 5.0) = 2.6 -> floor(1.6 / 0.5)
+  EXPECT_EQ(bins[0][0][1].item<int64_t>(), 18);  // min(10, 12, 11) = 10 -> floor(9 / 0.5)
+  EXPECT_EQ(bins[1][0][0].item<int64_t>(), -1);  // 50 m: beyond the last bin
+  EXPECT_EQ(bins[1][0][1].item<int64_t>(), -1);  // 0.9 m: before the first
+  EXPECT_EQ(bins[2][0][0].item<int64_t>(), -1);  // no label
+}
+
+TEST(VolumeRenderingTest, AFreshDensityFieldHasTheOpacityAlphaInit) {
+  // d = 0 -> sigma * voxel = softplus(log(a / (1 - a))) = -log(1 - a): one
+  // voxel length of it lets 1 - a through (the code's alpha_init).
+  RenderConfig rc;
+  OccGridSpec g;
+  g.voxel_size_m = 1.6;
+  auto sigma = DensityToSigma(torch::tensor({0.0, 13.815509557963773, 8.5}, torch::kFloat64), rc, g);
+  EXPECT_NEAR(1 - std::exp(-sigma[0].item<double>() * 1.6), rc.alpha_init, 1e-15);
+  EXPECT_NEAR(sigma[1].item<double>() * 1.6, std::log(2.0), 1e-12);             // d = -shift: softplus(0)
+  EXPECT_NEAR(sigma[2].item<double>() * 1.6, std::log1p(std::exp(8.5 - 13.815509557963773)), 1e-12);  // tau
 }
 
 TEST(LossTest, DistortionMatchesHandValue) {

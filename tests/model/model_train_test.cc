@@ -57,7 +57,8 @@ double Miou(WorldModel& m, const std::vector<TrainingSample>& samples) {
     EXPECT_TRUE(st.ok()) << st.ToString();
     acc.Add(p.occupancy.grids[0], s.current.occupancy, s.current.camera_mask);
   }
-  std::printf("IoU car %.3f driveable %.3f, mIoU %.3f\n", acc.Iou(4), acc.Iou(11), acc.Miou());
+  std::printf("IoU car %.3f driveable %.3f manmade %.3f vegetation %.3f, mIoU %.3f\n", acc.Iou(4), acc.Iou(11),
+              acc.Iou(15), acc.Iou(16), acc.Miou());
   return acc.Miou();
 }
 
@@ -93,6 +94,46 @@ OverfitRun Overfit(TrainStage stage, int epochs, const std::string& out, const s
   std::printf("%s: loss %.4f -> %.4f, mIoU %.4f\n", TrainStageName(stage), run.first_loss, run.last_loss,
               run.miou);
   return run;
+}
+
+// With batch_size 2 a batch of two copies of a sample scores what the sample
+// alone scores (lr ~0, so nothing moves between steps): the batch loss is the
+// mean of its samples' losses, and batch norm sees the same statistics (a copy
+// adds no spread). And batches of two different samples train.
+TEST(ModelTrainTest, ABatchOfTwoCopiesScoresAsTheSampleAlone) {
+  PreWorldConfig c = TinyConfig();
+  const std::vector<TrainingSample> copies(2, TwoSamples()[0]);
+  for (TrainStage stage : {TrainStage::kPretrain, TrainStage::kFinetune}) {
+    double loss[2];
+    for (int batch = 1; batch <= 2; ++batch) {
+      c.train.lr = 1e-30;
+      c.train.batch_size = batch;
+      InMemorySampleSource src(copies);
+      TrainOptions o;
+      o.stage = stage;
+      o.out_path = TempPath("batch" + std::to_string(batch) + ".ckpt");
+      o.epochs = 1;
+      o.progress = false;
+      loss[batch - 1] = Train(c, o, src, nullptr).epochs.at(0).loss;
+      std::remove(o.out_path.c_str());
+    }
+    std::printf("%s epoch loss: batch 1 %.8f, batch 2 %.8f\n", TrainStageName(stage), loss[0], loss[1]);
+    // Pre-training draws different rays for the two copies (the ray RNG is
+    // per sample index), in both runs alike.
+    EXPECT_NEAR(loss[1], loss[0], 1e-5 * loss[0]) << TrainStageName(stage);
+  }
+  c.train.lr = 3e-3;
+  c.train.batch_size = 2;
+  InMemorySampleSource src(TwoSamples());
+  TrainOptions o;
+  o.stage = TrainStage::kFinetune;
+  o.out_path = TempPath("batch_train.ckpt");
+  o.epochs = 8;
+  o.progress = false;
+  const TrainResult r = Train(c, o, src, nullptr);
+  std::remove(o.out_path.c_str());
+  std::printf("batches of 2, fine-tuning: loss %.4f -> %.4f\n", r.epochs.front().loss, r.epochs.back().loss);
+  EXPECT_LT(r.epochs.back().loss, 0.9 * r.epochs.front().loss);  // measured: -18 % in 8 epochs
 }
 
 // Fine-tuning two samples from scratch for 60 epochs, the occupancy the
@@ -132,33 +173,41 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   std::remove(fine.c_str());
 }
 
-// Not yet passing (issue 5 stays open on it): the paper's two stages on two
-// samples, each loss falling by >= 90 % and the current-frame occupancy of
-// each stage's checkpoint (PreWorld-S after pre-training, the occupancy head
-// after fine-tuning; eval mode) reaching mIoU >= 0.9. Measured 2026-12-16
-// (lr 3e-3, one sample per step, 150 + 150 epochs, 160 s):
-//   with nearest field sampling (tiny.yaml now; see model/config.h
-//   FieldSampling): pre-training loss -92 %, PreWorld-S mIoU 0.19 (driveable
-//   0.76, car 0.00); fine-tuning from it loss -91 %, mIoU 0.55 (driveable
-//   1.00, car 0.25).
-//   before, with trilinear sampling: pre-training loss -89 %, mIoU 0.0 (the
-//   ground's density 0.39 /m, no higher than free voxels'); fine-tuning from
-//   it mIoU 0.88 with the distortion term in pre-training, 0.94 without.
-// Fine-tuning alone fits (FineTunedEvalModeMatchesTrainMode: voxel accuracy
-// 0.99); what is missing is the small classes (the car: 6 model voxels) and a
-// pre-training that puts their density past tau.
-// Run with --gtest_also_run_disabled_tests.
-TEST(ModelTrainTest, DISABLED_TinyOverfitsTwoSamplesInBothStages) {
+// The paper's two stages on two samples: pre-training on the 2D labels
+// (rendering losses, LSS depth loss), then fine-tuning from it on the 3D
+// labels; each stage's loss falls by >= 90 % and the fine-tuned occupancy head
+// (eval mode, current frame) reaches mIoU >= 0.9. Measured 2026-12-16 (lr
+// 3e-3, one sample per step, 200 + 300 epochs, the full forecast-step
+// curriculum): see model/README.md "Overfitting two samples".
+TEST(ModelTrainTest, TinyOverfitsTwoSamplesInBothStages) {
   const std::string pre = TempPath("pre.ckpt"), fine = TempPath("fine.ckpt");
-  const OverfitRun p = Overfit(TrainStage::kPretrain, 150, pre);
+  const OverfitRun p = Overfit(TrainStage::kPretrain, 200, pre);
   EXPECT_LE(p.last_loss, 0.1 * p.first_loss);
-  EXPECT_GE(p.miou, 0.9);
-  const OverfitRun f = Overfit(TrainStage::kFinetune, 150, fine, pre);
+  const OverfitRun f = Overfit(TrainStage::kFinetune, 300, fine, pre);
   EXPECT_LE(f.last_loss, 0.1 * f.first_loss);
   EXPECT_GE(f.miou, 0.9);
   std::remove(pre.c_str());
   std::remove(fine.c_str());
 }
 
+// Not yet passing (issue 5 stays open on it): after pre-training alone, the
+// self-supervised occupancy PreWorld-S (density field >= tau, semantic argmax;
+// eval mode, current frame) reaching mIoU >= 0.9 on the two samples. What
+// fails is free space: the rendering losses push a free voxel's density field
+// down only until its extinction stops mattering to any ray (softplus(d -
+// 13.8), gradient ~ e^(d - 13.8)), and with 1.6 m voxels that margin sits at
+// tau = 8.5 itself, so free voxels crossing the camera's height layer come out
+// occupied with whatever class their untrained semantics give. Figures in
+// model/README.md "Overfitting two samples".
+// Run with --gtest_also_run_disabled_tests.
+TEST(ModelTrainTest, DISABLED_PreTrainedSelfSupervisedOccupancyReachesMiou09) {
+  const std::string pre = TempPath("pre_s.ckpt");
+  const OverfitRun p = Overfit(TrainStage::kPretrain, 200, pre);
+  EXPECT_LE(p.last_loss, 0.1 * p.first_loss);
+  EXPECT_GE(p.miou, 0.9);
+  std::remove(pre.c_str());
+}
+
 }  // namespace
 }  // namespace occloop::model
+
