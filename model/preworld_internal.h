@@ -53,6 +53,10 @@ struct LiftCache {
   int64_t hits = 0, misses = 0;  ///< keyframes reused / lifted, over all calls
 };
 
+/// A rig's numbers: per camera fx, fy, cx, cy, width, height and the 3 x 4
+/// of X_EC (column-major). Equal numbers, same lift geometry.
+std::vector<double> RigNumbers(const CameraRig& rig);
+
 /// The LiftCache key of one keyframe: images [N, 3, H, W] float at network
 /// resolution, and the rig they were taken with.
 uint64_t LiftCacheKey(const torch::Tensor& images, const CameraRig& rig);

@@ -151,8 +151,7 @@ uint64_t HashBytes(const void* data, size_t n, uint64_t seed) {
 
 }  // namespace
 
-uint64_t LiftCacheKey(const torch::Tensor& images, const CameraRig& rig) {
-  auto im = images.contiguous();
+std::vector<double> RigNumbers(const CameraRig& rig) {
   std::vector<double> r;
   for (const auto& cam : rig.cameras) {
     const auto& K = cam.intrinsics;
@@ -160,6 +159,12 @@ uint64_t LiftCacheKey(const torch::Tensor& images, const CameraRig& rig) {
     const auto& m = cam.X_EC.matrix();
     for (int i = 0; i < 12; ++i) r.push_back(m(i % 3, i / 3));
   }
+  return r;
+}
+
+uint64_t LiftCacheKey(const torch::Tensor& images, const CameraRig& rig) {
+  auto im = images.contiguous();
+  const std::vector<double> r = RigNumbers(rig);
   const uint64_t h = HashBytes(r.data(), r.size() * sizeof(double), static_cast<uint64_t>(im.numel()));
   return HashBytes(im.data_ptr(), static_cast<size_t>(im.numel()) * im.element_size(), h);
 }

@@ -213,19 +213,6 @@ RayBatch Concat(const std::vector<RayBatch>& bs) {
   return out;
 }
 
-// A rig's numbers (intrinsics, extrinsics): samples batched together must
-// share them.
-std::vector<double> RigNumbers(const CameraRig& rig) {
-  std::vector<double> r;
-  for (const auto& cam : rig.cameras) {
-    const auto& K = cam.intrinsics;
-    r.insert(r.end(), {K.fx, K.fy, K.cx, K.cy, double(K.width), double(K.height)});
-    const auto& m = cam.X_EC.matrix();
-    for (int i = 0; i < 12; ++i) r.push_back(m(i % 3, i / 3));
-  }
-  return r;
-}
-
 struct ClassWeights {
   torch::Tensor semantic;  // [17] 2D
   torch::Tensor voxel;     // [18] 3D, free = focal_free_weight
