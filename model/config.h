@@ -71,8 +71,8 @@ struct OccHeadConfig {
 /// sample, so a voxel's density reaches half a voxel beyond its faces. With
 /// 1.6 m voxels that is 0.8 m: the ground layer's (z -1..0.6 m) density
 /// reaches up to the layer-1 centre at 1.4 m, just under the cameras (1.5 m),
-/// and a ray from a camera loses its light within metres (rendering the
-/// ground-truth occupancy gave median depth 1.3 m against 5.5 m labelled).
+/// and rays from a camera stop early (rendering the ground-truth occupancy
+/// misses the labelled depths by 26 %, median; 6 % with kNearest).
 /// kNearest samples the voxel holding the point: surfaces stay on voxel faces.
 enum class FieldSampling { kTrilinear, kNearest };
 
