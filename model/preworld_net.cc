@@ -483,7 +483,11 @@ torch::Tensor PreWorldNetImpl::EncodeVolume(const torch::Tensor& images, const t
   auto flat = images.reshape({B * T, images.size(2), 3, images.size(4), images.size(5)});
   torch::Tensor all_depth;
   auto vols = LiftFrame(flat, depth ? &all_depth : nullptr);  // [B*T, C, X, Y, Z]
-  if (depth) *depth = all_depth.view({B, T, all_depth.size(1), all_depth.size(2), all_depth.size(3), all_depth.size(4)}).select(1, 0);
+  if (depth) {
+    // [B*T, N, D, h, w] -> the current keyframe's [B, N, D, h, w].
+    *depth = all_depth.view({B, T, all_depth.size(1), all_depth.size(2), all_depth.size(3), all_depth.size(4)})
+                 .select(1, 0);
+  }
   vols = vols.view({B, T, vols.size(1), grid.nx, grid.ny, grid.nz});
   std::vector<torch::Tensor> history;
   for (int64_t h = 1; h < T; ++h) history.push_back(vols.select(1, h));
