@@ -360,9 +360,9 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       }
       // Each sample's loss: the mean over its supervised steps of the
       // weighted terms (plus the LSS depth loss of its current keyframe); the
-      // batch's: the mean over its samples. Step-major, so that each step's
-      // fields are rendered while they are fresh (computing all steps' fields
-      // first made them 4x slower here: new memory for every tensor).
+      // batch's: the mean over its samples. Step-major: each step's fields
+      // are rendered before the next step's are computed (computing all
+      // steps' fields first measured 14 ms per Fields call against 3.8 ms).
       std::vector<std::map<std::string, torch::Tensor>> per_sample(B);
       for (int step = 0; step <= K_max; ++step) {
         const torch::Tensor fields = opt.stage == TrainStage::kPretrain ? net->Fields(volumes[step]) : torch::Tensor();
@@ -416,7 +416,6 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       }
       std::map<std::string, torch::Tensor> terms;
       int64_t supervised = 0;
-      std::vector<double> sample_loss;
       for (int64_t b = 0; b < B; ++b) {
         const TrainingSample& s = batch[b];
         auto& mine = per_sample[b];
@@ -428,14 +427,12 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
           mine["lss_depth"] = L.lss_depth * LssDepthLoss(probs, LssDepthBins(s.current, s.rig, probs.size(2),
                                                                                probs.size(3), config.view));
         }
-        double total_b = 0;
         for (auto& [k, v] : mine) {
           const double x = v.item<double>();
-          total_b += x;
+          stats.loss += x;
           stats.terms[k] += x;
           terms[k] = terms.count(k) ? terms[k] + v : v;
         }
-        sample_loss.push_back(total_b);
         ++supervised;
       }
       done += batch.size();
@@ -447,7 +444,6 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
         total.backward();
         torch::nn::utils::clip_grad_norm_(params, config.train.grad_clip);
         optimizer.step();
-        for (double x : sample_loss) stats.loss += x;
       }
       const auto now = std::chrono::steady_clock::now();
       const double elapsed = std::chrono::duration<double>(now - t0).count();
