@@ -6,7 +6,9 @@
 //       [-j N] [--limit N] [--copy-paste] [--dump DIR] [--resume] --out DIR
 //
 // --model: preworld:CKPT, torchscript:PATH, copy-paste:<spec>, oracle (the
-// ground truth, evaluation side), preworld-untrained:CONFIG (speed only).
+// ground truth, evaluation side), oracle:NXxNYxNZ (the ground truth pooled
+// onto a coarser grid and back: that grid's ceiling), preworld-untrained:CONFIG
+// (speed only).
 // Writes OUT/tables.json, OUT/tables.md, OUT/samples.jsonl (resume journal).
 #include <unistd.h>
 
@@ -49,7 +51,8 @@ const CommandRegistrar kRegistrar("openloop", [](CLI::App& app, int* exit_code) 
   cmd->add_option("--occ", o->occ_dir, "Occ3D gts folder (<scene>/<token>/labels.npz); default DATAROOT/gts");
   cmd->add_option("--split", o->split, "train, val, test, mini_train, mini_val, all, or a file of scene names")
       ->capture_default_str();
-  cmd->add_option("--model", *model, "preworld:CKPT, torchscript:PATH, copy-paste:<spec>, oracle, preworld-untrained:CONFIG")
+  cmd->add_option("--model", *model, "preworld:CKPT, torchscript:PATH, copy-paste:<spec>, oracle, oracle:NXxNYxNZ (the ceiling of a grid), "
+                  "preworld-untrained:CONFIG")
       ->required();
   cmd->add_option("-j,--jobs", o->jobs, "worker threads (each loads the model)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--limit", o->limit, "evaluate only the first N samples (0 = all)")->check(CLI::NonNegativeNumber);

@@ -29,6 +29,7 @@ namespace {
 struct TrainArgs {
   std::string config, stage, data, out, init, split, val;
   int scenes = -1, val_scenes = -1, epochs = -1, threads = 0;
+  double checkpoint_every_s = 600.0, time_limit_s = 0.0;
   int64_t seed = -1;
   bool resume = false;
 };
@@ -82,6 +83,8 @@ int RunTrain(const TrainArgs& args) {
   opt.resume = args.resume;
   opt.epochs = args.epochs;
   opt.threads = args.threads;
+  opt.checkpoint_every_s = args.checkpoint_every_s;
+  opt.time_limit_s = args.time_limit_s;
   opt.on_epoch = [](const model::EpochStats& e) {
     std::cout << "epoch " << e.epoch << ": steps " << e.forecast_steps << " loss " << Fixed(e.loss);
     for (const auto& [k, v] : e.terms) std::cout << " " << k << " " << Fixed(v);
@@ -93,6 +96,10 @@ int RunTrain(const TrainArgs& args) {
   const model::TrainResult r = model::Train(config, opt, train, val.get());
   std::cout << args.out << ": " << args.stage << ", " << r.epochs.size() << " epochs run, " << r.parameters
             << " parameters" << std::endl;
+  if (r.stopped_by_time_limit) {
+    std::cout << args.out << ": time limit reached in epoch " << r.stopped_epoch << " after " << r.stopped_samples
+              << " of " << r.stopped_epoch_size << " samples; run again with --resume to continue" << std::endl;
+  }
   return 0;
 }
 
@@ -107,7 +114,14 @@ const CommandRegistrar kRegistrar("train", [](CLI::App& app, int* exit_code) {
   auto* scenes = cmd->add_option("--scenes", args->scenes, "Use the first N scenes of the tree")->check(CLI::PositiveNumber);
   cmd->add_option("--split", args->split, "File of scene names to use, one per line")->excludes(scenes);
   cmd->add_option("--epochs", args->epochs, "Total epochs of the stage (default: the config's)")->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--resume", args->resume, "Continue from --out when it exists");
+  cmd->add_flag("--resume", args->resume, "Continue from --out when it exists (also from a mid-epoch checkpoint)");
+  cmd->add_option("--checkpoint-every", args->checkpoint_every_s,
+                  "Also write --out within an epoch every this many seconds (0: at epochs' ends only)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--time-limit", args->time_limit_s,
+                  "Stop with a checkpoint after this many seconds of training (0: none); --resume continues")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", args->seed, "Override the config's train.seed")->check(CLI::NonNegativeNumber);
   cmd->add_option("--val", args->val, "Validation tree (occupancy mIoU per epoch)");
   cmd->add_option("--val-scenes", args->val_scenes, "Use the first N scenes of the validation tree")->check(CLI::PositiveNumber);

@@ -1,4 +1,6 @@
 // occloop: closed-loop evaluation of vision-centric 3D occupancy world models.
+#include <malloc.h>
+
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -16,6 +18,13 @@ std::map<std::string, CommandFactory>& CommandRegistry() {
 
 int main(int argc, char** argv) {
   if (std::getenv("SUMO_HOME") == nullptr) setenv("SUMO_HOME", "/usr/share/sumo", 0);
+  // libtorch allocates and frees tensors of a few MiB at every layer; with
+  // glibc's defaults each is a fresh mmap whose pages fault in again (a
+  // quarter of a training step's time was in the kernel's page-fault path).
+  // Served from the heap and kept there, `train` on `small` ran 2.3x faster
+  // (0.58 -> 1.31 samples/s fine-tuning, one scene of the default export).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);   // glibc's largest
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"occloop: closed-loop evaluation harness for 3D occupancy world models (PreWorld)"};
   app.require_subcommand(1);
   std::string log_level = "info";

@@ -40,6 +40,10 @@ int ViewTransformerConfig::num_bins() const {
   return static_cast<int>(std::lround((depth_max_m - depth_min_m) / depth_step_m));
 }
 
+bool PreWorldConfig::ChannelToHeight() const {
+  return output.nx > 0 && (output.nx != volume.nx || output.nz != volume.nz);
+}
+
 void PreWorldConfig::Validate() const {
   Check(image_width >= 16 && image_height >= 16, "image_width/image_height",
         "expected >= 16, got " + std::to_string(image_width) + "x" + std::to_string(image_height));
@@ -74,13 +78,34 @@ void PreWorldConfig::Validate() const {
   Check(!encoder3d.channels.empty() && encoder3d.channels.size() == encoder3d.strides.size(), "encoder3d",
         "channels and strides must be non-empty lists of the same length");
   Check(encoder3d.final_kernel == 1 || encoder3d.final_kernel == 3, "encoder3d.final_kernel", "expected 1 or 3");
+  Check(encoder3d.kind == "bev" || encoder3d.kind == "resnet3d", "encoder3d.kind",
+        "expected bev or resnet3d, got '" + encoder3d.kind + "'");
+  if (encoder3d.kind == "resnet3d") {
+    Check(encoder3d.blocks.size() == encoder3d.channels.size(), "encoder3d.blocks",
+          "resnet3d needs one block count per stage, got " + IntList(encoder3d.blocks));
+    for (int b : encoder3d.blocks) Check(b >= 1, "encoder3d.blocks", "expected >= 1");
+  } else {
+    Check(encoder3d.blocks.empty(), "encoder3d.blocks", "only the resnet3d encoder takes blocks");
+  }
   for (int s : encoder3d.strides) Check(s == 1 || s == 2, "encoder3d.strides", "expected 1 or 2");
   Check(forecast.plan_hidden > 0, "forecast.plan_hidden", "expected > 0");
   Check(trajectory.channels.size() == 3, "trajectory.channels", "expected three conv widths");
   Check(occ_head.kernel == 1 || occ_head.kernel == 3, "occ_head.kernel", "expected 1 or 3");
-  Check(render.near_m > 0 && render.far_m > render.near_m && render.step_m > 0 && render.rays_per_frame > 0 &&
-            render.neighbor_frames >= 0,
-        "render", "expected 0 < near_m < far_m, step_m > 0, rays_per_frame > 0, neighbor_frames >= 0");
+  Check(occ_head.hidden1 > 0 && occ_head.hidden2 > 0, "occ_head", "hidden1 and hidden2 must be > 0");
+  {
+    const bool unset = output.nx == 0 && output.ny == 0 && output.nz == 0;
+    const std::string got = std::to_string(output.nx) + "x" + std::to_string(output.ny) + "x" + std::to_string(output.nz);
+    Check(unset || (output.nx > 0 && output.ny == output.nx && output.nz > 0 && g.nx % output.nx == 0 &&
+                    g.nz % output.nz == 0 && output.nx % volume.nx == 0 && output.nz % volume.nz == 0),
+          "output", "nx = ny and nz must divide 200 and 16 and be multiples of the volume's " +
+                        std::to_string(volume.nx) + "x" + std::to_string(volume.ny) + "x" + std::to_string(volume.nz) +
+                        " (or all 0: the volume's grid); got " + got);
+    Check(output.fields_hidden > 0, "output.fields_hidden", "expected > 0");
+  }
+  Check(render.near_m > 0 && render.far_m > render.near_m && render.step_m > 0 && render.rays_per_step > 0 &&
+            render.neighbor_frames >= 0 && render.neighbor_weight >= 0 && render.contraction_radius_m > 0,
+        "render", "expected 0 < near_m < far_m, step_m > 0, rays_per_step > 0, neighbor_frames >= 0, "
+                  "neighbor_weight >= 0, contraction_radius_m > 0");
   Check(render.alpha_init > 0 && render.alpha_init < 1, "render.alpha_init", "expected 0 < alpha_init < 1");
   Check(train.lr > 0 && train.weight_decay >= 0 && train.grad_clip > 0 && train.pretrain_epochs >= 0 &&
             train.finetune_epochs >= 0 && train.threads >= 1 && train.batch_size >= 1,
@@ -124,6 +149,8 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     YamlMap e = m.Map("encoder3d");
     c.encoder3d.channels = e.List<int>("channels", true);
     c.encoder3d.strides = e.List<int>("strides", true);
+    Opt(e, "kind", &c.encoder3d.kind);
+    OptList(e, "blocks", &c.encoder3d.blocks);
     Opt(e, "final_kernel", &c.encoder3d.final_kernel);
     e.Finish();
   }
@@ -142,12 +169,21 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*h, "hidden2", &c.occ_head.hidden2);
     h->Finish();
   }
+  if (auto o = m.MaybeMap("output")) {
+    Opt(*o, "nx", &c.output.nx);
+    Opt(*o, "ny", &c.output.ny);
+    Opt(*o, "nz", &c.output.nz);
+    Opt(*o, "fields_hidden", &c.output.fields_hidden);
+    o->Finish();
+  }
   if (auto r = m.MaybeMap("render")) {
     Opt(*r, "near_m", &c.render.near_m);
     Opt(*r, "far_m", &c.render.far_m);
     Opt(*r, "step_m", &c.render.step_m);
-    Opt(*r, "rays_per_frame", &c.render.rays_per_frame);
+    Opt(*r, "rays_per_step", &c.render.rays_per_step);
     Opt(*r, "neighbor_frames", &c.render.neighbor_frames);
+    Opt(*r, "neighbor_weight", &c.render.neighbor_weight);
+    Opt(*r, "contraction_radius_m", &c.render.contraction_radius_m);
     Opt(*r, "alpha_init", &c.render.alpha_init);
     Opt(*r, "density_threshold", &c.render.density_threshold);
     std::string sampling = "trilinear";
@@ -232,6 +268,8 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "encoder3d" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "channels" << YAML::Value << YAML::Flow << c.encoder3d.channels;
   e << YAML::Key << "strides" << YAML::Value << YAML::Flow << c.encoder3d.strides;
+  e << YAML::Key << "kind" << YAML::Value << c.encoder3d.kind;
+  if (!c.encoder3d.blocks.empty()) e << YAML::Key << "blocks" << YAML::Value << YAML::Flow << c.encoder3d.blocks;
   e << YAML::Key << "final_kernel" << YAML::Value << c.encoder3d.final_kernel;
   e << YAML::EndMap;
   e << YAML::Key << "forecast" << YAML::Value << YAML::BeginMap;
@@ -246,12 +284,19 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "hidden1" << YAML::Value << c.occ_head.hidden1;
   e << YAML::Key << "hidden2" << YAML::Value << c.occ_head.hidden2;
   e << YAML::EndMap;
+  e << YAML::Key << "output" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "nx" << YAML::Value << c.output.nx << YAML::Key << "ny" << YAML::Value << c.output.ny;
+  e << YAML::Key << "nz" << YAML::Value << c.output.nz;
+  e << YAML::Key << "fields_hidden" << YAML::Value << c.output.fields_hidden;
+  e << YAML::EndMap;
   e << YAML::Key << "render" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "near_m" << YAML::Value << c.render.near_m;
   e << YAML::Key << "far_m" << YAML::Value << c.render.far_m;
   e << YAML::Key << "step_m" << YAML::Value << c.render.step_m;
-  e << YAML::Key << "rays_per_frame" << YAML::Value << c.render.rays_per_frame;
+  e << YAML::Key << "rays_per_step" << YAML::Value << c.render.rays_per_step;
   e << YAML::Key << "neighbor_frames" << YAML::Value << c.render.neighbor_frames;
+  e << YAML::Key << "neighbor_weight" << YAML::Value << c.render.neighbor_weight;
+  e << YAML::Key << "contraction_radius_m" << YAML::Value << c.render.contraction_radius_m;
   e << YAML::Key << "alpha_init" << YAML::Value << c.render.alpha_init;
   e << YAML::Key << "density_threshold" << YAML::Value << c.render.density_threshold;
   e << YAML::Key << "sampling" << YAML::Value

@@ -38,15 +38,41 @@ struct VolumeConfig {
   int channels = 8;  ///< LSS output and 3D-encoder output channels (PreWorld: 32)
 };
 
+/// The grid the occupancy head and the attribute projection head (the
+/// rendering fields) predict on, over the Occ3D range; it must divide
+/// 200x200x16 and be the volume's grid or finer (nx = ny, multiples of the
+/// volume's). 0 (the default): the volume's grid, and both heads run per
+/// voxel of F (the authors' heads). Finer: FlashOcc's channel-to-height heads
+/// (Yu et al. 2023): F viewed as BEV features [C * Z, X, Y] goes through a
+/// 3x3 conv (+ BN, ReLU), is upsampled bilinearly to nx x ny, and a 1x1 conv
+/// (+ BN, ReLU) and a last 1x1 conv give nz x (the head's outputs) channels
+/// per BEV cell, unfolded into nz height cells. MODEL.md "What the output grid
+/// can represent": 1.6 m height cells cap mIoU at 26, 16 layers at 0.8 m x, y
+/// at 65.
+struct OutputConfig {
+  int nx = 0, ny = 0, nz = 0;  ///< 0: the volume's grid
+  int fields_hidden = 64;      ///< BEV width of the attribute projection head (channel-to-height only)
+};
+
 /// The volume encoder (fusion of the current and aligned history volumes),
 /// run as 2D BEV convolutions over height-stacked channels (the volume
 /// [C, X, Y, Z] viewed as [C * Z, X, Y]; MODEL.md "What the CPU budget looks
 /// like"): one ResNet basic block per level, an FPN back to the volume's X x Y
 /// resolution, and a final conv of `final_kernel`, output C * Z channels
 /// unstacked back to [C, X, Y, Z].
+///
+/// kind "resnet3d" is the authors' encoder instead (CustomResNet3D +
+/// LSSFPN3D): 3D ResNet stages of `blocks` BasicBlock3D each (3x3x3 convs,
+/// BN, a conv + BN projection shortcut on every stage's first block) at
+/// `channels` and `strides` (in x, y and z), the stage outputs upsampled
+/// trilinearly (align_corners) to the first's size, concatenated, a 1x1x1
+/// conv + BN + ReLU to C, and a final Conv3d of `final_kernel` + ReLU.
+/// libtorch's CPU Conv3d makes it a GPU-only choice (the `paper` config).
 struct Encoder3dConfig {
-  std::vector<int> channels;  ///< BEV channels per level
-  std::vector<int> strides;   ///< per level (1 or 2, in x and y)
+  std::string kind = "bev";   ///< "bev" or "resnet3d"
+  std::vector<int> channels;  ///< BEV channels per level / 3D stage channels
+  std::vector<int> strides;   ///< per level (1 or 2)
+  std::vector<int> blocks;    ///< resnet3d: blocks per stage (bev: one per level)
   int final_kernel = 3;       ///< 1 or 3
 };
 
@@ -61,8 +87,12 @@ struct TrajectoryConfig {
   std::vector<int> channels = {64, 128, 128};  ///< the three k2/s2 Conv3d
 };
 
+/// Per voxel (output grid = volume grid): Conv3d kernel x kernel x kernel
+/// C -> hidden1 + BN + ReLU, 1x1x1 -> hidden2 + BN + ReLU, 1x1x1 -> 18 (FB-OCC).
+/// Channel-to-height (OutputConfig): the same widths as BEV convolutions, the
+/// first a 3x3 at the volume's X x Y, the last giving 18 x nz channels.
 struct OccHeadConfig {
-  int kernel = 3;        ///< first conv kernel (FB-OCC: 3)
+  int kernel = 3;        ///< first conv kernel (FB-OCC: 3); per-voxel heads only
   int hidden1 = 16, hidden2 = 8;
 };
 
@@ -80,8 +110,17 @@ struct RenderConfig {
   double near_m = 0.5;
   double far_m = 60.0;
   double step_m = 0.4;
-  int rays_per_frame = 512;     ///< rays sampled per supervised keyframe
-  int neighbor_frames = 0;      ///< also supervise t with rays of up to this many neighbours each side
+  /// Rays drawn (without replacement) per supervised step of a sample, in
+  /// total over the step's keyframe and its neighbours (the authors: 19200).
+  int rays_per_step = 512;
+  /// Step k also draws from the keyframes up to this many either side of
+  /// t + k (the authors: 3), moved into t + k's ego frame, without dynamic
+  /// classes, at a sampling weight of neighbor_weight (the authors: 0.3).
+  int neighbor_frames = 0;
+  double neighbor_weight = 0.3;
+  /// The authors' scene radius (NerfHead: 39 m): the distortion regulariser
+  /// works on the contracted distance u / (1 + u), u = t / radius.
+  double contraction_radius_m = 39.0;
   /// The density field d (the attribute head's softplus output) becomes an
   /// extinction the way the authors' renderer (RenderOcc's NerfHead, DVGO's
   /// Raw2Alpha) makes it: optical depth per voxel length softplus(d + shift),
@@ -97,12 +136,14 @@ struct RenderConfig {
 struct LossConfig {
   double silog = 1.0, semantic = 1.0, rgb = 1.0;       ///< pre-training
   double distortion = 0.01;                            ///< pre-training: the code's distortion regulariser
-  double lss_depth = 0.05;                             ///< pre-training: BEVDet's LSS depth loss (loss_depth_weight)
+  /// BEVDet's LSS depth loss (loss_depth_weight 0.05 when on): off in the
+  /// authors' 4D (forecasting) configs, on in their 3D pre-training config.
+  double lss_depth = 0.0;
   double entropy = 0.01;                               ///< pre-training: the code's entropy of each ray's final transmittance
   double silog_variance_focus = 0.85;
   double focal = 1.0, lovasz = 1.0, sem_scal = 1.0, geo_scal = 1.0, trajectory = 1.0;  ///< fine-tuning
   double focal_gamma = 2.0, focal_alpha = 0.25, focal_scale = 100.0;
-  double focal_free_weight = 0.0;  ///< class weight of free in the focal loss (code: 0)
+  double focal_free_weight = 0.0;  ///< weight of the free channel in the focal loss (code: 0)
 };
 
 struct TrainConfig {
@@ -131,12 +172,16 @@ struct PreWorldConfig {
   ForecastConfig forecast;
   TrajectoryConfig trajectory;
   OccHeadConfig occ_head;
+  OutputConfig output;
   RenderConfig render;
   LossConfig loss;
   TrainConfig train;
 
   /// @throws std::invalid_argument naming the field and value.
   void Validate() const;
+  /// True when the heads predict on a grid finer than the volume's
+  /// (OutputConfig: channel-to-height heads).
+  bool ChannelToHeight() const;
 };
 
 /// @throws InputError naming the file and key for a missing, mistyped or

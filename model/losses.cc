@@ -1,5 +1,6 @@
 #include "model/losses.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -13,6 +14,8 @@ torch::Tensor FlattenScores(const torch::Tensor& x) {
 }
 
 torch::Tensor NegLog(const torch::Tensor& x) { return -torch::log(x.clamp_min(1e-12)); }
+
+torch::Tensor F_logsigmoid(const torch::Tensor& x) { return torch::log_sigmoid(x); }
 
 }  // namespace
 
@@ -36,15 +39,20 @@ torch::Tensor SemanticCrossEntropy(const torch::Tensor& logits, const torch::Ten
   return -(w * logp).sum() / w.sum();
 }
 
-torch::Tensor RgbL1Loss(const torch::Tensor& pred, const torch::Tensor& gt) { return (pred - gt).abs().mean(); }
+torch::Tensor RgbL1Loss(const torch::Tensor& pred, const torch::Tensor& gt) { return (pred - gt).abs().sum(-1).mean(); }
 
-torch::Tensor DistortionLoss(const torch::Tensor& weights, const torch::Tensor& t, double delta) {
+torch::Tensor ContractedDistance(const torch::Tensor& t, double radius_m) {
+  const auto u = t / radius_m;
+  return u / (1 + u);
+}
+
+torch::Tensor DistortionLoss(const torch::Tensor& weights, const torch::Tensor& t, const torch::Tensor& ds) {
   const auto tw = t.view({1, -1}).to(weights.dtype());
   const auto wt = weights * tw;
   const auto W_before = weights.cumsum(1) - weights;  // sum_{j<i} w_j
   const auto S_before = wt.cumsum(1) - wt;            // sum_{j<i} w_j t_j
   const auto bi = 2.0 * (weights * (tw * W_before - S_before)).sum(1);
-  const auto uni = (delta / 3.0) * weights.pow(2).sum(1);
+  const auto uni = (weights.pow(2) * ds.view({1, -1}).to(weights.dtype())).sum(1) / 3.0;
   return (bi + uni).mean();
 }
 
@@ -64,18 +72,32 @@ torch::Tensor TransmittanceEntropyLoss(const torch::Tensor& transmittance_last) 
   return (-(T * torch::log(T) + (1 - T) * torch::log(1 - T))).mean();
 }
 
-torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target, const torch::Tensor& class_weights,
+torch::Tensor FocalDistanceWeights(int64_t nx, int64_t ny) {
+  auto i = torch::arange(nx, torch::kFloat64) - nx / 2.0;
+  auto j = torch::arange(ny, torch::kFloat64) - ny / 2.0;
+  auto r = torch::sqrt(i.view({-1, 1}).pow(2) + j.view({1, -1}).pow(2));
+  return 1 + r / std::sqrt(nx * nx / 4.0 + ny * ny / 4.0);
+}
+
+torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target, const torch::Tensor& channel_weights,
                         double gamma, double alpha, double scale) {
+  const int64_t K = logits.size(1);
+  auto dist = FocalDistanceWeights(logits.size(2), logits.size(3)).to(logits.scalar_type());
+  // Voxel weights [B, X, Y, Z]: the distance weight broadcast over batch and height.
+  auto vw = dist.view({1, dist.size(0), dist.size(1), 1}).expand({logits.size(0), -1, -1, logits.size(4)});
   auto s = FlattenScores(logits);
   auto y = target.reshape({-1});
   auto valid = (y != kIgnoreLabel).nonzero().squeeze(1);
   if (valid.numel() == 0) return logits.sum() * 0;
   s = s.index_select(0, valid);
   y = y.index_select(0, valid);
-  auto logp = torch::log_softmax(s, 1).gather(1, y.unsqueeze(1)).squeeze(1);
-  auto p = torch::exp(logp);
-  auto w = class_weights.index_select(0, y);
-  return scale * (w * alpha * torch::pow(1 - p, gamma) * -logp).mean();
+  auto w_voxel = vw.reshape({-1}).index_select(0, valid);
+  auto pos = torch::one_hot(y, K).to(s.scalar_type());  // free (17) is positive on its own channel, weight 0
+  auto p = torch::sigmoid(s);
+  auto loss_pos = -alpha * torch::pow(1 - p, gamma) * F_logsigmoid(s);
+  auto loss_neg = -(1 - alpha) * torch::pow(p, gamma) * F_logsigmoid(-s);
+  auto per = (pos * loss_pos + (1 - pos) * loss_neg) * channel_weights.to(s.scalar_type()).view({1, K});
+  return scale * (per.sum(1) * w_voxel).mean();
 }
 
 torch::Tensor LovaszSoftmax(const torch::Tensor& probs, const torch::Tensor& labels, int64_t ignore) {
@@ -145,7 +167,15 @@ torch::Tensor GeoScalLoss(const torch::Tensor& logits, const torch::Tensor& targ
 }
 
 torch::Tensor TrajectoryL2Loss(const torch::Tensor& pred, const torch::Tensor& gt) {
-  return torch::sqrt(((pred - gt) * (pred - gt)).sum(-1) + 1e-12).mean();
+  return ((pred - gt) * (pred - gt)).sum(-1).mean();
+}
+
+std::vector<double> RayClassBalance(const std::vector<double>& counts) {
+  double max_n = 1.0;
+  for (double c : counts) max_n = std::max(max_n, c);
+  std::vector<double> b;
+  for (double c : counts) b.push_back(std::exp(std::min(0.005 * (max_n / std::max(c, 1.0) - 1.0), 30.0)));
+  return b;
 }
 
 std::vector<float> ClassWeightsFromCounts(const std::vector<double>& counts) {

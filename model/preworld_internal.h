@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <map>
 #include <string>
 
 #include "model/preworld_model.h"
@@ -87,7 +88,13 @@ torch::Tensor LssDepthBins(const TrainingFrame& frame, const CameraRig& rig, int
 struct CheckpointMeta {
   PreWorldConfig config;
   std::string stage;  ///< "init", "pretrain", "finetune"
-  int epoch = 0;
+  int epoch = 0;      ///< epochs completed
+  /// A checkpoint written within epoch `epoch + 1` (TrainOptions::
+  /// checkpoint_every_s, time_limit_s): the samples of its shuffled order
+  /// trained so far, and their summed loss terms ("loss" the total). 0 / empty
+  /// at an epoch's end.
+  int64_t epoch_samples = 0;
+  std::map<std::string, double> epoch_sums;
 };
 
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, PreWorldNetImpl& net,

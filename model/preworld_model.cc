@@ -75,50 +75,19 @@ OccupancySource ResolveSource(OccupancySource source, const std::string& stage) 
 }
 
 std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSpec& mg) {
-  const OccGridSpec& g = Occ3dGrid();
-  const int fx = g.nx / mg.nx, fy = g.ny / mg.ny, fz = g.nz / mg.nz;
   auto l = labels.to(torch::kUInt8).contiguous();
   const uint8_t* src = l.data_ptr<uint8_t>();
-  std::vector<uint8_t> out(g.num_voxels());
-  std::vector<uint8_t> column(g.nz);
-  // One Occ3D column per model column, copied to its fx x fy block.
-  for (int I = 0; I < mg.nx; ++I)
-    for (int J = 0; J < mg.ny; ++J) {
-      const uint8_t* row = src + (static_cast<size_t>(I) * mg.ny + J) * mg.nz;
-      for (int k = 0; k < g.nz; ++k) column[k] = row[k / fz];
-      for (int i = I * fx; i < (I + 1) * fx; ++i)
-        for (int j = J * fy; j < (J + 1) * fy; ++j) std::memcpy(out.data() + g.Index(i, j, 0), column.data(), g.nz);
-    }
-  return out;
+  return UnpoolLabels(std::vector<uint8_t>(src, src + l.numel()), mg, Occ3dGrid());
 }
 
 torch::Tensor DownsampleLabels(const OccupancyGrid& occ, const OccGridSpec& mg) {
-  const OccGridSpec& g = occ.spec;
-  if (g.nx % mg.nx || g.ny % mg.ny || g.nz % mg.nz || occ.labels.size() != g.num_voxels()) {
-    throw std::invalid_argument("DownsampleLabels: grid " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
-                                std::to_string(g.nz) + " with " + std::to_string(occ.labels.size()) +
-                                " labels does not reduce to the model grid");
+  std::vector<uint8_t> pooled;
+  try {
+    pooled = PoolLabels(occ.labels, occ.spec, mg, 0.0);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("DownsampleLabels: ") + e.what());
   }
-  const int fx = g.nx / mg.nx, fy = g.ny / mg.ny, fz = g.nz / mg.nz;
-  auto out = torch::full({mg.nx, mg.ny, mg.nz}, static_cast<int64_t>(kFreeLabel), torch::kInt64);
-  int64_t* dst = out.data_ptr<int64_t>();
-  std::array<int, kNumOcc3dClasses> counts{};
-  for (int I = 0; I < mg.nx; ++I)
-    for (int J = 0; J < mg.ny; ++J)
-      for (int K = 0; K < mg.nz; ++K) {
-        counts.fill(0);
-        for (int i = I * fx; i < (I + 1) * fx; ++i)
-          for (int j = J * fy; j < (J + 1) * fy; ++j)
-            for (int k = K * fz; k < (K + 1) * fz; ++k) {
-              const uint8_t l = occ.labels[g.Index(i, j, k)];
-              if (l < kNumOccupiedClasses) ++counts[l];
-            }
-        int best = -1;
-        for (int c = 0; c < kNumOccupiedClasses; ++c)
-          if (counts[c] > 0 && (best < 0 || counts[c] > counts[best])) best = c;
-        if (best >= 0) dst[(static_cast<int64_t>(I) * mg.ny + J) * mg.nz + K] = best;
-      }
-  return out;
+  return torch::from_blob(pooled.data(), {mg.nx, mg.ny, mg.nz}, torch::kUInt8).to(torch::kInt64);
 }
 
 namespace {
@@ -268,7 +237,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
   out->probabilities.clear();
   for (size_t h = 0; h < labels.size(); ++h) {
     OccupancyGrid g;
-    g.labels = UpsampleLabels(labels[h], net.grid);
+    g.labels = UpsampleLabels(labels[h], net.out_grid);
     g.t_s = obs.frames[0].t_s + static_cast<double>(h);
     g.X_WE = h == 0 ? X_WE0 : X_WE0 * WaypointPose(out->trajectory, static_cast<int>(2 * h - 1));
     out->occupancy.grids.push_back(std::move(g));
@@ -281,7 +250,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
         auto ch = p[c].contiguous();
         const float* src = ch.data_ptr<float>();
         const OccGridSpec& G = Occ3dGrid();
-        const OccGridSpec& mg = net.grid;
+        const OccGridSpec& mg = net.out_grid;
         const int fx = G.nx / mg.nx, fy = G.ny / mg.ny, fz = G.nz / mg.nz;
         for (int i = 0; i < G.nx; ++i)
           for (int j = 0; j < G.ny; ++j)
@@ -353,6 +322,12 @@ void LoadAdamWState(const std::string& path, torch::serialize::InputArchive& in,
     st->exp_avg_sq(exp_avg_sq);
     if (in.try_read(k + "max_exp_avg_sq", max_sq)) st->max_exp_avg_sq(max_sq);
     adamw.state()[c10::guts::to_string(params[i].unsafeGetTensorImpl())] = std::move(st);
+    // A parameter with AdamW state has had a gradient, which zero_grad keeps
+    // as a zero tensor: AdamW then still steps it (weight decay, moments) in a
+    // step whose loss does not reach it (the trajectory branch on a sample
+    // without future waypoints). Restore that, or a resumed run departs from
+    // an uninterrupted one.
+    if (!params[i].grad().defined()) params[i].mutable_grad() = torch::zeros_like(params[i]);
   }
 }
 
@@ -364,6 +339,17 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, PreWorl
   archive.write("config", c10::IValue(PreWorldConfigToYaml(meta.config)));
   archive.write("stage", c10::IValue(meta.stage));
   archive.write("epoch", c10::IValue(static_cast<int64_t>(meta.epoch)));
+  if (meta.epoch_samples > 0) {
+    archive.write("epoch_samples", c10::IValue(meta.epoch_samples));
+    std::vector<std::string> keys;
+    std::vector<double> sums;
+    for (const auto& [k, v] : meta.epoch_sums) {
+      keys.push_back(k);
+      sums.push_back(v);
+    }
+    archive.write("epoch_sum_keys", c10::IValue(c10::List<std::string>(keys)));
+    archive.write("epoch_sums", torch::tensor(sums, torch::kFloat64));
+  }
   torch::serialize::OutputArchive model_archive;
   net.save(model_archive);
   archive.write("model", model_archive);
@@ -401,6 +387,18 @@ CheckpointMeta ReadCheckpointMeta(const std::string& path) {
   meta.stage = v.toStringRef();
   if (!archive.try_read("epoch", v) || !v.isInt()) throw InputError(path, "epoch", "missing epoch in checkpoint");
   meta.epoch = static_cast<int>(v.toInt());
+  if (archive.try_read("epoch_samples", v)) {
+    c10::IValue keys;
+    torch::Tensor sums;
+    if (!v.isInt() || v.toInt() <= 0 || !archive.try_read("epoch_sum_keys", keys) || !keys.isList() ||
+        !archive.try_read("epoch_sums", sums) || sums.numel() != static_cast<int64_t>(keys.toList().size())) {
+      throw InputError(path, "epoch_samples", "a mid-epoch checkpoint needs its sample count and loss sums");
+    }
+    meta.epoch_samples = v.toInt();
+    auto list = keys.toList();
+    auto sd = sums.to(torch::kFloat64).contiguous();
+    for (size_t i = 0; i < list.size(); ++i) meta.epoch_sums[list.get(i).toStringRef()] = sd.data_ptr<double>()[i];
+  }
   return meta;
 }
 

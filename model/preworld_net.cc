@@ -18,6 +18,18 @@ OccGridSpec ModelGridSpec(const VolumeConfig& v) {
   return g;
 }
 
+OccGridSpec OutputGridSpec(const PreWorldConfig& c) {
+  if (!c.ChannelToHeight()) return ModelGridSpec(c.volume);
+  OccGridSpec g = Occ3dGrid();
+  g.nx = c.output.nx;
+  g.ny = c.output.ny;
+  g.nz = c.output.nz;
+  g.voxel_size_m = (g.x_max_m - g.x_min_m) / g.nx;
+  g.voxel_height_m = (g.z_max_m - g.z_min_m) / g.nz;
+  g.Validate();
+  return g;
+}
+
 // ------------------------------------------------------------------ lift
 
 LiftGeometry ComputeLiftGeometry(const std::vector<CameraSpec>& cameras, int image_w, int image_h, int feat_w,
@@ -90,7 +102,7 @@ torch::Tensor VoxelCentres(const OccGridSpec& g, torch::Dtype dtype) {
   auto opts = torch::TensorOptions().dtype(dtype);
   auto xs = (torch::arange(g.nx, opts) + 0.5) * g.voxel_size_m + g.x_min_m;
   auto ys = (torch::arange(g.ny, opts) + 0.5) * g.voxel_size_m + g.y_min_m;
-  auto zs = (torch::arange(g.nz, opts) + 0.5) * g.voxel_size_m + g.z_min_m;
+  auto zs = (torch::arange(g.nz, opts) + 0.5) * g.dz_m() + g.z_min_m;
   auto mesh = torch::meshgrid({xs, ys, zs}, "ij");
   return torch::stack({mesh[0], mesh[1], mesh[2]}, -1);
 }
@@ -111,6 +123,7 @@ torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points
   const double* p = pts.data_ptr<double>();
   const int64_t n[3] = {g.nx, g.ny, g.nz};
   const double lo[3] = {g.x_min_m, g.y_min_m, g.z_min_m};
+  const double edge[3] = {g.voxel_size_m, g.voxel_size_m, g.dz_m()};
   std::vector<int64_t> rows, cols;
   std::vector<double> vals;
   rows.reserve(P * 8);
@@ -121,11 +134,11 @@ torch::Tensor Trilinear(const torch::Tensor& values, const torch::Tensor& points
     double f[3];
     for (int a = 0; a < 3; ++a) {
       if (nearest) {  // the voxel holding the point: all weight on the lower corner
-        i0[a] = static_cast<int64_t>(std::floor((p[3 * r + a] - lo[a]) / g.voxel_size_m));
+        i0[a] = static_cast<int64_t>(std::floor((p[3 * r + a] - lo[a]) / edge[a]));
         f[a] = 0.0;
         continue;
       }
-      const double u = (p[3 * r + a] - lo[a]) / g.voxel_size_m - 0.5;
+      const double u = (p[3 * r + a] - lo[a]) / edge[a] - 0.5;
       const double fl = std::floor(u);
       i0[a] = static_cast<int64_t>(fl);
       f[a] = u - fl;
@@ -203,7 +216,7 @@ torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& poi
 
 torch::Tensor DensityToSigma(const torch::Tensor& density, const RenderConfig& config, const OccGridSpec& grid) {
   const double shift = std::log(config.alpha_init / (1.0 - config.alpha_init));
-  return torch::nn::functional::softplus(density + shift) / grid.voxel_size_m;
+  return torch::nn::functional::softplus(density + shift) / std::min(grid.voxel_size_m, grid.dz_m());
 }
 
 RenderOutput RenderFields(const torch::Tensor& fields, const torch::Tensor& origins, const torch::Tensor& dirs,
@@ -370,6 +383,75 @@ torch::Tensor Encoder3dImpl::forward(const torch::Tensor& x) {
   return top.view({B, out_channels, Z, X, Y}).permute({0, 1, 3, 4, 2}).contiguous();
 }
 
+namespace {
+// BasicBlock3D of the authors' CustomResNet3D: 3x3x3 conv (stride s) + BN +
+// ReLU, 3x3x3 conv + BN, plus the shortcut (a 3x3x3 conv + BN projection
+// when `project`), ReLU.
+struct BasicBlock3dImpl : nn::Module {
+  BasicBlock3dImpl(int in, int out, int stride, bool project) {
+    conv1 = register_module("conv1", nn::Conv3d(nn::Conv3dOptions(in, out, 3).stride(stride).padding(1).bias(false)));
+    bn1 = register_module("bn1", nn::BatchNorm3d(out));
+    conv2 = register_module("conv2", nn::Conv3d(nn::Conv3dOptions(out, out, 3).padding(1).bias(false)));
+    bn2 = register_module("bn2", nn::BatchNorm3d(out));
+    if (project) {
+      down = register_module("down", nn::Sequential(nn::Conv3d(nn::Conv3dOptions(in, out, 3).stride(stride).padding(1).bias(false)),
+                                                    nn::BatchNorm3d(out)));
+    }
+  }
+  torch::Tensor forward(torch::Tensor x) {
+    auto y = bn2(conv2(torch::relu(bn1(conv1(x)))));
+    return torch::relu(y + (down ? down->forward(x) : x));
+  }
+  nn::Conv3d conv1{nullptr}, conv2{nullptr};
+  nn::BatchNorm3d bn1{nullptr}, bn2{nullptr};
+  nn::Sequential down{nullptr};
+};
+TORCH_MODULE(BasicBlock3d);
+}  // namespace
+
+ResNet3dEncoderImpl::ResNet3dEncoderImpl(int in_channels, int out_channels, const Encoder3dConfig& c) {
+  int in = in_channels, sum = 0;
+  for (size_t l = 0; l < c.channels.size(); ++l) {
+    nn::Sequential stage;
+    for (int b = 0; b < c.blocks[l]; ++b) {
+      stage->push_back(BasicBlock3d(b == 0 ? in : c.channels[l], c.channels[l], b == 0 ? c.strides[l] : 1, b == 0));
+    }
+    stages.push_back(register_module("stage" + std::to_string(l), stage));
+    in = c.channels[l];
+    sum += c.channels[l];
+  }
+  fuse = register_module("fuse", nn::Sequential(nn::Conv3d(nn::Conv3dOptions(sum, out_channels, 1).bias(false)),
+                                                nn::BatchNorm3d(out_channels), nn::ReLU()));
+  final_conv = register_module(
+      "final_conv", nn::Sequential(nn::Conv3d(nn::Conv3dOptions(out_channels, out_channels, c.final_kernel)
+                                                  .padding(c.final_kernel / 2)),
+                                   nn::ReLU()));
+}
+
+torch::Tensor ResNet3dEncoderImpl::forward(const torch::Tensor& x) {
+  std::vector<torch::Tensor> outs;
+  torch::Tensor y = x;
+  for (auto& s : stages) {
+    y = s->forward(y);
+    outs.push_back(y);
+  }
+  std::vector<int64_t> size = {outs[0].size(2), outs[0].size(3), outs[0].size(4)};
+  for (auto& o : outs) {
+    if (o.size(2) != size[0] || o.size(3) != size[1] || o.size(4) != size[2]) {
+      o = F::interpolate(o, F::InterpolateFuncOptions().size(size).mode(torch::kTrilinear).align_corners(true));
+    }
+  }
+  y = fuse->forward(torch::cat(outs, 1));
+  y = final_conv->forward(y);
+  if (y.size(2) != x.size(2) || y.size(3) != x.size(3) || y.size(4) != x.size(4)) {
+    y = F::interpolate(y, F::InterpolateFuncOptions()
+                              .size(std::vector<int64_t>{x.size(2), x.size(3), x.size(4)})
+                              .mode(torch::kTrilinear)
+                              .align_corners(true));
+  }
+  return y;
+}
+
 // ------------------------------------------------------------------ net
 
 torch::Tensor ChannelLinear(const nn::Linear& layer, const torch::Tensor& volume) {
@@ -381,7 +463,32 @@ torch::Tensor ChannelLinear(const nn::Linear& layer, const torch::Tensor& volume
   return y.view(sizes);
 }
 
-PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c) : config(c), grid(ModelGridSpec(c.volume)) {
+BevHeightHeadImpl::BevHeightHeadImpl(int in_bev, int hidden1, int hidden2, int outs, const OccGridSpec& g)
+    : outputs(outs), out_nx(g.nx), out_ny(g.ny), out_nz(g.nz) {
+  pre = nn::Sequential();
+  PushConvBnRelu2d(pre, in_bev, hidden1, 3);
+  register_module("pre", pre);
+  post = nn::Sequential();
+  PushConvBnRelu2d(post, hidden1, hidden2, 1);
+  post->push_back(nn::Conv2d(nn::Conv2dOptions(hidden2, outs * out_nz, 1)));
+  register_module("post", post);
+}
+
+torch::Tensor BevHeightHeadImpl::forward(const torch::Tensor& x) {
+  const int64_t B = x.size(0), C = x.size(1), X = x.size(2), Y = x.size(3), Z = x.size(4);
+  auto y = pre->forward(x.permute({0, 1, 4, 2, 3}).reshape({B, C * Z, X, Y}));
+  if (y.size(2) != out_nx || y.size(3) != out_ny) {
+    y = F::interpolate(y, F::InterpolateFuncOptions()
+                              .size(std::vector<int64_t>{out_nx, out_ny})
+                              .mode(torch::kBilinear)
+                              .align_corners(false));
+  }
+  y = post->forward(y);  // [B, outputs * nz, X', Y']
+  return y.view({B, outputs, out_nz, out_nx, out_ny}).permute({0, 1, 3, 4, 2}).contiguous();
+}
+
+PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c)
+    : config(c), grid(ModelGridSpec(c.volume)), out_grid(OutputGridSpec(c)) {
   c.Validate();
   const int C = c.volume.channels;
   const int D = c.view.num_bins();
@@ -390,7 +497,11 @@ PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c) : config(c), grid(Mode
   PushConvBnRelu2d(depth_net, c.backbone.neck_channels, c.backbone.neck_channels, 3);
   depth_net->push_back(nn::Conv2d(nn::Conv2dOptions(c.backbone.neck_channels, D + C, 1)));
   register_module("depth_net", depth_net);
-  encoder3d = register_module("encoder3d", Encoder3d(C * (1 + c.history_frames), C, c.encoder3d, c.volume));
+  if (c.encoder3d.kind == "resnet3d") {
+    encoder_resnet3d = register_module("encoder_resnet3d", ResNet3dEncoder(C * (1 + c.history_frames), C, c.encoder3d));
+  } else {
+    encoder3d = register_module("encoder3d", Encoder3d(C * (1 + c.history_frames), C, c.encoder3d, c.volume));
+  }
   plan_head = register_module(
       "plan_head", nn::Sequential(nn::Linear(21, c.forecast.plan_hidden), nn::ReLU(),
                                   nn::Linear(c.forecast.plan_hidden, c.forecast.plan_hidden), nn::ReLU(),
@@ -411,8 +522,8 @@ PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c) : config(c), grid(Mode
         k[a] = size[a] >= 2 ? 2 : 1;
         size[a] /= k[a];
       }
+      // No activation between the convolutions, as the authors' branch.
       traj_convs->push_back(nn::Conv3d(nn::Conv3dOptions(in, ch, k).stride(k)));
-      traj_convs->push_back(nn::ReLU());
       in = ch;
     }
     register_module("traj_convs", traj_convs);
@@ -423,18 +534,25 @@ PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c) : config(c), grid(Mode
     traj_head = register_module("traj_head", nn::Sequential(nn::Linear(C, 2 * C), nn::Softplus(), nn::Linear(2 * C, 2)));
   }
   const auto& h = c.occ_head;
-  occ_head = register_module(
-      "occ_head",
-      nn::Sequential(nn::Conv3d(nn::Conv3dOptions(C, h.hidden1, h.kernel).padding(h.kernel / 2).bias(false)),
-                     nn::BatchNorm3d(h.hidden1), nn::ReLU(),
-                     nn::Conv3d(nn::Conv3dOptions(h.hidden1, h.hidden2, 1).bias(false)), nn::BatchNorm3d(h.hidden2),
-                     nn::ReLU(), nn::Conv3d(nn::Conv3dOptions(h.hidden2, kNumOcc3dClasses, 1))));
-  density1 = register_module("density1", nn::Linear(C, 2 * C));
-  density2 = register_module("density2", nn::Linear(2 * C, 1));
-  semantic1 = register_module("semantic1", nn::Linear(C, 2 * C));
-  semantic2 = register_module("semantic2", nn::Linear(2 * C, kNumSemantic));
-  rgb1 = register_module("rgb1", nn::Linear(C, 2 * C));
-  rgb2 = register_module("rgb2", nn::Linear(2 * C, 3));
+  if (c.ChannelToHeight()) {
+    const int bev = C * c.volume.nz;
+    occ_bev = register_module("occ_bev", BevHeightHead(bev, h.hidden1, h.hidden2, kNumOcc3dClasses, out_grid));
+    fields_bev = register_module(
+        "fields_bev", BevHeightHead(bev, c.output.fields_hidden, c.output.fields_hidden, kNumFields, out_grid));
+  } else {
+    occ_head = register_module(
+        "occ_head",
+        nn::Sequential(nn::Conv3d(nn::Conv3dOptions(C, h.hidden1, h.kernel).padding(h.kernel / 2).bias(false)),
+                       nn::BatchNorm3d(h.hidden1), nn::ReLU(),
+                       nn::Conv3d(nn::Conv3dOptions(h.hidden1, h.hidden2, 1).bias(false)), nn::BatchNorm3d(h.hidden2),
+                       nn::ReLU(), nn::Conv3d(nn::Conv3dOptions(h.hidden2, kNumOcc3dClasses, 1))));
+    density1 = register_module("density1", nn::Linear(C, 2 * C));
+    density2 = register_module("density2", nn::Linear(2 * C, 1));
+    semantic1 = register_module("semantic1", nn::Linear(C, 2 * C));
+    semantic2 = register_module("semantic2", nn::Linear(2 * C, kNumSemantic));
+    rgb1 = register_module("rgb1", nn::Linear(C, 2 * C));
+    rgb2 = register_module("rgb2", nn::Linear(2 * C, 3));
+  }
   image_mean = register_buffer("image_mean", torch::tensor({0.485f, 0.456f, 0.406f}).view({1, 3, 1, 1}));
   image_std = register_buffer("image_std", torch::tensor({0.229f, 0.224f, 0.225f}).view({1, 3, 1, 1}));
 }
@@ -479,19 +597,20 @@ torch::Tensor PreWorldNetImpl::EncodeVolume(const torch::Tensor& images, const t
     throw std::invalid_argument("PreWorldNet::EncodeVolume: " + std::to_string(T) + " keyframes, expected 1 + " +
                                 std::to_string(config.history_frames));
   }
-  // One pass of the image encoder over all keyframes.
-  auto flat = images.reshape({B * T, images.size(2), 3, images.size(4), images.size(5)});
-  torch::Tensor all_depth;
-  auto vols = LiftFrame(flat, depth ? &all_depth : nullptr);  // [B*T, C, X, Y, Z]
-  if (depth) {
-    // [B*T, N, D, h, w] -> the current keyframe's [B, N, D, h, w].
-    *depth = all_depth.view({B, T, all_depth.size(1), all_depth.size(2), all_depth.size(3), all_depth.size(4)})
-                 .select(1, 0);
-  }
-  vols = vols.view({B, T, vols.size(1), grid.nx, grid.ny, grid.nz});
+  // The current keyframe, then the history keyframes in one pass without
+  // gradients (BEVDet4D's adjacent frames, as the authors' detector).
+  auto current = LiftFrame(images.select(1, 0), depth);
   std::vector<torch::Tensor> history;
-  for (int64_t h = 1; h < T; ++h) history.push_back(vols.select(1, h));
-  return FuseVolumes(vols.select(1, 0), history, X_hist_cur);
+  if (T > 1) {
+    torch::Tensor vols;
+    {
+      torch::NoGradGuard no_grad;
+      auto flat = images.narrow(1, 1, T - 1).reshape({B * (T - 1), images.size(2), 3, images.size(4), images.size(5)});
+      vols = LiftFrame(flat).view({B, T - 1, current.size(1), grid.nx, grid.ny, grid.nz});
+    }
+    for (int64_t h = 0; h < T - 1; ++h) history.push_back(vols.select(1, h));
+  }
+  return FuseVolumes(current, history, X_hist_cur);
 }
 
 torch::Tensor PreWorldNetImpl::FuseVolumes(const torch::Tensor& current, const std::vector<torch::Tensor>& history,
@@ -504,7 +623,8 @@ torch::Tensor PreWorldNetImpl::FuseVolumes(const torch::Tensor& current, const s
   for (size_t h = 0; h < history.size(); ++h) {
     parts.push_back(AlignVolume(history[h], X_hist_cur.select(1, static_cast<int64_t>(h)), grid));
   }
-  return encoder3d->forward(torch::cat(parts, 1));
+  auto fused = torch::cat(parts, 1);
+  return encoder_resnet3d ? encoder_resnet3d->forward(fused) : encoder3d->forward(fused);
 }
 
 torch::Tensor PreWorldNetImpl::EgoFeature(const torch::Tensor& ego_state) {
@@ -539,16 +659,14 @@ torch::Tensor PatchConv3d(const nn::Conv3d& conv, const torch::Tensor& x) {
 
 torch::Tensor PreWorldNetImpl::TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature) {
   torch::Tensor y = volume;
-  for (const auto& m : traj_convs->children()) {
-    if (auto conv = std::dynamic_pointer_cast<nn::Conv3dImpl>(m)) y = PatchConv3d(nn::Conv3d(conv), y);
-    else y = torch::relu(y);
-  }
+  for (const auto& m : traj_convs->children()) y = PatchConv3d(nn::Conv3d(std::dynamic_pointer_cast<nn::Conv3dImpl>(m)), y);
   auto pooled = y.mean({2, 3, 4});
   auto fused = ego_feature + ego_fusion_head->forward(torch::cat({ego_feature, pooled}, 1));
   return traj_head->forward(fused);
 }
 
 torch::Tensor PreWorldNetImpl::OccupancyLogits(const torch::Tensor& volume) {
+  if (occ_bev) return occ_bev->forward(volume);
   if (config.occ_head.kernel != 1) return occ_head->forward(volume);
   // All convolutions are 1x1x1: per-voxel products (patches of one voxel).
   torch::Tensor y = volume;
@@ -561,9 +679,13 @@ torch::Tensor PreWorldNetImpl::OccupancyLogits(const torch::Tensor& volume) {
 }
 
 torch::Tensor PreWorldNetImpl::Fields(const torch::Tensor& volume) {
+  if (fields_bev) {
+    auto f = fields_bev->forward(volume);
+    return torch::cat({F::softplus(f.narrow(1, 0, 1)), f.narrow(1, 1, kNumFields - 1)}, 1);
+  }
   auto density = F::softplus(ChannelLinear(density2, F::softplus(ChannelLinear(density1, volume))));
   auto semantic = ChannelLinear(semantic2, F::softplus(ChannelLinear(semantic1, volume)));
-  auto rgb = torch::sigmoid(ChannelLinear(rgb2, F::softplus(ChannelLinear(rgb1, volume))));
+  auto rgb = ChannelLinear(rgb2, F::softplus(ChannelLinear(rgb1, volume)));
   return torch::cat({density, semantic, rgb}, 1);
 }
 

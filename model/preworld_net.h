@@ -23,6 +23,9 @@ constexpr int kNumFields = 1 + kNumSemantic + 3;  ///< density, semantics, RGB
 
 /// The model's voxel grid: the Occ3D range at VolumeConfig resolution.
 OccGridSpec ModelGridSpec(const VolumeConfig& v);
+/// The grid the heads predict on (OutputConfig): the volume's, or finer
+/// (voxel_size_m in x, y and voxel_height_m in z may differ).
+OccGridSpec OutputGridSpec(const PreWorldConfig& c);
 
 // ---------------------------------------------------------------- LSS lift
 
@@ -78,7 +81,8 @@ torch::Tensor SampleFields(const torch::Tensor& fields, const torch::Tensor& poi
                            FieldSampling sampling = FieldSampling::kTrilinear);
 
 /// Extinction sigma (1/m) of density-field values d (RenderConfig::alpha_init):
-/// softplus(d + log(alpha_init / (1 - alpha_init))) / voxel_size_m.
+/// softplus(d + log(alpha_init / (1 - alpha_init))) / the voxel's smallest
+/// edge (its height on the channel-to-height grids, 0.4 m as the authors').
 torch::Tensor DensityToSigma(const torch::Tensor& density, const RenderConfig& config, const OccGridSpec& grid);
 
 /// Renders fields [1 + 17 + 3, X, Y, Z] (density field d >= 0, semantic
@@ -113,6 +117,28 @@ struct Encoder3dImpl : torch::nn::Module {
 };
 TORCH_MODULE(Encoder3d);
 
+/// The authors' volume encoder (Encoder3dConfig kind resnet3d): CustomResNet3D
+/// stages + LSSFPN3D + final conv, [B, in, X, Y, Z] -> [B, out, X, Y, Z].
+struct ResNet3dEncoderImpl : torch::nn::Module {
+  ResNet3dEncoderImpl(int in_channels, int out_channels, const Encoder3dConfig& c);
+  torch::Tensor forward(const torch::Tensor& x);
+  std::vector<torch::nn::Sequential> stages;
+  torch::nn::Sequential fuse{nullptr}, final_conv{nullptr};
+};
+TORCH_MODULE(ResNet3dEncoder);
+
+/// FlashOcc's channel-to-height head (OutputConfig): [B, C, X, Y, Z] viewed
+/// as BEV [B, C * Z, X, Y] -> 3x3 conv + BN + ReLU -> bilinear upsampling to
+/// out_nx x out_ny -> 1x1 conv + BN + ReLU -> 1x1 conv to outputs * out_nz
+/// channels (channel k * out_nz + z) -> [B, outputs, out_nx, out_ny, out_nz].
+struct BevHeightHeadImpl : torch::nn::Module {
+  BevHeightHeadImpl(int in_bev, int hidden1, int hidden2, int outputs, const OccGridSpec& out_grid);
+  torch::Tensor forward(const torch::Tensor& volume);
+  int outputs = 0, out_nx = 0, out_ny = 0, out_nz = 0;
+  torch::nn::Sequential pre{nullptr}, post{nullptr};
+};
+TORCH_MODULE(BevHeightHead);
+
 /// All of PreWorld's parameters; the forward pieces are separate so the
 /// trainer can supervise each forecast step.
 struct PreWorldNetImpl : torch::nn::Module {
@@ -124,6 +150,8 @@ struct PreWorldNetImpl : torch::nn::Module {
 
   /// The current keyframe's volume F_t [B, C, X, Y, Z] from images
   /// [B, T, N, 3, H, W] and X_{E_h E_0} [B, T - 1, 4, 4] (history h from current).
+  /// The history keyframes are lifted without gradients (the authors' detector,
+  /// BEVDet4D's adjacent frames), in a pass of their own.
   /// When `depth` is given it receives the current keyframe's depth
   /// distributions [B, N, D, h, w] (softmax over the bins), for the LSS depth loss.
   torch::Tensor EncodeVolume(const torch::Tensor& images, const torch::Tensor& X_hist_cur,
@@ -142,21 +170,25 @@ struct PreWorldNetImpl : torch::nn::Module {
   torch::Tensor ForecastStep(const torch::Tensor& volume, const torch::Tensor& ego_feature);
   /// Trajectory branch: this step's (x, y) offset [B, 2] in metres.
   torch::Tensor TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature);
-  /// Occupancy head: [B, 18, X, Y, Z] logits (17 = free).
+  /// Occupancy head: [B, 18, X', Y', Z'] logits (17 = free) on out_grid.
   torch::Tensor OccupancyLogits(const torch::Tensor& volume);
-  /// Attribute projection head: [B, 21, X, Y, Z] = density (softplus),
-  /// 17 semantic logits, RGB in [0, 1].
+  /// Attribute projection head on out_grid: [B, 21, X', Y', Z'] = density
+  /// field d (softplus), 17 semantic logits, RGB (no activation: it is
+  /// compared with ImageNet-normalised pixels, as the authors' RGB head).
   torch::Tensor Fields(const torch::Tensor& volume);
 
   PreWorldConfig config;
-  OccGridSpec grid;
+  OccGridSpec grid;      ///< the volume's
+  OccGridSpec out_grid;  ///< the heads' (OutputGridSpec)
   ImageEncoder image_encoder{nullptr};
   torch::nn::Sequential depth_net{nullptr};
-  Encoder3d encoder3d{nullptr};
+  Encoder3d encoder3d{nullptr};              ///< kind bev
+  ResNet3dEncoder encoder_resnet3d{nullptr};  ///< kind resnet3d
   torch::nn::Sequential plan_head{nullptr};
   torch::nn::Linear fusion_volume{nullptr}, fusion_ego{nullptr}, fusion_out{nullptr};
   torch::nn::Sequential traj_convs{nullptr}, ego_fusion_head{nullptr}, traj_head{nullptr};
-  torch::nn::Sequential occ_head{nullptr};
+  torch::nn::Sequential occ_head{nullptr};           ///< per-voxel heads
+  BevHeightHead occ_bev{nullptr}, fields_bev{nullptr};  ///< channel-to-height heads
   torch::nn::Linear density1{nullptr}, density2{nullptr}, semantic1{nullptr}, semantic2{nullptr}, rgb1{nullptr},
       rgb2{nullptr};
   torch::Tensor image_mean, image_std;  // buffers [1, 3, 1, 1]

@@ -44,8 +44,9 @@ const char* TrainStageName(TrainStage stage) { return stage == TrainStage::kPret
 
 int ForecastStepsForEpoch(TrainStage stage, int epoch) {
   if (epoch < 1) throw std::invalid_argument("ForecastStepsForEpoch: epochs are 1-based, got " + std::to_string(epoch));
-  if (stage == TrainStage::kPretrain) return epoch <= 2 ? 2 : std::min(epoch - 1, 6);
-  return epoch <= 4 ? 2 : std::min((epoch - 3) / 2 + 1, 6);
+  const int e = epoch - 1;  // mmcv's runner.epoch, from 0
+  if (stage == TrainStage::kPretrain) return e <= 2 ? 2 : std::min(e - 1, 6);
+  return e <= 4 ? 2 : std::min((e - 3) / 2 + 1, 6);
 }
 
 void MiouAccumulator::Add(const OccupancyGrid& pred, const OccupancyGrid& gt, const std::vector<uint8_t>& mask) {
@@ -115,73 +116,89 @@ struct RayBatch {
   torch::Tensor origins, dirs, zscale, depth, semantic, rgb;
 };
 
-// Class-balanced ray sampling from one frame's labelled pixels (depth > 0),
-// each pixel drawn with probability proportional to 1/sqrt(count of its
-// class in the frame). Rays are expressed in the ego frame of the volume:
-// X_GF maps the frame's ego coordinates into it.
-RayBatch SampleRays(const TrainingFrame& frame, const CameraRig& rig, const Isometry3& X_GF, int count,
-                    bool exclude_dynamic, std::mt19937_64& rng) {
+// A keyframe whose labelled pixels a step draws rays from: X_GF maps its ego
+// coordinates into the ego frame of the step's volume.
+struct RaySource {
+  const TrainingFrame* frame = nullptr;
+  Isometry3 X_GF = Isometry3::Identity();
+  double weight = 1.0;           // sampling weight (the authors: 1 the step's own keyframe, 0.3 neighbours)
+  bool exclude_dynamic = false;  // neighbours: dynamic classes moved
+};
+
+// The authors' ray sampling (generate_rays, WeightedRandomSampler without
+// replacement): `count` rays in total over the sources' labelled pixels
+// (depth > 0; on a regular subgrid of at most ~200k candidates), pixel i
+// drawn with weight source_weight * balance[class] (RayClassBalance;
+// unlabelled semantics 1). Without replacement by Efraimidis-Spirakis keys
+// log(u) / w, the `count` largest. RGB targets are ImageNet-normalised.
+RayBatch SampleRays(const std::vector<RaySource>& sources, const CameraRig& rig, int count,
+                    const std::vector<double>& balance, std::mt19937_64& rng) {
   struct Cand {
+    int src;
     int cam;
     int pix;
-    int cls;
+    double key;
   };
   std::vector<Cand> cands;
   size_t total = 0;
-  for (const auto& v : frame.views) total += v.depth_m.size();
+  for (const auto& so : sources)
+    for (const auto& v : so.frame->views) total += v.depth_m.size();
   const int stride = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(total) / 200000.0))));
   std::uniform_int_distribution<int> off(0, stride - 1);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
   const int ox = off(rng), oy = off(rng);
-  std::array<double, kNumOcc3dClasses + 1> counts{};
-  for (size_t c = 0; c < frame.views.size(); ++c) {
-    const auto& v = frame.views[c];
-    const int W = rig.cameras[c].intrinsics.width, H = rig.cameras[c].intrinsics.height;
-    if (v.depth_m.size() != static_cast<size_t>(W) * H || v.semantic.size() != v.depth_m.size() ||
-        !v.image.ShapeOk() || v.image.width != W || v.image.height != H) {
-      throw std::invalid_argument("SampleRays: camera " + rig.cameras[c].name + " labels are not " +
-                                  std::to_string(W) + "x" + std::to_string(H));
-    }
-    for (int y = oy; y < H; y += stride)
-      for (int x = ox; x < W; x += stride) {
-        const int p = y * W + x;
-        if (!(v.depth_m[p] > 0)) continue;
-        const int cls = v.semantic[p] < kNumOccupiedClasses ? v.semantic[p] : kNumOcc3dClasses;
-        if (exclude_dynamic && cls < kNumOccupiedClasses && IsDynamicClass(static_cast<Occ3dClass>(cls))) continue;
-        cands.push_back({static_cast<int>(c), p, cls});
-        counts[cls] += 1;
+  for (size_t si = 0; si < sources.size(); ++si) {
+    const RaySource& so = sources[si];
+    if (!(so.weight > 0)) continue;
+    for (size_t c = 0; c < so.frame->views.size(); ++c) {
+      const auto& v = so.frame->views[c];
+      const int W = rig.cameras[c].intrinsics.width, H = rig.cameras[c].intrinsics.height;
+      if (v.depth_m.size() != static_cast<size_t>(W) * H || v.semantic.size() != v.depth_m.size() ||
+          !v.image.ShapeOk() || v.image.width != W || v.image.height != H) {
+        throw std::invalid_argument("SampleRays: camera " + rig.cameras[c].name + " labels are not " +
+                                    std::to_string(W) + "x" + std::to_string(H));
       }
+      for (int y = oy; y < H; y += stride)
+        for (int x = ox; x < W; x += stride) {
+          const int p = y * W + x;
+          if (!(v.depth_m[p] > 0)) continue;
+          const int cls = v.semantic[p];
+          const bool labelled = cls < kNumOccupiedClasses;
+          if (so.exclude_dynamic && labelled && IsDynamicClass(static_cast<Occ3dClass>(cls))) continue;
+          const double w = so.weight * (labelled ? balance[cls] : 1.0);
+          const double u = std::max(unit(rng), 1e-300);
+          cands.push_back({static_cast<int>(si), static_cast<int>(c), p, std::log(u) / w});
+        }
+    }
   }
   RayBatch b;
   if (cands.empty()) return b;
-  std::vector<double> cum(cands.size());
-  double acc = 0;
-  for (size_t i = 0; i < cands.size(); ++i) {
-    acc += 1.0 / std::sqrt(counts[cands[i].cls]);
-    cum[i] = acc;
+  if (static_cast<int>(cands.size()) > count) {
+    std::nth_element(cands.begin(), cands.begin() + count, cands.end(),
+                     [](const Cand& a, const Cand& c) { return a.key > c.key; });
+    cands.resize(count);
   }
-  std::uniform_real_distribution<double> u(0.0, acc);
+  const float mean[3] = {0.485f, 0.456f, 0.406f}, stdv[3] = {0.229f, 0.224f, 0.225f};
   std::vector<float> o, d, zs, dep, rgb;
   std::vector<int64_t> sem;
-  for (int r = 0; r < count; ++r) {
-    const size_t i = std::min(cands.size() - 1,
-                              static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), u(rng)) - cum.begin()));
-    const Cand& cd = cands[i];
+  for (const Cand& cd : cands) {
+    const RaySource& so = sources[cd.src];
     const auto& cam = rig.cameras[cd.cam];
     const auto& K = cam.intrinsics;
     const int x = cd.pix % K.width, y = cd.pix / K.width;
     const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
-    const Isometry3 X_GC = X_GF * cam.X_EC;
+    const Isometry3 X_GC = so.X_GF * cam.X_EC;
     const Vec3 dir = (X_GC.linear() * d_C).normalized();
     const Vec3 org = X_GC.translation();
     o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
     d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
     zs.push_back(static_cast<float>(1.0 / d_C.norm()));
-    const auto& v = frame.views[cd.cam];
+    const auto& v = so.frame->views[cd.cam];
     dep.push_back(v.depth_m[cd.pix]);
     sem.push_back(v.semantic[cd.pix] < kNumOccupiedClasses ? v.semantic[cd.pix] : kIgnoreLabel);
-    for (int ch = 0; ch < 3; ++ch) rgb.push_back(v.image.data[3 * cd.pix + ch] / 255.0f);
+    for (int ch = 0; ch < 3; ++ch) rgb.push_back((v.image.data[3 * cd.pix + ch] / 255.0f - mean[ch]) / stdv[ch]);
   }
-  const int64_t R = count;
+  const int64_t R = static_cast<int64_t>(cands.size());
   b.origins = torch::tensor(o).view({R, 3});
   b.dirs = torch::tensor(d).view({R, 3});
   b.zscale = torch::tensor(zs);
@@ -191,38 +208,29 @@ RayBatch SampleRays(const TrainingFrame& frame, const CameraRig& rig, const Isom
   return b;
 }
 
-RayBatch Concat(const std::vector<RayBatch>& bs) {
-  RayBatch out;
-  std::vector<torch::Tensor> o, d, z, dep, s, c;
-  for (const auto& b : bs) {
-    if (!b.origins.defined()) continue;
-    o.push_back(b.origins);
-    d.push_back(b.dirs);
-    z.push_back(b.zscale);
-    dep.push_back(b.depth);
-    s.push_back(b.semantic);
-    c.push_back(b.rgb);
-  }
-  if (o.empty()) return out;
-  out.origins = torch::cat(o);
-  out.dirs = torch::cat(d);
-  out.zscale = torch::cat(z);
-  out.depth = torch::cat(dep);
-  out.semantic = torch::cat(s);
-  out.rgb = torch::cat(c);
-  return out;
+// The keyframe at t + rel (0 current, < 0 history, > 0 future), or null.
+const TrainingFrame* FrameAt(const TrainingSample& s, int rel) {
+  if (rel == 0) return &s.current;
+  if (rel < 0) return -rel - 1 < static_cast<int>(s.history.size()) ? &s.history[-rel - 1] : nullptr;
+  return rel - 1 < static_cast<int>(s.future.size()) ? &s.future[rel - 1] : nullptr;
 }
 
 struct ClassWeights {
-  torch::Tensor semantic;  // [17] 2D
-  torch::Tensor voxel;     // [18] 3D, free = focal_free_weight
+  torch::Tensor semantic;              // [17] 2D
+  torch::Tensor voxel;                 // [18] 3D focal channel weights, free = focal_free_weight
+  std::vector<double> ray_balance;     // [17] ray-sampling class balance (RayClassBalance)
 };
+
+// The authors' weights from class frequencies (theirs: nuScenes', hard-coded),
+// here counted on the training set: the current keyframes of up to
+// kClassCountSamples samples evenly spaced over it.
+constexpr size_t kClassCountSamples = 400;
 
 ClassWeights ComputeClassWeights(const PreWorldConfig& config, const SampleSource& src) {
   std::vector<double> pix(kNumOccupiedClasses, 0.0), vox(kNumOcc3dClasses, 0.0);
-  const size_t n = std::min<size_t>(src.size(), 50);
-  for (size_t i = 0; i < n; ++i) {
-    TrainingSample s = src.Get(i);
+  const size_t n = std::min<size_t>(src.size(), kClassCountSamples);
+  for (size_t k = 0; k < n; ++k) {
+    TrainingSample s = src.Get(k * src.size() / n);
     for (const auto& v : s.current.views)
       for (uint8_t l : v.semantic)
         if (l < kNumOccupiedClasses) pix[l] += 1;
@@ -232,6 +240,7 @@ ClassWeights ComputeClassWeights(const PreWorldConfig& config, const SampleSourc
   }
   ClassWeights w;
   w.semantic = torch::tensor(ClassWeightsFromCounts(pix));
+  w.ray_balance = RayClassBalance(pix);
   auto vw = ClassWeightsFromCounts(vox);
   vw[kFreeLabel] = static_cast<float>(config.loss.focal_free_weight);
   w.voxel = torch::tensor(vw);
@@ -259,6 +268,8 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
                                 torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
   const std::string stage = TrainStageName(opt.stage);
   int start_epoch = 0;
+  int64_t resume_samples = 0;                // samples of epoch start_epoch + 1 already trained
+  std::map<std::string, double> resume_sums;  // ... and their loss sums
   if (opt.resume && FileExists(opt.out_path)) {
     CheckpointMeta meta = ReadCheckpointMeta(opt.out_path);
     if (meta.stage != stage) {
@@ -266,7 +277,14 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     }
     LoadCheckpointWeights(opt.out_path, *net, &optimizer);
     start_epoch = meta.epoch;
-    Log().info("[{}] resuming from {} after epoch {}", stage, opt.out_path, start_epoch);
+    resume_samples = meta.epoch_samples;
+    resume_sums = meta.epoch_sums;
+    if (resume_samples > 0) {
+      Log().info("[{}] resuming from {} in epoch {} after {} samples", stage, opt.out_path, start_epoch + 1,
+                 resume_samples);
+    } else {
+      Log().info("[{}] resuming from {} after epoch {}", stage, opt.out_path, start_epoch);
+    }
   } else if (!opt.init_path.empty()) {
     LoadCheckpointWeights(opt.init_path, *net, nullptr);
     Log().info("[{}] initialised from {}", stage, opt.init_path);
@@ -279,6 +297,8 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
   TrainResult result;
   result.parameters = CountParameters(*net);
   auto params = net->parameters();
+  const auto call_start = std::chrono::steady_clock::now();
+  auto last_save = call_start;
 
   for (int epoch = start_epoch + 1; epoch <= total_epochs; ++epoch) {
     const int curriculum = ForecastStepsForEpoch(opt.stage, epoch);
@@ -294,6 +314,17 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     auto last_log = t0;
     net->train();
     size_t done = 0;  // samples of this epoch trained on
+    if (epoch == start_epoch + 1 && resume_samples > 0) {
+      if (resume_samples >= static_cast<int64_t>(order.size())) {
+        throw InputError(opt.out_path, "epoch_samples", "a mid-epoch checkpoint after " + std::to_string(resume_samples) +
+                                                            " samples of an epoch of " + std::to_string(order.size()));
+      }
+      done = static_cast<size_t>(resume_samples);
+      stats.loss = resume_sums.count("loss") ? resume_sums.at("loss") : 0.0;
+      for (const auto& [k, v] : resume_sums)
+        if (k != "loss") stats.terms[k] = v;
+    }
+    const size_t first = done;  // where this call started the epoch
     while (done < order.size()) {
       // One optimiser step on up to batch_size consecutive samples of the
       // shuffled order that share a rig (one lift geometry per forward).
@@ -366,51 +397,51 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       std::vector<std::map<std::string, torch::Tensor>> per_sample(B);
       for (int step = 0; step <= K_max; ++step) {
         const torch::Tensor fields = opt.stage == TrainStage::kPretrain ? net->Fields(volumes[step]) : torch::Tensor();
-        const torch::Tensor offsets = opt.stage == TrainStage::kFinetune && step > 0
-                                          ? net->TrajectoryOffset(volumes[step], ego)
-                                          : torch::Tensor();
+        const torch::Tensor offsets = step > 0 ? net->TrajectoryOffset(volumes[step], ego) : torch::Tensor();
         for (int64_t b = 0; b < B; ++b) {
           if (step > K[b]) continue;
           const TrainingSample& s = batch[b];
           std::mt19937_64& rng = rngs[b];
           auto& mine = per_sample[b];
           auto add = [&](const std::string& k, const torch::Tensor& v) { mine[k] = mine.count(k) ? mine[k] + v : v; };
-          const TrainingFrame& frame = step == 0 ? s.current : s.future[step - 1];
+          const TrainingFrame& frame = *FrameAt(s, step);
           if (opt.stage == TrainStage::kPretrain) {
-            std::vector<RayBatch> rays_of = {
-                SampleRays(frame, s.rig, Isometry3::Identity(), config.render.rays_per_frame, false, rng)};
-            if (step == 0) {
-              const Isometry3 X_GW = s.current.X_WE.inverse();
-              for (int n = 0; n < config.render.neighbor_frames; ++n) {
-                if (n < static_cast<int>(s.history.size()))
-                  rays_of.push_back(SampleRays(s.history[n], s.rig, X_GW * s.history[n].X_WE,
-                                               config.render.rays_per_frame, true, rng));
-                if (n < static_cast<int>(s.future.size()))
-                  rays_of.push_back(SampleRays(s.future[n], s.rig, X_GW * s.future[n].X_WE,
-                                               config.render.rays_per_frame, true, rng));
+            // The step's keyframe and its neighbours t + step +- n, in t + step's ego frame.
+            std::vector<RaySource> sources = {{&frame, Isometry3::Identity(), 1.0, false}};
+            const Isometry3 X_GW = frame.X_WE.inverse();
+            for (int n = 1; n <= config.render.neighbor_frames; ++n)
+              for (int rel : {step - n, step + n})
+                if (const TrainingFrame* f = FrameAt(s, rel))
+                  sources.push_back({f, X_GW * f->X_WE, config.render.neighbor_weight, true});
+            RayBatch rays = SampleRays(sources, s.rig, config.render.rays_per_step, cw.ray_balance, rng);
+            if (rays.origins.defined()) {
+              RenderOutput r = RenderFields(fields[b], rays.origins, rays.dirs, config.render, net->out_grid);
+              add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
+              add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
+              add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
+              if (L.distortion > 0) {
+                // On the contracted distance, as NerfHead: s = u / (1 + u), ds = delta / (R (1 + u)^2).
+                const double R = config.render.contraction_radius_m;
+                const auto u = r.t / R;
+                add("dist", L.distortion * DistortionLoss(r.weights, ContractedDistance(r.t, R),
+                                                          r.delta / (R * (1 + u).pow(2))));
               }
+              if (L.entropy > 0) add("entropy", L.entropy * TransmittanceEntropyLoss(r.transmittance_last));
             }
-            RayBatch rays = Concat(rays_of);
-            if (!rays.origins.defined()) continue;
-            RenderOutput r = RenderFields(fields[b], rays.origins, rays.dirs, config.render, net->grid);
-            add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
-            add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
-            add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
-            if (L.distortion > 0) add("dist", L.distortion * DistortionLoss(r.weights, r.t, r.delta));
-            if (L.entropy > 0) add("entropy", L.entropy * TransmittanceEntropyLoss(r.transmittance_last));
           } else {
             const auto& lg = logits[b][step];
-            auto target = DownsampleLabels(frame.occupancy, net->grid).unsqueeze(0);
+            auto target = DownsampleLabels(frame.occupancy, net->out_grid).unsqueeze(0);
             add("focal", L.focal * FocalLoss(lg, target, cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
             add("lovasz", L.lovasz * LovaszSoftmax(torch::softmax(lg, 1), target, kFreeLabel));
             add("sem_scal", L.sem_scal * SemScalLoss(lg, target));
             add("geo_scal", L.geo_scal * GeoScalLoss(lg, target, kFreeLabel));
-            if (step > 0) {
-              const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
-              const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
-              auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
-              add("traj", L.trajectory * TrajectoryL2Loss(offsets.narrow(0, b, 1).unsqueeze(1), gt_t));
-            }
+          }
+          // The trajectory loss in both stages (the authors'), on each step's offset.
+          if (step > 0 && step <= s.num_future_waypoints && L.trajectory > 0) {
+            const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
+            const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
+            auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
+            add("traj", L.trajectory * TrajectoryL2Loss(offsets.narrow(0, b, 1).unsqueeze(1), gt_t));
           }
         }
       }
@@ -447,9 +478,31 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       }
       const auto now = std::chrono::steady_clock::now();
       const double elapsed = std::chrono::duration<double>(now - t0).count();
+      // Mid-epoch checkpoints (and the time limit's): the next call resumes at `done`.
+      const bool out_of_time =
+          opt.time_limit_s > 0 && std::chrono::duration<double>(now - call_start).count() >= opt.time_limit_s;
+      const bool save_due = opt.checkpoint_every_s > 0 &&
+                            std::chrono::duration<double>(now - last_save).count() >= opt.checkpoint_every_s;
+      if (done < order.size() && (out_of_time || save_due)) {
+        CheckpointMeta meta{config, stage, epoch - 1};
+        meta.epoch_samples = static_cast<int64_t>(done);
+        meta.epoch_sums = stats.terms;
+        meta.epoch_sums["loss"] = stats.loss;
+        SaveCheckpoint(opt.out_path, meta, *net, &optimizer);
+        last_save = now;
+        if (out_of_time) {
+          Log().info("[{}] time limit: stopped in epoch {} after {} of {} samples; {} written, --resume continues",
+                     stage, epoch, done, order.size(), opt.out_path);
+          result.stopped_by_time_limit = true;
+          result.stopped_epoch = epoch;
+          result.stopped_samples = static_cast<int64_t>(done);
+          result.stopped_epoch_size = static_cast<int64_t>(order.size());
+          return result;
+        }
+      }
       if (opt.progress && (std::chrono::duration<double>(now - last_log).count() > 5.0 || done == order.size())) {
         last_log = now;
-        const double sps = done / std::max(elapsed, 1e-9);
+        const double sps = (done - first) / std::max(elapsed, 1e-9);
         const double remaining =
             ((total_epochs - epoch) * static_cast<double>(order.size()) + (order.size() - done)) / sps;
         std::string t;
@@ -462,8 +515,9 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats.loss /= order.size();
     for (auto& [k, v] : stats.terms) v /= order.size();
-    stats.samples_per_s = order.size() / std::max(elapsed, 1e-9);
+    stats.samples_per_s = (order.size() - first) / std::max(elapsed, 1e-9);
     SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, epoch}, *net, &optimizer);
+    last_save = std::chrono::steady_clock::now();
     if (validation && validation->size() > 0) {
       MiouAccumulator cur, fut;
       const OccupancySource src =

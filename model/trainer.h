@@ -3,12 +3,14 @@
 //
 // Pre-training supervises the attribute projection head through volume
 // rendering with 2D labels (depth, semantics, RGB of the six cameras) at t
-// and at each forecast step (each future keyframe by its own labels; rays of
-// up to render.neighbor_frames neighbouring keyframes, moved by ego poses,
-// also supervise t, without dynamic classes). Fine-tuning supervises the
-// occupancy head with 3D labels (focal, Lovász, sem_scal, geo_scal) at t and
-// each forecast step, and the trajectory branch (L2). The loss reported and
-// optimised is the mean over supervised steps of the weighted terms.
+// and at each forecast step k (rays of keyframe t + k and of up to
+// render.neighbor_frames neighbouring keyframes either side, moved into
+// t + k's ego frame, without dynamic classes; one ray budget per step).
+// Fine-tuning supervises the occupancy head with 3D labels (focal, Lovász,
+// sem_scal, geo_scal) at t and each forecast step. Both stages supervise the
+// trajectory branch (squared error of each step's offset), as the authors'.
+// The loss reported and optimised is the mean over supervised steps of the
+// weighted terms.
 #pragma once
 
 #include <cstdint>
@@ -80,9 +82,9 @@ enum class TrainStage { kPretrain, kFinetune };
 TrainStage ParseTrainStage(const std::string& name);
 const char* TrainStageName(TrainStage stage);
 
-/// Forecast steps supervised in 1-based `epoch` (the authors' curriculum):
-/// pre-train 2 for epochs 1-2, then min(epoch - 1, 6); fine-tune 2 for
-/// epochs 1-4, then min((epoch - 3) / 2 + 1, 6).
+/// Forecast steps supervised in 1-based `epoch` (the authors' curriculum, on
+/// mmcv's 0-based runner.epoch e = epoch - 1): pre-train e <= 2 ? 2 :
+/// min(e - 1, 6); fine-tune e <= 4 ? 2 : min((e - 3) / 2 + 1, 6).
 int ForecastStepsForEpoch(TrainStage stage, int epoch);
 
 /// Occupancy IoU per class accumulated over grids (Occ3D mIoU: classes 0..16
@@ -121,12 +123,24 @@ struct TrainOptions {
   /// 0 supervises the current keyframe only (3D occupancy without forecasting,
   /// the paper's 3D-task setting).
   int max_forecast_steps = -1;
+  /// Also write the checkpoint within an epoch when this many seconds have
+  /// passed since the last one (0: at epochs' ends only). A resumed run
+  /// continues the epoch at the next sample of its shuffled order and ends
+  /// where an uninterrupted run ends, byte for byte.
+  double checkpoint_every_s = 600.0;
+  /// Stop (with a checkpoint) once this many seconds of training have passed,
+  /// at the end of an optimiser step (0: no limit): for sessions and jobs
+  /// with a wall-clock limit; `resume` continues.
+  double time_limit_s = 0.0;
   std::function<void(const EpochStats&)> on_epoch;
 };
 
 struct TrainResult {
-  std::vector<EpochStats> epochs;  ///< those run by this call
+  std::vector<EpochStats> epochs;  ///< those completed by this call
   int64_t parameters = 0;
+  bool stopped_by_time_limit = false;  ///< TrainOptions::time_limit_s ended the call mid-stage
+  int stopped_epoch = 0;               ///< then: the epoch (1-based) it stopped in
+  int64_t stopped_samples = 0, stopped_epoch_size = 0;  ///< ... after this many of its samples
 };
 
 /// Trains and writes a checkpoint after every epoch.

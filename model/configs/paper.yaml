@@ -24,8 +24,10 @@ volume:
   ny: 200
   nz: 16
   channels: 32
-encoder3d:                # BEV convolutions over the 32 x 16 height-stacked channels
-  channels: [256, 256, 512]
+encoder3d:                # the authors': CustomResNet3D + LSSFPN3D (model/config.h)
+  kind: resnet3d
+  channels: [32, 64, 128]
+  blocks: [1, 2, 4]
   strides: [1, 2, 2]
   final_kernel: 3
 forecast:
@@ -41,7 +43,7 @@ render:
   near_m: 0.5
   far_m: 78.0
   step_m: 0.2
-  rays_per_frame: 19200
+  rays_per_step: 19200
   neighbor_frames: 3
   density_threshold: 8.5
 train:

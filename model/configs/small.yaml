@@ -20,7 +20,7 @@ view:
 volume:
   nx: 50
   ny: 50
-  nz: 4                   # 1.6 m voxels
+  nz: 4                   # 1.6 m voxels: the LSS volume, its encoder and the forecasting run here
   channels: 16
 encoder3d:                # BEV convolutions over the 16 x 4 height-stacked channels
   channels: [32, 64]
@@ -31,18 +31,22 @@ forecast:
   plan_hidden: 128
 trajectory:
   channels: [32, 64, 64]
-occ_head:
-  kernel: 1               # the 3x3x3 head at 4 horizons costs more than it gives here
-  hidden1: 16
-  hidden2: 8
+occ_head:                 # channel-to-height (output below): 3x3 BEV conv 64 -> 32, 1x1 32 -> 32, 1x1 -> 18 x 16
+  hidden1: 32
+  hidden2: 32
+output:                   # the heads predict Occ3D's 16 height layers (0.4 m) at 0.8 m in x, y
+  nx: 100                 # (FlashOcc's channel-to-height); ceiling of this grid: model/README.md
+  ny: 100
+  nz: 16
+  fields_hidden: 64
 render:
   near_m: 0.5
   far_m: 57.0
-  step_m: 0.8
-  rays_per_frame: 1024
+  step_m: 0.4
+  rays_per_step: 2048     # one budget over the step's keyframe and its neighbours (the authors: 19200)
   neighbor_frames: 1
   density_threshold: 8.5   # on the density field d (model/config.h RenderConfig::alpha_init), as the code
-  sampling: nearest       # 1.6 m voxels: trilinear blending would lift the ground's density to camera height (model/config.h)
+  sampling: trilinear     # the paper's; the fields are on the 0.4 m height layers
 train:
   lr: 1.0e-4
   weight_decay: 1.0e-2

@@ -38,7 +38,7 @@ render:
   near_m: 0.5
   far_m: 57.0
   step_m: 0.8             # half a voxel
-  rays_per_frame: 256
+  rays_per_step: 256     # one budget over the step's keyframe and its neighbours (the authors: 19200)
   neighbor_frames: 0
   density_threshold: 8.5   # on the density field d (model/config.h RenderConfig::alpha_init), as the code
   sampling: nearest       # 1.6 m voxels: trilinear blending would lift the ground's density to camera height (model/config.h)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <mutex>
+#include <optional>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/io.h"
@@ -16,18 +18,48 @@ namespace {
 const std::vector<size_t> kGridShape = {200, 200, 16};
 const std::array<const char*, 4> kOccKeys = {"semantics", "semantics_1s", "semantics_2s", "semantics_3s"};
 
+// The ground truth, or (with a coarse grid) the ground truth pooled onto it
+// and upsampled back.
 class OraclePredictor final : public SamplePredictor {
  public:
+  explicit OraclePredictor(std::optional<OccGridSpec> coarse = std::nullopt) : coarse_(coarse) {}
   void Predict(const OpenLoopDataset&, size_t, const SampleGroundTruth& gt, SamplePrediction* out,
                std::optional<SkipReason>*) override {
     for (int h = 0; h < 4; ++h) {
-      if (gt.labels[h]) out->occupancy[h] = gt.labels[h]->semantics;
-      else out->occupancy_missing[h] = gt.label_missing[h];
+      if (!gt.labels[h]) {
+        out->occupancy_missing[h] = gt.label_missing[h];
+      } else if (coarse_) {
+        out->occupancy[h] = UnpoolLabels(PoolLabels(gt.labels[h]->semantics, Occ3dGrid(), *coarse_, kOracleMinFraction),
+                                         *coarse_, Occ3dGrid());
+      } else {
+        out->occupancy[h] = gt.labels[h]->semantics;
+      }
     }
     if (gt.full_future) out->trajectory = gt.trajectory;
     else out->trajectory_missing = {"no 6 future keyframes", "sample " + gt.token + ": the oracle has no ground-truth trajectory"};
   }
+
+ private:
+  static constexpr double kOracleMinFraction = 0.25;
+  std::optional<OccGridSpec> coarse_;
 };
+
+// "oracle:NXxNYxNZ" -> the grid. @throws InputError.
+OccGridSpec ParseOracleGrid(const std::string& spec) {
+  const std::string dims = spec.substr(std::string("oracle:").size());
+  int nx = 0, ny = 0, nz = 0;
+  char x1 = 0, x2 = 0;
+  std::istringstream in(dims);
+  in >> nx >> x1 >> ny >> x2 >> nz;
+  if (!in || x1 != 'x' || x2 != 'x' || !in.eof()) {
+    throw InputError("--model", spec, "expected oracle:NXxNYxNZ, e.g. oracle:100x100x16");
+  }
+  try {
+    return CoarserGrid(Occ3dGrid(), nx, ny, nz);
+  } catch (const std::invalid_argument& e) {
+    throw InputError("--model", spec, std::string("expected a grid dividing 200x200x16: ") + e.what());
+  }
+}
 
 class ModelPredictor final : public SamplePredictor {
  public:
@@ -89,6 +121,10 @@ std::unique_ptr<model::WorldModel> LoadModel(const std::string& spec) {
 
 PredictorFactory MakePredictorFactory(const std::string& spec) {
   if (spec == "oracle") return [] { return std::make_unique<OraclePredictor>(); };
+  if (spec.rfind("oracle:", 0) == 0) {
+    const OccGridSpec grid = ParseOracleGrid(spec);
+    return [grid] { return std::make_unique<OraclePredictor>(grid); };
+  }
   // Load once now (bad specs fail before any sample runs); the first worker takes it.
   struct Preloaded {
     std::mutex mu;

@@ -11,6 +11,12 @@
 //                               reads the ground truth of the sample being
 //                               scored, which model/ may never do); the
 //                               reference row of the tables (mIoU 100, L2 0).
+//   "oracle:NXxNYxNZ"           the same labels pooled onto an NX x NY x NZ
+//                               grid over the Occ3D range (PoolLabels, a cell
+//                               occupied when at least 25 % of its voxels
+//                               are) and upsampled back: the ceiling of any
+//                               model predicting on that grid (100x100x16 for
+//                               `small`).
 //   "preworld-untrained:CONFIG" a freshly initialised PreWorld built from a
 //                               config YAML (model/configs/*.yaml): for speed
 //                               measurements without a checkpoint.

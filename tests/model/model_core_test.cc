@@ -132,8 +132,22 @@ TEST(LossTest, SemanticCrossEntropyMatchesHandValue) {
 }
 
 TEST(LossTest, RgbL1MatchesHandValue) {
-  auto p = torch::tensor({0.5, 0.2, 0.9}, torch::kFloat64), g = torch::tensor({0.4, 0.4, 0.9}, torch::kFloat64);
-  EXPECT_NEAR(RgbL1Loss(p, g).item<double>(), 0.1, 1e-12);
+  // Summed over the channels, mean over the two rays: (0.1 + 0.2 + 0) and (0.5 + 0 + 0.1) -> 0.45.
+  auto p = torch::tensor({0.5, 0.2, 0.9, 1.0, 0.0, -0.3}, torch::kFloat64).view({2, 3});
+  auto g = torch::tensor({0.4, 0.4, 0.9, 0.5, 0.0, -0.2}, torch::kFloat64).view({2, 3});
+  EXPECT_NEAR(RgbL1Loss(p, g).item<double>(), 0.45, 1e-12);
+}
+
+TEST(LossTest, ContractedDistanceAndRayBalanceMatchTheAuthorsFormulas) {
+  auto s = ContractedDistance(torch::tensor({0.0, 39.0, 117.0}, torch::kFloat64), 39.0);
+  EXPECT_NEAR(s[0].item<double>(), 0.0, 1e-15);
+  EXPECT_NEAR(s[1].item<double>(), 0.5, 1e-15);
+  EXPECT_NEAR(s[2].item<double>(), 0.75, 1e-15);
+  // exp(0.005 (max / n - 1)): the most frequent class 1, an absent class floored at a count of 1.
+  const auto b = RayClassBalance({100.0, 10.0, 0.0});
+  EXPECT_NEAR(b[0], 1.0, 1e-15);
+  EXPECT_NEAR(b[1], std::exp(0.045), 1e-12);
+  EXPECT_NEAR(b[2], std::exp(0.495), 1e-12);
 }
 
 // Rendering the ground-truth occupancy of a synthetic sample (density field
@@ -243,13 +257,13 @@ TEST(LossTest, DistortionMatchesHandValue) {
   // Ray b: all weight in one interval: 1 / 3. Mean: (7/6 + 1/3) / 2 = 0.75.
   auto w = torch::tensor({0.5, 0.0, 0.5, 0.0, 1.0, 0.0}, torch::kFloat64).view({2, 3});
   auto t = torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64);
-  EXPECT_NEAR(DistortionLoss(w, t, 1.0).item<double>(), 0.75, 1e-12);
+  EXPECT_NEAR(DistortionLoss(w, t, torch::ones({3}, torch::kFloat64)).item<double>(), 0.75, 1e-12);
   // The O(M) form equals the double sum on random weights.
   auto r = torch::rand({4, 7}, torch::kFloat64);
   auto ts = torch::arange(7, torch::kFloat64) * 0.3 + 0.5;
   auto pair = (r.unsqueeze(2) * r.unsqueeze(1) * (ts.view({1, 7, 1}) - ts.view({1, 1, 7})).abs()).sum({1, 2});
   auto brute = (pair + 0.3 / 3.0 * r.pow(2).sum(1)).mean();
-  EXPECT_NEAR(DistortionLoss(r, ts, 0.3).item<double>(), brute.item<double>(), 1e-12);
+  EXPECT_NEAR(DistortionLoss(r, ts, torch::full({7}, 0.3, torch::kFloat64)).item<double>(), brute.item<double>(), 1e-12);
 }
 
 // Two voxels, two classes: voxel a p = [0.25, 0.75], label 1; voxel b p = [0.5, 0.5], label 0.
@@ -261,9 +275,24 @@ torch::Tensor TwoVoxelLogits() {
 torch::Tensor TwoVoxelTarget() { return torch::tensor({1, 0}, torch::kInt64).view({1, 1, 1, 2}); }
 
 TEST(LossTest, FocalMatchesHandValue) {
-  // 100 * mean(2 * 0.25 * 0.25^2 * -ln 0.75, 1 * 0.25 * 0.5^2 * ln 2).
+  // mmcv's sigmoid focal loss, channel weights [1, 2] by channel, both voxels
+  // at distance weight 2 (a 1 x 1 grid's cell is its own corner):
+  //   a (label 1, logits [0, ln 3]): ch 0 negative 0.75 * 0.5^2 * ln 2, ch 1 positive 2 * 0.25 * 0.25^2 * -ln 0.75;
+  //   b (label 0, logits [0, 0]):    ch 0 positive 0.25 * 0.5^2 * ln 2, ch 1 negative 2 * 0.75 * 0.5^2 * ln 2;
+  //   100 * mean over voxels of 2 * (sum over channels) = 44.220705261.
   auto w = torch::tensor({1.0, 2.0}, torch::kFloat64);
-  EXPECT_NEAR(FocalLoss(TwoVoxelLogits(), TwoVoxelTarget(), w, 2.0, 0.25, 100.0).item<double>(), 2.615588177, 1e-8);
+  EXPECT_NEAR(FocalLoss(TwoVoxelLogits(), TwoVoxelTarget(), w, 2.0, 0.25, 100.0).item<double>(), 44.220705261, 1e-7);
+  // The distance weights: 1 at the centre cell, 2 at a corner, 1 + r / r_max between (the authors' 200 x 200).
+  auto d = FocalDistanceWeights(200, 200);
+  EXPECT_NEAR(d[100][100].item<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(d[0][0].item<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(d[100][0].item<double>(), 1.0 + 100.0 / std::sqrt(20000.0), 1e-12);
+  // A free voxel (label = the free channel, weight 0) is a negative on every other channel.
+  auto free_logits = torch::zeros({1, 2, 1, 1, 1}, torch::kFloat64);
+  auto free_target = torch::ones({1, 1, 1, 1}, torch::kInt64);
+  auto wf = torch::tensor({1.0, 0.0}, torch::kFloat64);
+  EXPECT_NEAR(FocalLoss(free_logits, free_target, wf, 2.0, 0.25, 100.0).item<double>(),
+              100.0 * 2.0 * 0.75 * 0.25 * std::log(2.0), 1e-9);
 }
 
 TEST(LossTest, SemScalMatchesHandValue) {
@@ -279,7 +308,8 @@ TEST(LossTest, GeoScalMatchesHandValue) {
 TEST(LossTest, TrajectoryL2MatchesHandValue) {
   auto p = torch::tensor({{3.0, 4.0}, {0.0, 0.0}}, torch::kFloat64).view({1, 2, 2});
   auto g = torch::tensor({{0.0, 0.0}, {0.0, 1.0}}, torch::kFloat64).view({1, 2, 2});
-  EXPECT_NEAR(TrajectoryL2Loss(p, g).item<double>(), 3.0, 1e-9);
+  // The authors': squared error summed over x, y, mean over the steps: (25 + 1) / 2.
+  EXPECT_NEAR(TrajectoryL2Loss(p, g).item<double>(), 13.0, 1e-9);
 }
 
 TEST(LossTest, ClassWeightsAreInverseLogFrequency) {
@@ -394,6 +424,136 @@ TEST(AlignVolumeTest, ShiftsByEgoMotion) {
   EXPECT_NEAR(cur.sum().item<float>(), 5.0f, 1e-4);
 }
 
+// small's output grid (0.8 m in x, y, Occ3D's 0.4 m height layers; channel-
+// to-height heads): rendering the ground-truth occupancy on it with the
+// paper's trilinear sampling gives back the depth labels.
+TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsOnTheChannelToHeightGrid) {
+  const PreWorldConfig small = LoadPreWorldConfig(ConfigPath("small"));
+  ASSERT_TRUE(small.ChannelToHeight());
+  ASSERT_EQ(small.render.sampling, FieldSampling::kTrilinear);
+  const OccGridSpec grid = OutputGridSpec(small);
+  EXPECT_DOUBLE_EQ(grid.voxel_size_m, 0.8);
+  EXPECT_DOUBLE_EQ(grid.dz_m(), 0.4);
+  const PreWorldConfig tiny = LoadPreWorldConfig(ConfigPath("tiny"));
+  const CameraRig rig = NuScenesRig().Scaled(tiny.image_width, tiny.image_height);
+  const TrainingSample s = occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, 0, 0, "gt");
+  const auto labels = DownsampleLabels(s.current.occupancy, grid);
+  auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
+  fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
+  std::vector<float> o, d, z, depth;
+  for (size_t ci = 0; ci < rig.cameras.size(); ++ci) {
+    const auto& cam = rig.cameras[ci];
+    const auto& K = cam.intrinsics;
+    for (int y = 0; y < K.height; y += 5)
+      for (int x = 0; x < K.width; x += 7) {
+        const float label = s.current.views[ci].depth_m[y * K.width + x];
+        if (!(label > 0)) continue;
+        const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+        const Vec3 dir = (cam.X_EC.linear() * d_C).normalized();
+        const Vec3 org = cam.X_EC.translation();
+        o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
+        d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
+        z.push_back(float(1.0 / d_C.norm()));
+        depth.push_back(label);
+      }
+  }
+  const int64_t n = static_cast<int64_t>(depth.size());
+  ASSERT_GT(n, 300);
+  const RenderOutput r =
+      RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}), small.render, grid);
+  const auto pred = r.range * torch::tensor(z);
+  const double error = ((pred - torch::tensor(depth)).abs() / torch::tensor(depth)).median().item<double>();
+  std::printf("median relative depth error on %dx%dx%d, trilinear: %.3f\n", grid.nx, grid.ny, grid.nz, error);
+  EXPECT_LT(error, 0.1);
+  // Trilinear sampling at a voxel centre returns that voxel's value (x, y
+  // and z edges differ).
+  auto f = torch::arange(static_cast<int64_t>(grid.num_voxels()), torch::kFloat).view({1, grid.nx, grid.ny, grid.nz});
+  double cx, cy, cz;
+  grid.VoxelCenter(31, 62, 9, &cx, &cy, &cz);
+  auto p = torch::tensor({float(cx), float(cy), float(cz)}).view({1, 3});
+  EXPECT_FLOAT_EQ(SampleFields(f, p, grid, FieldSampling::kTrilinear)[0][0].item<float>(),
+                  static_cast<float>(grid.Index(31, 62, 9)));
+}
+
+// FlashOcc's channel-to-height: output channel k * nz + z of the last BEV
+// conv is head output k at height z, and every BEV cell of the upsampled grid
+// carries it.
+TEST(ChannelToHeightTest, LastConvChannelsUnfoldIntoHeightTimesOutputs) {
+  torch::NoGradGuard no_grad;
+  const OccGridSpec out = CoarserGrid(Occ3dGrid(), 20, 20, 8);
+  BevHeightHead head(4 * 2, 6, 5, 3, out);
+  head->eval();
+  auto last = std::dynamic_pointer_cast<torch::nn::Conv2dImpl>(head->post->children().back());
+  ASSERT_TRUE(last);
+  last->weight.zero_();
+  last->bias.copy_(torch::arange(3 * 8, torch::kFloat));
+  auto y = head->forward(torch::randn({2, 4, 10, 10, 2}));
+  ASSERT_EQ(y.sizes(), torch::IntArrayRef({2, 3, 20, 20, 8}));
+  for (int k = 0; k < 3; ++k)
+    for (int z = 0; z < 8; ++z) {
+      EXPECT_EQ(y[1][k][7][13][z].item<float>(), static_cast<float>(k * 8 + z)) << k << " " << z;
+      EXPECT_EQ(y[0][k][0][19][z].item<float>(), static_cast<float>(k * 8 + z)) << k << " " << z;
+    }
+}
+
+TEST(ChannelToHeightTest, SmallPredictsOnTheOutputGridAndTrainsThroughIt) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("small"));
+  torch::manual_seed(0);
+  PreWorldNet net(c);
+  EXPECT_EQ(net->out_grid.nx, 100);
+  EXPECT_EQ(net->out_grid.nz, 16);
+  auto vol = torch::randn({1, c.volume.channels, c.volume.nx, c.volume.ny, c.volume.nz});
+  EXPECT_EQ(net->OccupancyLogits(vol).sizes(), torch::IntArrayRef({1, kNumOcc3dClasses, 100, 100, 16}));
+  auto fields = net->Fields(vol);
+  EXPECT_EQ(fields.sizes(), torch::IntArrayRef({1, kNumFields, 100, 100, 16}));
+  EXPECT_GE(fields.select(1, 0).min().item<float>(), 0.0f);  // softplus density
+  // Labels on the output grid come back to the Occ3D grid cell by cell.
+  auto labels = torch::randint(0, kNumOcc3dClasses, {100, 100, 16}, torch::kInt64);
+  const auto up = UpsampleLabels(labels, net->out_grid);
+  ASSERT_EQ(up.size(), Occ3dGrid().num_voxels());
+  EXPECT_EQ(up[Occ3dGrid().Index(61, 60, 5)], labels[30][30][5].item<int64_t>());
+  EXPECT_EQ(up[Occ3dGrid().Index(199, 0, 15)], labels[99][0][15].item<int64_t>());
+}
+
+// The authors' detector lifts the history keyframe without gradients: the
+// training loss reaches the current keyframe's pixels only.
+TEST(EncodeVolumeTest, HistoryKeyframeIsLiftedWithoutGradients) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  ASSERT_EQ(c.history_frames, 1);
+  torch::manual_seed(0);
+  PreWorldNet net(c);
+  net->train();
+  net->SetRig(NuScenesRig().Scaled(c.image_width, c.image_height).cameras);
+  auto images = torch::rand({1, 2, c.num_cameras, 3, c.image_height, c.image_width}).requires_grad_(true);
+  auto X = torch::eye(4).view({1, 1, 4, 4});
+  net->EncodeVolume(images, X).pow(2).sum().backward();
+  auto g = images.grad();
+  EXPECT_GT(g.select(1, 0).abs().sum().item<double>(), 0.0);
+  EXPECT_EQ(g.select(1, 1).abs().sum().item<double>(), 0.0);
+}
+
+// The authors' volume encoder (CustomResNet3D + LSSFPN3D): shapes and the
+// parameter count of a small instance, counted by hand.
+TEST(ResNet3dEncoderTest, StagesFpnAndFinalConvHaveTheAuthorsStructure) {
+  Encoder3dConfig c;
+  c.kind = "resnet3d";
+  c.channels = {4, 8};
+  c.blocks = {1, 2};
+  c.strides = {1, 2};
+  c.final_kernel = 3;
+  ResNet3dEncoder enc(16, 8, c);
+  // stage 0: block 16 -> 4 with projection: 1728 + 8 + 432 + 8 + 1728 + 8 = 3912;
+  // stage 1: block 4 -> 8 (stride 2, projection) 864 + 16 + 1728 + 16 + 864 + 16 = 3504, block 8 -> 8 3488;
+  // fuse 1x1x1 (4 + 8) -> 8 + BN: 112; final 3x3x3 8 -> 8 + bias: 1736.
+  EXPECT_EQ(CountParameters(*enc), 3912 + 3504 + 3488 + 112 + 1736);
+  auto y = enc->forward(torch::randn({1, 16, 8, 8, 4}));
+  EXPECT_EQ(y.sizes(), torch::IntArrayRef({1, 8, 8, 8, 4}));
+  EXPECT_GE(y.min().item<float>(), 0.0f);  // the final conv's ReLU
+  PreWorldConfig paper = LoadPreWorldConfig(ConfigPath("paper"));
+  EXPECT_EQ(paper.encoder3d.kind, "resnet3d");
+  EXPECT_EQ(paper.encoder3d.blocks, (std::vector<int>{1, 2, 4}));
+}
+
 // ----------------------------------------------------------------- configs
 
 TEST(ConfigTest, ShippedConfigsLoadAndRoundTrip) {
@@ -417,13 +577,25 @@ TEST(ConfigTest, BadKeysAreInputErrorsNamingTheKey) {
   std::string bad = text;
   bad.replace(bad.find("nx: 50"), 6, "nx: 33");
   EXPECT_THROW(ParsePreWorldConfig(bad, "x.yaml"), InputError);
+  // An output grid must divide Occ3D's and refine the volume's.
+  for (const char* output : {"output: {nx: 30, ny: 30, nz: 16}", "output: {nx: 100, ny: 100, nz: 6}",
+                             "output: {nx: 100, ny: 50, nz: 16}"}) {
+    try {
+      ParsePreWorldConfig(text + "\n" + output + "\n", "x.yaml");
+      ADD_FAILURE() << "expected an InputError for " << output;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("output"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(ConfigTest, CurriculumFollowsTheAuthors) {
-  const std::vector<int> pre = {2, 2, 2, 3, 4, 5, 6, 6, 6};
+  // The authors' rule on mmcv's 0-based runner.epoch e: pre-train e <= 2 ? 2 : min(e - 1, 6),
+  // fine-tune e <= 4 ? 2 : min((e - 3) / 2 + 1, 6); ForecastStepsForEpoch takes e + 1.
+  const std::vector<int> pre = {2, 2, 2, 2, 3, 4, 5, 6, 6};
   for (int e = 1; e <= 9; ++e) EXPECT_EQ(ForecastStepsForEpoch(TrainStage::kPretrain, e), pre[e - 1]) << e;
-  const std::vector<int> fine = {2, 2, 2, 2, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6};
-  for (int e = 1; e <= 14; ++e) EXPECT_EQ(ForecastStepsForEpoch(TrainStage::kFinetune, e), fine[e - 1]) << e;
+  const std::vector<int> fine = {2, 2, 2, 2, 2, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 6, 6, 6};
+  for (int e = 1; e <= 18; ++e) EXPECT_EQ(ForecastStepsForEpoch(TrainStage::kFinetune, e), fine[e - 1]) << e;
 }
 
 // ------------------------------------------------------- observations etc.

@@ -158,7 +158,7 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   torch::NoGradGuard no_grad;
   for (size_t i = 0; i < TwoSamples().size(); ++i) {
     const TrainingSample& s = TwoSamples()[i];
-    const auto target = DownsampleLabels(s.current.occupancy, net->grid);
+    const auto target = DownsampleLabels(s.current.occupancy, net->out_grid);
     double accuracy[2];
     for (int mode = 0; mode < 2; ++mode) {
       net->train(mode == 0);

@@ -114,6 +114,22 @@ TEST(OpenLoopGen, OracleIsPerfectAndCopyPasteIsWorseAtEveryHorizon) {
   EXPECT_EQ(ReadJsonFile(o.out_dir + "/tables.json"), j);
 }
 
+// oracle:NXxNYxNZ is the ceiling of a coarser grid: below 100, lower for a
+// coarser grid, and 100 for the Occ3D grid itself; a bad grid is one InputError.
+TEST(OpenLoopGen, OracleOfACoarserGridIsItsCeiling) {
+  auto miou = [](const std::string& spec) {
+    OpenLoopOptions o = Options(Fresh("ceiling_" + spec.substr(7)), spec);
+    return RunOpenLoop(o, MakePredictorFactory(spec), {}).tables["table1_occupancy"]["miou_pct"].get<double>();
+  };
+  const double full = miou("oracle:200x200x16"), fine = miou("oracle:100x100x16"), coarse = miou("oracle:50x50x4");
+  EXPECT_DOUBLE_EQ(full, 100.0);
+  EXPECT_LT(fine, 90.0);
+  EXPECT_GT(fine, coarse + 10.0);
+  std::printf("ceiling mIoU: 100x100x16 %.2f, 50x50x4 %.2f\n", fine, coarse);
+  EXPECT_THROW(MakePredictorFactory("oracle:30x30x16"), InputError);
+  EXPECT_THROW(MakePredictorFactory("oracle:100x100"), InputError);
+}
+
 TEST(OpenLoopGen, TablesDoNotDependOnJobs) {
   OpenLoopOptions a = Options(Fresh("j1"), "oracle"), b = Options(Fresh("j3"), "oracle");
   a.copy_paste = b.copy_paste = true;

@@ -117,6 +117,32 @@ TEST_F(TrainCliTest, PretrainFinetuneResumeAndDeterminism) {
   EXPECT_NE(w.err.find("stage"), std::string::npos) << w.err;
 }
 
+// --time-limit stops within the epoch with a checkpoint; --resume continues
+// at the next sample of the epoch's order and ends where an uninterrupted run
+// ends: the same epoch loss and the same checkpoint bytes, wherever it stopped.
+TEST_F(TrainCliTest, TimeLimitStopsMidEpochAndResumeEndsWhereAnUninterruptedRunEnds) {
+  const std::string data = " --data " + tree_->dir + " --scenes 1";
+  // The same file name in two folders: torch's archive names its entries after the file.
+  MakeDirs(*dir_ + "/whole");
+  MakeDirs(*dir_ + "/cut");
+  const std::string whole = *dir_ + "/whole/pre.ckpt", cut = *dir_ + "/cut/pre.ckpt";
+  RunResult u = Occloop("train --config " + Tiny() + " --stage pretrain" + data + " --out " + whole + " --epochs 1 --seed 5");
+  ASSERT_EQ(u.rc, 0) << u.out << u.err;
+  RunResult a = Occloop("train --config " + Tiny() + " --stage pretrain" + data + " --out " + cut +
+                        " --epochs 1 --seed 5 --time-limit 0.01");
+  ASSERT_EQ(a.rc, 0) << a.out << a.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(a.out, m, std::regex("time limit reached in epoch 1 after ([0-9]+) of 7 samples"))) << a.out;
+  const std::string stopped_after = m[1].str();
+  EXPECT_EQ(EpochLine(a.out, 1), "");  // the epoch did not end
+  RunResult b = Occloop("train --config " + Tiny() + " --stage pretrain" + data + " --out " + cut +
+                        " --epochs 1 --seed 5 --resume");
+  ASSERT_EQ(b.rc, 0) << b.out << b.err;
+  EXPECT_NE(b.err.find("in epoch 1 after " + stopped_after + " samples"), std::string::npos) << b.err;
+  EXPECT_EQ(EpochLine(b.out, 1), EpochLine(u.out, 1));
+  EXPECT_TRUE(ReadFileToString(cut) == ReadFileToString(whole)) << "resumed and uninterrupted checkpoints differ";
+}
+
 TEST_F(TrainCliTest, BadInputsExitTwoWithOneLine) {
   const std::string data = " --data " + tree_->dir + " --scenes 1";
   const std::string corrupt = *dir_ + "/corrupt.ckpt";

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Reproduces the shipped PreWorld-small (models/preworld-small/) from nothing:
+#   gen (train suite -> training tree, default suite -> held-out tree)
+#   -> pre-train (2D labels) -> fine-tune (3D labels) -> evaluate
+#   (open loop against Copy&Paste and the output grid's ceiling, closed loop on the default suite).
+# Each stage resumes where a previous run of this script stopped (checkpoints
+# after every epoch; `occloop train --resume`), so it may span sessions.
+#
+#   scripts/train-default.sh [--stage gen|pretrain|finetune|eval|all]
+#
+# Environment: BUILD_DIR (build), DATA (data), OUT (models/preworld-small),
+# RUNS (runs), JOBS (2), CONFIG (model/configs/small.yaml),
+# PRETRAIN_EPOCHS / FINETUNE_EPOCHS (the config's when unset).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export SUMO_HOME=${SUMO_HOME:-/usr/share/sumo}
+B=${BUILD_DIR:-build}/apps/occloop
+DATA=${DATA:-data}
+OUT=${OUT:-models/preworld-small}
+RUNS=${RUNS:-runs}
+JOBS=${JOBS:-2}
+CONFIG=${CONFIG:-model/configs/small.yaml}
+STAGE=all
+if [ "${1:-}" = "--stage" ]; then STAGE=${2:?--stage needs a value}; fi
+case "$STAGE" in gen|pretrain|finetune|eval|all) ;; *) echo "train-default: unknown stage '$STAGE'" >&2; exit 2 ;; esac
+[ -x "$B" ] || { echo "train-default: $B not built (make build)" >&2; exit 2; }
+mkdir -p "$OUT" "$RUNS"
+RES=$(awk '/^image_width:/{w=$2} /^image_height:/{h=$2} END{print w "x" h}' "$CONFIG")
+run() { echo "+ $*" >&2; /usr/bin/time -f "  wall %e s, max RSS %M KiB" "$@"; }
+
+if [ "$STAGE" = gen ] || [ "$STAGE" = all ]; then
+  [ -f "$DATA/train/v1.0-train/sample.json" ] || run "$B" gen scenarios/suites/train.yaml --out "$DATA/train" --resolution "$RES" -j "$JOBS"
+  [ -f "$DATA/default/v1.0-default/sample.json" ] || run "$B" gen scenarios/suites/default.yaml --out "$DATA/default" --resolution "$RES" -j "$JOBS"
+fi
+if [ "$STAGE" = pretrain ] || [ "$STAGE" = all ]; then
+  run "$B" train --config "$CONFIG" --stage pretrain --data "$DATA/train" --out "$OUT/pretrain.ckpt" --resume \
+    ${PRETRAIN_EPOCHS:+--epochs "$PRETRAIN_EPOCHS"}
+fi
+if [ "$STAGE" = finetune ] || [ "$STAGE" = all ]; then
+  run "$B" train --config "$CONFIG" --stage finetune --init "$OUT/pretrain.ckpt" --data "$DATA/train" \
+    --out "$OUT/preworld-small.ckpt" --resume ${FINETUNE_EPOCHS:+--epochs "$FINETUNE_EPOCHS"}
+fi
+if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
+  GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$CONFIG")
+  M="preworld:$OUT/preworld-small.ckpt"
+  run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
+    --out "$RUNS/openloop-ceiling" -j "$JOBS"
+  run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "$M" --copy-paste \
+    --out "$RUNS/openloop-small" -j "$JOBS"
+  run "$B" run scenarios/suites/default.yaml --model "$M" -j "$JOBS" --out "$RUNS/closedloop-small"
+  run "$B" run scenarios/suites/default.yaml --model "$M" --no-gate -j "$JOBS" --out "$RUNS/closedloop-small-nogate"
+  run "$B" run scenarios/suites/default.yaml --planner idm+gate -j "$JOBS" --out "$RUNS/closedloop-idm-gate"
+  run "$B" run scenarios/suites/default.yaml --planner expert -j "$JOBS" --out "$RUNS/closedloop-expert"
+fi
