@@ -61,22 +61,46 @@ double InferenceFlops(const PreWorldConfig& c, int lifted) {
   const double V = double(c.volume.nx) * c.volume.ny * c.volume.nz;
   const double A = double(c.volume.nx) * c.volume.ny;  // BEV cells
   const int C = c.volume.channels, Z = c.volume.nz;
-  // BEV volume encoder over height-stacked channels.
-  double a = A;
-  int cin = C * Z * (1 + c.history_frames);
-  const int cout = C * Z;
-  for (size_t l = 0; l < c.encoder3d.channels.size(); ++l) {
-    const int co = c.encoder3d.channels[l];
-    if (c.encoder3d.strides[l] == 2) a /= 4;
-    f += 2 * a * 9 * (cin * co + co * co) + 2 * a * cin * co + 2 * a * co * cout;
-    cin = co;
-  }
-  if (c.encoder3d.strides[0] != 1) f += 2 * A * C * Z * (1 + c.history_frames) * cout;  // input lateral
   const int fk = c.encoder3d.final_kernel;
-  f += 2 * A * fk * fk * cout * cout;  // final conv
+  if (c.encoder3d.kind == "resnet3d") {
+    // The authors' 3D ResNet stages (projection shortcut on each stage's first block), FPN fuse, final conv.
+    double v = V;
+    int cin = C * (1 + c.history_frames), sum = 0;
+    for (size_t l = 0; l < c.encoder3d.channels.size(); ++l) {
+      const int co = c.encoder3d.channels[l];
+      if (c.encoder3d.strides[l] == 2) v /= 8;
+      for (int k = 0; k < c.encoder3d.blocks[l]; ++k) {
+        const int ci = k == 0 ? cin : co;
+        f += 2 * v * 27 * (ci * co + co * co) + (k == 0 ? 2 * v * 27 * ci * co : 0.0);
+      }
+      cin = co;
+      sum += co;
+    }
+    f += 2 * V * sum * C + 2 * V * fk * fk * fk * C * C;
+  } else {
+    // BEV volume encoder over height-stacked channels.
+    double a = A;
+    int cin = C * Z * (1 + c.history_frames);
+    const int cout = C * Z;
+    for (size_t l = 0; l < c.encoder3d.channels.size(); ++l) {
+      const int co = c.encoder3d.channels[l];
+      if (c.encoder3d.strides[l] == 2) a /= 4;
+      f += 2 * a * 9 * (cin * co + co * co) + 2 * a * cin * co + 2 * a * co * cout;
+      cin = co;
+    }
+    if (c.encoder3d.strides[0] != 1) f += 2 * A * C * Z * (1 + c.history_frames) * cout;  // input lateral
+    f += 2 * A * fk * fk * cout * cout;  // final conv
+  }
   const auto& oh = c.occ_head;
-  const double head = 2 * V * (oh.kernel * oh.kernel * oh.kernel * C * oh.hidden1 + oh.hidden1 * oh.hidden2 +
-                               oh.hidden2 * kNumOcc3dClasses);
+  double head = 0;
+  if (c.ChannelToHeight()) {
+    // Channel-to-height: 3x3 BEV conv at the volume's X x Y, 1x1 convs at the output's.
+    const double out_cells = double(c.output.nx) * c.output.ny;
+    head = 2 * A * 9 * C * Z * oh.hidden1 + 2 * out_cells * (oh.hidden1 * oh.hidden2 + oh.hidden2 * kNumOcc3dClasses * c.output.nz);
+  } else {
+    head = 2 * V * (oh.kernel * oh.kernel * oh.kernel * C * oh.hidden1 + oh.hidden1 * oh.hidden2 +
+                    oh.hidden2 * kNumOcc3dClasses);
+  }
   f += 4 * head;
   f += 6 * 2 * V * (C * 4 * C + 4 * C * C);  // forecasting MLP per voxel
   f += 6 * 2 * (V / 8) * 8 * C * c.trajectory.channels[0];  // first traj conv dominates
@@ -124,8 +148,22 @@ std::vector<Observation> ObservationSequence(const PreWorldConfig& c) {
 // from the cache), 0 = cold (every keyframe lifted: the same observation is
 // never repeated and a fresh model is used... here the cache is defeated by
 // predicting on observations whose frames were never seen).
+// "small_coarse_heads": `small` with the heads it had before the output grid
+// (per-voxel 1x1x1 heads on the 50x50x4 volume, widths 16 and 8), to measure
+// what the 100x100x16 channel-to-height output costs.
+PreWorldConfig BenchConfig(const std::string& name) {
+  if (name != "small_coarse_heads") return LoadPreWorldConfig(ConfigPath(name));
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("small"));
+  c.output = OutputConfig{};
+  c.occ_head.kernel = 1;
+  c.occ_head.hidden1 = 16;
+  c.occ_head.hidden2 = 8;
+  c.Validate();
+  return c;
+}
+
 void BM_Inference(benchmark::State& state, const std::string& name) {
-  PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
+  PreWorldConfig c = BenchConfig(name);
   c.train.threads = static_cast<int>(state.range(0));
   const bool warm = state.range(1) != 0;
   torch::set_num_threads(c.train.threads);
@@ -153,6 +191,7 @@ void BM_Inference(benchmark::State& state, const std::string& name) {
 }
 BENCHMARK_CAPTURE(BM_Inference, tiny, std::string("tiny"))->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK_CAPTURE(BM_Inference, small, std::string("small"))->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Inference, small_coarse_heads, std::string("small_coarse_heads"))->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Inference, paper, std::string("paper"))->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 void BM_Train(benchmark::State& state, const std::string& name, TrainStage stage) {

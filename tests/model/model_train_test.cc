@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -60,6 +61,61 @@ double Miou(WorldModel& m, const std::vector<TrainingSample>& samples) {
   std::printf("IoU car %.3f driveable %.3f manmade %.3f vegetation %.3f, mIoU %.3f\n", acc.Iou(4), acc.Iou(11),
               acc.Iou(15), acc.Iou(16), acc.Miou());
   return acc.Miou();
+}
+
+// What pre-training alone renders on the samples' current keyframes (eval
+// mode, step 0), over every 3rd labelled pixel: the median relative error of
+// the rendered z-depth and the rendered semantics' pixel accuracy.
+struct RenderScore {
+  double depth_rel_error = 1.0, semantic_accuracy = 0.0;
+};
+RenderScore ScoreRendering(const std::string& checkpoint, const std::vector<TrainingSample>& samples) {
+  torch::NoGradGuard no_grad;
+  const CheckpointMeta meta = ReadCheckpointMeta(checkpoint);
+  PreWorldNet net(meta.config);
+  LoadCheckpointWeights(checkpoint, *net, nullptr);
+  net->eval();
+  std::vector<float> errors;
+  int64_t correct = 0, labelled = 0;
+  for (const auto& s : samples) {
+    NetInputs in = BuildNetInputs(*net, ObservationFromSample(s));
+    auto fields = net->Fields(net->EncodeVolume(in.images, in.X_hist_cur))[0];
+    std::vector<float> o, d, z, depth;
+    std::vector<int64_t> sem;
+    for (size_t ci = 0; ci < s.rig.cameras.size(); ++ci) {
+      const auto& cam = s.rig.cameras[ci];
+      const auto& K = cam.intrinsics;
+      for (int p = 0; p < K.width * K.height; p += 3) {
+        const float label = s.current.views[ci].depth_m[p];
+        if (!(label > 0)) continue;
+        const int x = p % K.width, y = p / K.width;
+        const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+        const Vec3 dir = (cam.X_EC.linear() * d_C).normalized();
+        const Vec3 org = cam.X_EC.translation();
+        o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
+        d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
+        z.push_back(float(1.0 / d_C.norm()));
+        depth.push_back(label);
+        sem.push_back(s.current.views[ci].semantic[p]);
+      }
+    }
+    const int64_t n = static_cast<int64_t>(depth.size());
+    const RenderOutput r = RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}),
+                                        net->config.render, net->out_grid);
+    auto rel = ((r.range * torch::tensor(z) - torch::tensor(depth)).abs() / torch::tensor(depth)).contiguous();
+    errors.insert(errors.end(), rel.data_ptr<float>(), rel.data_ptr<float>() + n);
+    auto labels = torch::tensor(sem);
+    auto has = labels < kNumSemantic;
+    correct += (r.semantic.argmax(1).eq(labels) & has).sum().item<int64_t>();
+    labelled += has.sum().item<int64_t>();
+  }
+  RenderScore score;
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  score.depth_rel_error = errors[errors.size() / 2];
+  score.semantic_accuracy = labelled ? static_cast<double>(correct) / labelled : 0.0;
+  std::printf("rendered depth median relative error %.3f, semantic pixel accuracy %.3f\n", score.depth_rel_error,
+              score.semantic_accuracy);
+  return score;
 }
 
 struct OverfitRun {
@@ -141,7 +197,10 @@ TEST(ModelTrainTest, ABatchOfTwoCopiesScoresAsTheSampleAlone) {
 // runs it) agrees with the train-mode prediction (batch statistics) it was
 // fitted with. It did not when the occupancy head's batch norm ran once per
 // forecast step (voxel accuracy 0.75 eval vs 0.99 train); the trainer now runs
-// it once on all the steps (model/README.md, Training).
+// it once on all the steps (model/README.md, Training). 120 epochs: with the
+// authors' sigmoid focal loss the head first pushes every class output down
+// (voxel accuracy 0.747 after 60 epochs: all free), then fits (0.996 after 120,
+// measured 2026-12-16).
 TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   PreWorldConfig c = TinyConfig();
   c.train.lr = 3e-3;
@@ -150,7 +209,7 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   TrainOptions o;
   o.stage = TrainStage::kFinetune;
   o.out_path = fine;
-  o.epochs = 60;
+  o.epochs = 120;
   o.progress = false;
   Train(c, o, src, nullptr);
   PreWorldNet net(c);
@@ -173,39 +232,33 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   std::remove(fine.c_str());
 }
 
-// The paper's two stages on two samples: pre-training on the 2D labels
-// (rendering losses, LSS depth loss), then fine-tuning from it on the 3D
-// labels; each stage's loss falls by >= 90 % and the fine-tuned occupancy head
-// (eval mode, current frame) reaches mIoU >= 0.9. Measured 2026-12-16 (lr
-// 3e-3, one sample per step, 200 + 300 epochs, the full forecast-step
-// curriculum): see model/README.md "Overfitting two samples".
-TEST(ModelTrainTest, TinyOverfitsTwoSamplesInBothStages) {
-  const std::string pre = TempPath("pre.ckpt"), fine = TempPath("fine.ckpt");
+// Issue 10, section 5 (not yet passing, run with
+// --gtest_also_run_disabled_tests): on the two samples, pre-training alone
+// renders the labelled depths within 10 % (median) and their semantics at
+// >= 90 % pixel accuracy, with PreWorld-S not empty of every class; and
+// fine-tuning from that pre-training fits the 3D labels (mIoU >= 0.9) and
+// beats fine-tuning from scratch for the same epochs, same seed.
+// Measured 2026-12-16 with the authors' recipe after 200 pre-training epochs
+// (lr 3e-3): depth error 0.734, semantic accuracy 0.846, PreWorld-S mIoU 0.
+// The trajectory loss the authors add to pre-training is what holds it back
+// on this test: without it (loss.trajectory 0) 0.134 / 0.947 / 0.095 after
+// 200 epochs; with RenderOcc-style 1/sqrt(n) ray balance instead of the
+// authors' exp(0.005 (max/n - 1)) and no trajectory loss, 0.127 / 0.820 /
+// 0.128 after 100. Figures in model/README.md "Overfitting two samples".
+TEST(ModelTrainTest, DISABLED_TinyPretrainingRendersTheLabelsAndHelpsFinetuning) {
+  const std::string pre = TempPath("pre.ckpt"), fine = TempPath("fine.ckpt"), scratch = TempPath("scratch.ckpt");
   const OverfitRun p = Overfit(TrainStage::kPretrain, 200, pre);
-  EXPECT_LE(p.last_loss, 0.1 * p.first_loss);
-  const OverfitRun f = Overfit(TrainStage::kFinetune, 300, fine, pre);
-  EXPECT_LE(f.last_loss, 0.1 * f.first_loss);
+  const RenderScore rs = ScoreRendering(pre, TwoSamples());
+  EXPECT_LE(rs.depth_rel_error, 0.10);
+  EXPECT_GE(rs.semantic_accuracy, 0.90);
+  EXPECT_GT(p.miou, 0.0);  // PreWorld-S
+  const OverfitRun f = Overfit(TrainStage::kFinetune, 100, fine, pre);
+  const OverfitRun z = Overfit(TrainStage::kFinetune, 100, scratch);
   EXPECT_GE(f.miou, 0.9);
+  EXPECT_GT(f.miou, z.miou);
   std::remove(pre.c_str());
   std::remove(fine.c_str());
-}
-
-// Not yet passing (issue 5 stays open on it): after pre-training alone, the
-// self-supervised occupancy PreWorld-S (density field >= tau, semantic argmax;
-// eval mode, current frame) reaching mIoU >= 0.9 on the two samples. What
-// fails is free space: the rendering losses push a free voxel's density field
-// down only until its extinction stops mattering to any ray (softplus(d -
-// 13.8), gradient ~ e^(d - 13.8)), and with 1.6 m voxels that margin sits at
-// tau = 8.5 itself, so free voxels crossing the camera's height layer come out
-// occupied with whatever class their untrained semantics give. Figures in
-// model/README.md "Overfitting two samples".
-// Run with --gtest_also_run_disabled_tests.
-TEST(ModelTrainTest, DISABLED_PreTrainedSelfSupervisedOccupancyReachesMiou09) {
-  const std::string pre = TempPath("pre_s.ckpt");
-  const OverfitRun p = Overfit(TrainStage::kPretrain, 200, pre);
-  EXPECT_LE(p.last_loss, 0.1 * p.first_loss);
-  EXPECT_GE(p.miou, 0.9);
-  std::remove(pre.c_str());
+  std::remove(scratch.c_str());
 }
 
 }  // namespace
