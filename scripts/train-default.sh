@@ -10,7 +10,8 @@
 #
 # Environment: BUILD_DIR (build), DATA (data), OUT (models/preworld-small),
 # RUNS (runs), JOBS (2), CONFIG (model/configs/small.yaml),
-# PRETRAIN_EPOCHS / FINETUNE_EPOCHS (the config's when unset).
+# PRETRAIN_EPOCHS / FINETUNE_EPOCHS (the config's when unset), TIME_LIMIT
+# (seconds per training stage: stop with a checkpoint, run again to continue).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export SUMO_HOME=${SUMO_HOME:-/usr/share/sumo}
@@ -32,13 +33,19 @@ if [ "$STAGE" = gen ] || [ "$STAGE" = all ]; then
   [ -f "$DATA/train/v1.0-train/sample.json" ] || run "$B" gen scenarios/suites/train.yaml --out "$DATA/train" --resolution "$RES" -j "$JOBS"
   [ -f "$DATA/default/v1.0-default/sample.json" ] || run "$B" gen scenarios/suites/default.yaml --out "$DATA/default" --resolution "$RES" -j "$JOBS"
 fi
+LOG="$RUNS/train-default.log"
+# A stage that a time limit stopped ends the script: run it again to continue.
+stopped() { tail -n 3 "$LOG" | grep -q "time limit reached" && { echo "train-default: $1 stopped by TIME_LIMIT; run again to continue" >&2; exit 0; }; }
 if [ "$STAGE" = pretrain ] || [ "$STAGE" = all ]; then
   run "$B" train --config "$CONFIG" --stage pretrain --data "$DATA/train" --out "$OUT/pretrain.ckpt" --resume \
-    ${PRETRAIN_EPOCHS:+--epochs "$PRETRAIN_EPOCHS"}
+    ${PRETRAIN_EPOCHS:+--epochs "$PRETRAIN_EPOCHS"} ${TIME_LIMIT:+--time-limit "$TIME_LIMIT"} | tee "$LOG"
+  stopped pre-training
 fi
 if [ "$STAGE" = finetune ] || [ "$STAGE" = all ]; then
   run "$B" train --config "$CONFIG" --stage finetune --init "$OUT/pretrain.ckpt" --data "$DATA/train" \
-    --out "$OUT/preworld-small.ckpt" --resume ${FINETUNE_EPOCHS:+--epochs "$FINETUNE_EPOCHS"}
+    --out "$OUT/preworld-small.ckpt" --resume ${FINETUNE_EPOCHS:+--epochs "$FINETUNE_EPOCHS"} \
+    ${TIME_LIMIT:+--time-limit "$TIME_LIMIT"} | tee "$LOG"
+  stopped fine-tuning
 fi
 if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
   GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$CONFIG")
