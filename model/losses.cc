@@ -15,7 +15,7 @@ torch::Tensor FlattenScores(const torch::Tensor& x) {
 
 torch::Tensor NegLog(const torch::Tensor& x) { return -torch::log(x.clamp_min(1e-12)); }
 
-torch::Tensor F_logsigmoid(const torch::Tensor& x) { return torch::log_sigmoid(x); }
+torch::Tensor LogSigmoid(const torch::Tensor& x) { return torch::log_sigmoid(x); }
 
 }  // namespace
 
@@ -94,8 +94,8 @@ torch::Tensor FocalLoss(const torch::Tensor& logits, const torch::Tensor& target
   auto w_voxel = vw.reshape({-1}).index_select(0, valid);
   auto pos = torch::one_hot(y, K).to(s.scalar_type());  // free (17) is positive on its own channel, weight 0
   auto p = torch::sigmoid(s);
-  auto loss_pos = -alpha * torch::pow(1 - p, gamma) * F_logsigmoid(s);
-  auto loss_neg = -(1 - alpha) * torch::pow(p, gamma) * F_logsigmoid(-s);
+  auto loss_pos = -alpha * torch::pow(1 - p, gamma) * LogSigmoid(s);
+  auto loss_neg = -(1 - alpha) * torch::pow(p, gamma) * LogSigmoid(-s);
   auto per = (pos * loss_pos + (1 - pos) * loss_neg) * channel_weights.to(s.scalar_type()).view({1, K});
   return scale * (per.sum(1) * w_voxel).mean();
 }

@@ -150,6 +150,34 @@ TEST(LossTest, ContractedDistanceAndRayBalanceMatchTheAuthorsFormulas) {
   EXPECT_NEAR(b[2], std::exp(0.495), 1e-12);
 }
 
+// Rays through every 7th pixel of every 5th row of the sample's current
+// keyframe that has a depth label, in its ego frame, with the factor from
+// range to camera z-depth and the label.
+struct LabelledRays {
+  std::vector<float> origins, dirs, zscale, depth;
+  int64_t size() const { return static_cast<int64_t>(depth.size()); }
+};
+LabelledRays CurrentFrameRays(const TrainingSample& s) {
+  LabelledRays r;
+  for (size_t ci = 0; ci < s.rig.cameras.size(); ++ci) {
+    const auto& cam = s.rig.cameras[ci];
+    const auto& K = cam.intrinsics;
+    for (int y = 0; y < K.height; y += 5)
+      for (int x = 0; x < K.width; x += 7) {
+        const float label = s.current.views[ci].depth_m[y * K.width + x];
+        if (!(label > 0)) continue;
+        const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+        const Vec3 dir = (cam.X_EC.linear() * d_C).normalized();
+        const Vec3 org = cam.X_EC.translation();
+        r.origins.insert(r.origins.end(), {float(org.x()), float(org.y()), float(org.z())});
+        r.dirs.insert(r.dirs.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
+        r.zscale.push_back(float(1.0 / d_C.norm()));
+        r.depth.push_back(label);
+      }
+  }
+  return r;
+}
+
 // Rendering the ground-truth occupancy of a synthetic sample (density field
 // 50 in occupied voxels of the 1.6 m tiny grid, 0 elsewhere) along labelled
 // pixels gives back their depth labels. With trilinear sampling it does not:
@@ -165,25 +193,13 @@ TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsWithNearestSampling) {
   const auto labels = DownsampleLabels(s.current.occupancy, grid);
   auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
   fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
-  std::vector<float> o, d, z, depth;
-  for (size_t ci = 0; ci < rig.cameras.size(); ++ci) {
-    const auto& cam = rig.cameras[ci];
-    const auto& K = cam.intrinsics;
-    for (int y = 0; y < K.height; y += 5)
-      for (int x = 0; x < K.width; x += 7) {
-        const float label = s.current.views[ci].depth_m[y * K.width + x];
-        if (!(label > 0)) continue;
-        const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
-        const Vec3 dir = (cam.X_EC.linear() * d_C).normalized();
-        const Vec3 org = cam.X_EC.translation();
-        o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
-        d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
-        z.push_back(float(1.0 / d_C.norm()));
-        depth.push_back(label);
-      }
-  }
-  const int64_t n = static_cast<int64_t>(depth.size());
+  const LabelledRays rays = CurrentFrameRays(s);
+  const int64_t n = rays.size();
   ASSERT_GT(n, 300);
+  const auto& o = rays.origins;
+  const auto& d = rays.dirs;
+  const auto& z = rays.zscale;
+  const auto& depth = rays.depth;
   auto rel_error = [&](const RenderConfig& rc) {
     const RenderOutput r = RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}), rc, grid);
     const auto pred = r.range * torch::tensor(z);
@@ -440,25 +456,13 @@ TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsOnTheChannelToHeightGr
   const auto labels = DownsampleLabels(s.current.occupancy, grid);
   auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
   fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
-  std::vector<float> o, d, z, depth;
-  for (size_t ci = 0; ci < rig.cameras.size(); ++ci) {
-    const auto& cam = rig.cameras[ci];
-    const auto& K = cam.intrinsics;
-    for (int y = 0; y < K.height; y += 5)
-      for (int x = 0; x < K.width; x += 7) {
-        const float label = s.current.views[ci].depth_m[y * K.width + x];
-        if (!(label > 0)) continue;
-        const Vec3 d_C((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
-        const Vec3 dir = (cam.X_EC.linear() * d_C).normalized();
-        const Vec3 org = cam.X_EC.translation();
-        o.insert(o.end(), {float(org.x()), float(org.y()), float(org.z())});
-        d.insert(d.end(), {float(dir.x()), float(dir.y()), float(dir.z())});
-        z.push_back(float(1.0 / d_C.norm()));
-        depth.push_back(label);
-      }
-  }
-  const int64_t n = static_cast<int64_t>(depth.size());
+  const LabelledRays rays = CurrentFrameRays(s);
+  const int64_t n = rays.size();
   ASSERT_GT(n, 300);
+  const auto& o = rays.origins;
+  const auto& d = rays.dirs;
+  const auto& z = rays.zscale;
+  const auto& depth = rays.depth;
   const RenderOutput r =
       RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}), small.render, grid);
   const auto pred = r.range * torch::tensor(z);
