@@ -21,8 +21,9 @@ int main(int argc, char** argv) {
   // libtorch allocates and frees tensors of a few MiB at every layer; with
   // glibc's defaults each is a fresh mmap whose pages fault in again (a
   // quarter of a training step's time was in the kernel's page-fault path).
-  // Served from the heap and kept there, `train` on `small` ran 2.3x faster
-  // (0.58 -> 1.31 samples/s fine-tuning, one scene of the default export).
+  // Served from the heap and kept there (the same settings given as
+  // MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_), fine-tuning `small` on
+  // one scene of the default export ran at 1.31 instead of 0.58 samples/s.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);   // glibc's largest
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"occloop: closed-loop evaluation harness for 3D occupancy world models (PreWorld)"};

@@ -20,14 +20,7 @@ OccGridSpec ModelGridSpec(const VolumeConfig& v) {
 
 OccGridSpec OutputGridSpec(const PreWorldConfig& c) {
   if (!c.ChannelToHeight()) return ModelGridSpec(c.volume);
-  OccGridSpec g = Occ3dGrid();
-  g.nx = c.output.nx;
-  g.ny = c.output.ny;
-  g.nz = c.output.nz;
-  g.voxel_size_m = (g.x_max_m - g.x_min_m) / g.nx;
-  g.voxel_height_m = (g.z_max_m - g.z_min_m) / g.nz;
-  g.Validate();
-  return g;
+  return CoarserGrid(Occ3dGrid(), c.output.nx, c.output.ny, c.output.nz);
 }
 
 // ------------------------------------------------------------------ lift
@@ -553,8 +546,8 @@ PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c)
     rgb1 = register_module("rgb1", nn::Linear(C, 2 * C));
     rgb2 = register_module("rgb2", nn::Linear(2 * C, 3));
   }
-  image_mean = register_buffer("image_mean", torch::tensor({0.485f, 0.456f, 0.406f}).view({1, 3, 1, 1}));
-  image_std = register_buffer("image_std", torch::tensor({0.229f, 0.224f, 0.225f}).view({1, 3, 1, 1}));
+  image_mean = register_buffer("image_mean", torch::tensor(std::vector<float>(kImageNetMean, kImageNetMean + 3)).view({1, 3, 1, 1}));
+  image_std = register_buffer("image_std", torch::tensor(std::vector<float>(kImageNetStd, kImageNetStd + 3)).view({1, 3, 1, 1}));
 }
 
 void PreWorldNetImpl::SetRig(const std::vector<CameraSpec>& cameras) {

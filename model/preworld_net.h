@@ -20,6 +20,10 @@ namespace occloop::model {
 
 constexpr int kNumSemantic = kNumOccupiedClasses;  ///< 17 rendered classes
 constexpr int kNumFields = 1 + kNumSemantic + 3;  ///< density, semantics, RGB
+/// ImageNet normalisation of RGB in [0, 1]: the network's input images and
+/// the pre-training's RGB targets (as the authors').
+constexpr float kImageNetMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kImageNetStd[3] = {0.229f, 0.224f, 0.225f};
 
 /// The model's voxel grid: the Occ3D range at VolumeConfig resolution.
 OccGridSpec ModelGridSpec(const VolumeConfig& v);

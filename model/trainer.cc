@@ -178,7 +178,6 @@ RayBatch SampleRays(const std::vector<RaySource>& sources, const CameraRig& rig,
                      [](const Cand& a, const Cand& c) { return a.key > c.key; });
     cands.resize(count);
   }
-  const float mean[3] = {0.485f, 0.456f, 0.406f}, stdv[3] = {0.229f, 0.224f, 0.225f};
   std::vector<float> o, d, zs, dep, rgb;
   std::vector<int64_t> sem;
   for (const Cand& cd : cands) {
@@ -196,7 +195,9 @@ RayBatch SampleRays(const std::vector<RaySource>& sources, const CameraRig& rig,
     const auto& v = so.frame->views[cd.cam];
     dep.push_back(v.depth_m[cd.pix]);
     sem.push_back(v.semantic[cd.pix] < kNumOccupiedClasses ? v.semantic[cd.pix] : kIgnoreLabel);
-    for (int ch = 0; ch < 3; ++ch) rgb.push_back((v.image.data[3 * cd.pix + ch] / 255.0f - mean[ch]) / stdv[ch]);
+    for (int ch = 0; ch < 3; ++ch) {
+      rgb.push_back((v.image.data[3 * cd.pix + ch] / 255.0f - kImageNetMean[ch]) / kImageNetStd[ch]);
+    }
   }
   const int64_t R = static_cast<int64_t>(cands.size());
   b.origins = torch::tensor(o).view({R, 3});
@@ -397,7 +398,8 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       std::vector<std::map<std::string, torch::Tensor>> per_sample(B);
       for (int step = 0; step <= K_max; ++step) {
         const torch::Tensor fields = opt.stage == TrainStage::kPretrain ? net->Fields(volumes[step]) : torch::Tensor();
-        const torch::Tensor offsets = step > 0 ? net->TrajectoryOffset(volumes[step], ego) : torch::Tensor();
+        const torch::Tensor offsets =
+            step > 0 && L.trajectory > 0 ? net->TrajectoryOffset(volumes[step], ego) : torch::Tensor();
         for (int64_t b = 0; b < B; ++b) {
           if (step > K[b]) continue;
           const TrainingSample& s = batch[b];
@@ -484,7 +486,7 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
       const bool save_due = opt.checkpoint_every_s > 0 &&
                             std::chrono::duration<double>(now - last_save).count() >= opt.checkpoint_every_s;
       if (done < order.size() && (out_of_time || save_due)) {
-        CheckpointMeta meta{config, stage, epoch - 1};
+        CheckpointMeta meta{config, stage, epoch - 1, 0, {}};
         meta.epoch_samples = static_cast<int64_t>(done);
         meta.epoch_sums = stats.terms;
         meta.epoch_sums["loss"] = stats.loss;
@@ -516,7 +518,7 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     stats.loss /= order.size();
     for (auto& [k, v] : stats.terms) v /= order.size();
     stats.samples_per_s = (order.size() - first) / std::max(elapsed, 1e-9);
-    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, epoch}, *net, &optimizer);
+    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, epoch, 0, {}}, *net, &optimizer);
     last_save = std::chrono::steady_clock::now();
     if (validation && validation->size() > 0) {
       MiouAccumulator cur, fut;
@@ -548,7 +550,7 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     result.epochs.push_back(stats);
   }
   if (total_epochs <= start_epoch && !FileExists(opt.out_path)) {
-    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, start_epoch}, *net, &optimizer);
+    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, start_epoch, 0, {}}, *net, &optimizer);
   }
   return result;
 }

@@ -178,6 +178,22 @@ LabelledRays CurrentFrameRays(const TrainingSample& s) {
   return r;
 }
 
+// Median relative error of the camera z-depth that the sample's ground-truth
+// occupancy renders on `grid` (density field 50 in occupied cells, 0
+// elsewhere) against the depth labels of CurrentFrameRays.
+double GroundTruthDepthError(const TrainingSample& s, const OccGridSpec& grid, const RenderConfig& rc) {
+  const auto labels = DownsampleLabels(s.current.occupancy, grid);
+  auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
+  fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
+  const LabelledRays rays = CurrentFrameRays(s);
+  const int64_t n = rays.size();
+  EXPECT_GT(n, 300);
+  const RenderOutput r = RenderFields(fields, torch::tensor(rays.origins).view({n, 3}),
+                                      torch::tensor(rays.dirs).view({n, 3}), rc, grid);
+  const auto depth = torch::tensor(rays.depth);
+  return ((r.range * torch::tensor(rays.zscale) - depth).abs() / depth).median().item<double>();
+}
+
 // Rendering the ground-truth occupancy of a synthetic sample (density field
 // 50 in occupied voxels of the 1.6 m tiny grid, 0 elsewhere) along labelled
 // pixels gives back their depth labels. With trilinear sampling it does not:
@@ -190,25 +206,10 @@ TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsWithNearestSampling) {
   const CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
   const TrainingSample s = occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, 0, 0, "gt");
   const OccGridSpec grid = ModelGridSpec(c.volume);
-  const auto labels = DownsampleLabels(s.current.occupancy, grid);
-  auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
-  fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
-  const LabelledRays rays = CurrentFrameRays(s);
-  const int64_t n = rays.size();
-  ASSERT_GT(n, 300);
-  const auto& o = rays.origins;
-  const auto& d = rays.dirs;
-  const auto& z = rays.zscale;
-  const auto& depth = rays.depth;
-  auto rel_error = [&](const RenderConfig& rc) {
-    const RenderOutput r = RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}), rc, grid);
-    const auto pred = r.range * torch::tensor(z);
-    return ((pred - torch::tensor(depth)).abs() / torch::tensor(depth)).median().item<double>();
-  };
-  const double nearest_error = rel_error(c.render);
+  const double nearest_error = GroundTruthDepthError(s, grid, c.render);
   RenderConfig trilinear = c.render;
   trilinear.sampling = FieldSampling::kTrilinear;
-  const double trilinear_error = rel_error(trilinear);
+  const double trilinear_error = GroundTruthDepthError(s, grid, trilinear);
   std::printf("median relative depth error: nearest %.3f, trilinear %.3f\n", nearest_error, trilinear_error);
   EXPECT_LT(nearest_error, 0.1);
   EXPECT_GT(trilinear_error, 0.2);
@@ -453,20 +454,7 @@ TEST(RenderTest, GroundTruthOccupancyRendersTheDepthLabelsOnTheChannelToHeightGr
   const PreWorldConfig tiny = LoadPreWorldConfig(ConfigPath("tiny"));
   const CameraRig rig = NuScenesRig().Scaled(tiny.image_width, tiny.image_height);
   const TrainingSample s = occloop::testing::MakeSyntheticSample(occloop::testing::TwoTestScenes()[0], rig, 0, 0, 0, "gt");
-  const auto labels = DownsampleLabels(s.current.occupancy, grid);
-  auto fields = torch::zeros({1 + kNumSemantic + 3, grid.nx, grid.ny, grid.nz});
-  fields[0] = (labels != kFreeLabel).to(torch::kFloat) * 50.0;
-  const LabelledRays rays = CurrentFrameRays(s);
-  const int64_t n = rays.size();
-  ASSERT_GT(n, 300);
-  const auto& o = rays.origins;
-  const auto& d = rays.dirs;
-  const auto& z = rays.zscale;
-  const auto& depth = rays.depth;
-  const RenderOutput r =
-      RenderFields(fields, torch::tensor(o).view({n, 3}), torch::tensor(d).view({n, 3}), small.render, grid);
-  const auto pred = r.range * torch::tensor(z);
-  const double error = ((pred - torch::tensor(depth)).abs() / torch::tensor(depth)).median().item<double>();
+  const double error = GroundTruthDepthError(s, grid, small.render);
   std::printf("median relative depth error on %dx%dx%d, trilinear: %.3f\n", grid.nx, grid.ny, grid.nz, error);
   EXPECT_LT(error, 0.1);
   // Trilinear sampling at a voxel centre returns that voxel's value (x, y
@@ -715,7 +703,7 @@ TEST(CheckpointTest, SavedAndLoadedModelGivesIdenticalPredictions) {
     loss.backward();
     opt.step();
     const std::string path = TempPath("ckpt");
-    SaveCheckpoint(path, CheckpointMeta{c, "finetune", 1}, *net, &opt);
+    SaveCheckpoint(path, CheckpointMeta{c, "finetune", 1, 0, {}}, *net, &opt);
     Prediction a;
     torch::set_num_threads(1);  // as the loaded model runs (float sums depend on the split)
     ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, obs, &a).ok());
