@@ -110,6 +110,8 @@ void PreWorldConfig::Validate() const {
   Check(train.lr > 0 && train.weight_decay >= 0 && train.grad_clip > 0 && train.pretrain_epochs >= 0 &&
             train.finetune_epochs >= 0 && train.threads >= 1 && train.batch_size >= 1,
         "train", "expected lr > 0, weight_decay >= 0, grad_clip > 0, epochs >= 0, threads >= 1, batch_size >= 1");
+  Check(train.curriculum == "authors" || train.curriculum == "stretched", "train.curriculum",
+        "expected authors or stretched, got '" + train.curriculum + "'");
 }
 
 PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::string& file_label) {
@@ -223,6 +225,7 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
     Opt(*t, "seed", &c.train.seed);
     Opt(*t, "threads", &c.train.threads);
     Opt(*t, "batch_size", &c.train.batch_size);
+    Opt(*t, "curriculum", &c.train.curriculum);
     t->Finish();
   }
   m.Finish();
@@ -329,6 +332,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "seed" << YAML::Value << c.train.seed;
   e << YAML::Key << "threads" << YAML::Value << c.train.threads;
   e << YAML::Key << "batch_size" << YAML::Value << c.train.batch_size;
+  e << YAML::Key << "curriculum" << YAML::Value << c.train.curriculum;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

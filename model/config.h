@@ -158,6 +158,12 @@ struct TrainConfig {
   /// norm normalises with the batch's statistics, so with one sample per step
   /// its running averages (eval mode) describe no batch it trained on.
   int batch_size = 1;
+  /// The forecast-step curriculum over the stage's epochs: "authors" (their
+  /// epoch-indexed schedule, written for 9 + 18 epochs) or "stretched" (that
+  /// schedule laid over this config's epochs: epoch e of N runs the authors'
+  /// epoch round(e (A - 1) / (N - 1)), A = 9 or 18, so a shorter schedule
+  /// still ends at 6 supervised steps).
+  std::string curriculum = "authors";
 };
 
 struct PreWorldConfig {

@@ -49,6 +49,19 @@ int ForecastStepsForEpoch(TrainStage stage, int epoch) {
   return e <= 4 ? 2 : std::min((e - 3) / 2 + 1, 6);
 }
 
+int CurriculumSteps(const std::string& curriculum, TrainStage stage, int epoch, int total_epochs) {
+  if (curriculum == "authors") return ForecastStepsForEpoch(stage, epoch);
+  if (curriculum != "stretched") throw std::invalid_argument("CurriculumSteps: unknown curriculum '" + curriculum + "'");
+  if (epoch < 1 || epoch > total_epochs) {
+    throw std::invalid_argument("CurriculumSteps: epoch " + std::to_string(epoch) + " outside 1.." +
+                                std::to_string(total_epochs));
+  }
+  const int authors_epochs = stage == TrainStage::kPretrain ? 9 : 18;
+  if (total_epochs == 1) return ForecastStepsForEpoch(stage, 1);
+  const double e = static_cast<double>(epoch - 1) * (authors_epochs - 1) / (total_epochs - 1);
+  return ForecastStepsForEpoch(stage, static_cast<int>(std::lround(e)) + 1);
+}
+
 void MiouAccumulator::Add(const OccupancyGrid& pred, const OccupancyGrid& gt, const std::vector<uint8_t>& mask) {
   if (pred.labels.size() != gt.labels.size() || (!mask.empty() && mask.size() != gt.labels.size())) {
     throw std::invalid_argument("MiouAccumulator::Add: sizes differ (pred " + std::to_string(pred.labels.size()) +
@@ -302,7 +315,7 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
   auto last_save = call_start;
 
   for (int epoch = start_epoch + 1; epoch <= total_epochs; ++epoch) {
-    const int curriculum = ForecastStepsForEpoch(opt.stage, epoch);
+    const int curriculum = CurriculumSteps(config.train.curriculum, opt.stage, epoch, total_epochs);
     const int steps_cfg = opt.max_forecast_steps >= 0 ? std::min(curriculum, opt.max_forecast_steps) : curriculum;
     std::vector<size_t> order(train.size());
     std::iota(order.begin(), order.end(), 0);

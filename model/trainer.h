@@ -86,6 +86,12 @@ const char* TrainStageName(TrainStage stage);
 /// mmcv's 0-based runner.epoch e = epoch - 1): pre-train e <= 2 ? 2 :
 /// min(e - 1, 6); fine-tune e <= 4 ? 2 : min((e - 3) / 2 + 1, 6).
 int ForecastStepsForEpoch(TrainStage stage, int epoch);
+/// The steps of 1-based `epoch` of `total_epochs` under `curriculum`
+/// (TrainConfig::curriculum): "authors" is ForecastStepsForEpoch; "stretched"
+/// runs the authors' epoch round((epoch - 1) (A - 1) / (total_epochs - 1)) + 1,
+/// A = 9 (pre-training) or 18 (fine-tuning). @throws std::invalid_argument on
+/// an unknown curriculum or epoch outside 1..total_epochs when stretched.
+int CurriculumSteps(const std::string& curriculum, TrainStage stage, int epoch, int total_epochs);
 
 /// Occupancy IoU per class accumulated over grids (Occ3D mIoU: classes 0..16
 /// with a non-empty union, free excluded; voxels outside the mask skipped).

@@ -51,7 +51,8 @@ train:
   lr: 1.0e-4
   weight_decay: 1.0e-2
   grad_clip: 5.0
-  pretrain_epochs: 9
-  finetune_epochs: 18
+  pretrain_epochs: 1       # the authors: 9 + 18 epochs (8 GPUs); on 2 CPU cores an epoch of the
+  finetune_epochs: 4       # train export takes about an hour, so small's schedule is 1 + 4 epochs
+  curriculum: stretched    # the authors' forecast-step curriculum laid over those epochs: 2, 2, 5, 6 steps
   seed: 0
   threads: 1              # see model/README.md "Benchmarks": 2 libgomp threads on a shared 2-core machine are ~10x slower

@@ -590,6 +590,26 @@ TEST(ConfigTest, CurriculumFollowsTheAuthors) {
   for (int e = 1; e <= 18; ++e) EXPECT_EQ(ForecastStepsForEpoch(TrainStage::kFinetune, e), fine[e - 1]) << e;
 }
 
+TEST(ConfigTest, StretchedCurriculumLaysTheAuthorsScheduleOverFewerEpochs) {
+  // Fine-tuning in 4 epochs runs the authors' epochs 1, 7, 12, 18 (0-based 0, 6, 11, 17): 2, 2, 5, 6 steps.
+  const std::vector<int> fine4 = {2, 2, 5, 6};
+  for (int e = 1; e <= 4; ++e) EXPECT_EQ(CurriculumSteps("stretched", TrainStage::kFinetune, e, 4), fine4[e - 1]) << e;
+  // Pre-training in 3 epochs: the authors' 1, 5, 9: 2, 3, 6 steps; one epoch: the first.
+  const std::vector<int> pre3 = {2, 3, 6};
+  for (int e = 1; e <= 3; ++e) EXPECT_EQ(CurriculumSteps("stretched", TrainStage::kPretrain, e, 3), pre3[e - 1]) << e;
+  EXPECT_EQ(CurriculumSteps("stretched", TrainStage::kPretrain, 1, 1), 2);
+  // Over the authors' own epoch counts it is their schedule; "authors" ignores the total.
+  for (int e = 1; e <= 18; ++e) {
+    EXPECT_EQ(CurriculumSteps("stretched", TrainStage::kFinetune, e, 18), ForecastStepsForEpoch(TrainStage::kFinetune, e));
+    EXPECT_EQ(CurriculumSteps("authors", TrainStage::kFinetune, e, 4), ForecastStepsForEpoch(TrainStage::kFinetune, e));
+  }
+  EXPECT_THROW(CurriculumSteps("stretched", TrainStage::kFinetune, 5, 4), std::invalid_argument);
+  EXPECT_THROW(CurriculumSteps("linear", TrainStage::kFinetune, 1, 4), std::invalid_argument);
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  c.train.curriculum = "linear";
+  EXPECT_THROW(c.Validate(), std::invalid_argument);
+}
+
 // ------------------------------------------------------- observations etc.
 
 Observation TinyObservation() {
