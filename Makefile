@@ -1,9 +1,13 @@
 # The two commands of the README:
-#   make run   installs missing packages, builds, runs the default suite
+#   make run   installs missing packages, builds, runs the default suite: the
+#              shipped PreWorld-small behind the safety gate, printed beside
+#              the expert's reference run (make run PLANNER=idm+gate: a planner
+#              instead; MODEL=preworld:CKPT: another model)
 #   make test  installs missing packages, builds, runs the test suite (ctest)
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
-PLANNER ?= expert
+PLANNER ?=
+MODEL ?= preworld:models/preworld-small/preworld-small.ckpt
 SUITE ?= scenarios/suites/default.yaml
 OUT ?= runs/default
 export SUMO_HOME ?= /usr/share/sumo
@@ -19,8 +23,14 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
+ifneq ($(PLANNER),)
 run: build
 	$(BUILD_DIR)/apps/occloop run $(SUITE) --planner $(PLANNER) -j $(JOBS) --out $(OUT)
+else
+run: build
+	$(BUILD_DIR)/apps/occloop run $(SUITE) --planner expert -j $(JOBS) --out $(OUT)-expert >/dev/null
+	$(BUILD_DIR)/apps/occloop run $(SUITE) --model $(MODEL) -j $(JOBS) --out $(OUT) --reference $(OUT)-expert/summary.json
+endif
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)

@@ -7,7 +7,9 @@
 
 #include "apps/command_registry.h"
 #include "core/error.h"
+#include "core/io.h"
 #include "core/log.h"
+#include "metrics/aggregate.h"
 #include "render/rasteriser.h"
 #include "runner/batch.h"
 #include "runner/loop_options.h"
@@ -121,7 +123,18 @@ const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--cache", options->cache_dir, "Generated networks and expert logs (default: OUT/../.cache)");
-  cmd->callback([&app, options, shard, loop_args, planner_opt, exit_code] {
+  auto reference = std::make_shared<std::string>();
+  cmd->add_option("--reference", *reference,
+                  "Another run's summary.json (the expert's on this suite, say): print its suite metrics beside "
+                  "this run's")
+      ->check(CLI::ExistingFile);
+  cmd->callback([&app, options, shard, loop_args, planner_opt, reference, exit_code] {
+    // Read first: a broken reference is bad input before any run starts.
+    const nlohmann::json reference_summary = reference->empty() ? nlohmann::json() : ReadJsonFile(*reference);
+    if (!reference->empty() && !(reference_summary.is_object() && reference_summary.contains("metrics") &&
+                                 reference_summary["metrics"].is_object())) {
+      throw InputError(*reference, "metrics", "expected the summary.json of an occloop run");
+    }
     options->log_level = app.get_option("--log-level")->as<std::string>();
     SetLogLevel(options->log_level);
     FinishLoopArgs(loop_args.get(), planner_opt, &options->planner);
@@ -132,6 +145,7 @@ const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
     const BatchReport report = RunBatch(*options);
     printer.Done();
     std::cout << SummaryTable(report.summary);
+    if (!reference->empty()) std::cout << SuiteComparisonTable(report.summary, reference_summary);
     std::cout << report.executed << " runs executed";
     if (report.skipped > 0) std::cout << ", " << report.skipped << " resumed";
     std::cout << " in " << FormatDuration(report.wall_s) << " with -j " << options->jobs << "; results in "

@@ -334,4 +334,31 @@ std::string SuiteSummaryTable(const nlohmann::json& summary) {
   return os.str();
 }
 
+std::string SuiteComparisonTable(const nlohmann::json& summary, const nlohmann::json& reference) {
+  auto label = [](const nlohmann::json& s) {
+    return s.value("planner", std::string("?")) + " (" + std::to_string(s.value("runs_ok", 0)) + " runs)";
+  };
+  auto cell = [](const nlohmann::json& m) {
+    return Fixed(m["mean"], 4) + " [" + Fixed(m["ci_low"], 3) + ", " + Fixed(m["ci_high"], 3) + "]";
+  };
+  std::ostringstream os;
+  os << "\nthis run: " << label(summary) << "\nreference: " << label(reference) << "\n";
+  os << std::left << std::setw(32) << "metric" << std::right << std::setw(28) << "this run [95% CI]"
+     << std::setw(28) << "reference [95% CI]" << std::setw(10) << "delta" << "\n";
+  if (!summary.contains("metrics") || !reference.contains("metrics")) return os.str();
+  const nlohmann::json& a = summary["metrics"];
+  const nlohmann::json& b = reference["metrics"];
+  for (const auto& d : SuiteMetricDefinitions()) {
+    if (!a.contains(d.name) || !b.contains(d.name)) continue;
+    const nlohmann::json& ma = a[d.name];
+    const nlohmann::json& mb = b[d.name];
+    if (!ma["mean"].is_number() && !mb["mean"].is_number()) continue;  // measured by neither
+    const bool both = ma["mean"].is_number() && mb["mean"].is_number();
+    const std::string delta = both ? Fixed(ma["mean"].get<double>() - mb["mean"].get<double>(), 4) : "-";
+    os << std::left << std::setw(32) << (d.name + (d.higher_is_better ? " (+)" : " (-)")) << std::right
+       << std::setw(28) << cell(ma) << std::setw(28) << cell(mb) << std::setw(10) << delta << "\n";
+  }
+  return os.str();
+}
+
 }  // namespace occloop

@@ -91,4 +91,11 @@ std::string SuiteSummaryCsv(const std::vector<RunRecord>& runs);
 /// A human table for the terminal from a summary built by BuildSuiteSummary.
 std::string SuiteSummaryTable(const nlohmann::json& summary);
 
+/// The suite metrics of `summary` beside those of `reference` (another
+/// summary.json, e.g. the expert's on the same suite): mean [95% CI] of
+/// each, and the difference of the means. For reading, not a verdict
+/// (`occloop check` is the gate). Metrics missing from either, or measured
+/// by neither (null means), are skipped.
+std::string SuiteComparisonTable(const nlohmann::json& summary, const nlohmann::json& reference);
+
 }  // namespace occloop

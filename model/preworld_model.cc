@@ -206,9 +206,13 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
   std::vector<torch::Tensor> labels;
   auto emit = [&](const torch::Tensor& v) {
     if (source == OccupancySource::kHead) {
-      auto logits = net.OccupancyLogits(v)[0];
-      labels.push_back(logits.argmax(0));
-      if (obs.want_probabilities) scores.push_back(torch::softmax(logits, 0));
+      if (obs.want_probabilities) {
+        auto logits = net.OccupancyLogits(v)[0];
+        labels.push_back(logits.argmax(0));
+        scores.push_back(torch::softmax(logits, 0));
+      } else {
+        labels.push_back(net.OccupancyLabels(v));
+      }
     } else {
       auto fields = net.Fields(v);
       labels.push_back(SelfSupervisedOccupancy(fields, net.config.render.density_threshold)[0]);

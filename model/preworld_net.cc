@@ -467,7 +467,7 @@ BevHeightHeadImpl::BevHeightHeadImpl(int in_bev, int hidden1, int hidden2, int o
   register_module("post", post);
 }
 
-torch::Tensor BevHeightHeadImpl::forward(const torch::Tensor& x) {
+torch::Tensor BevHeightHeadImpl::HeightMajor(const torch::Tensor& x) {
   const int64_t B = x.size(0), C = x.size(1), X = x.size(2), Y = x.size(3), Z = x.size(4);
   auto y = pre->forward(x.permute({0, 1, 4, 2, 3}).reshape({B, C * Z, X, Y}));
   if (y.size(2) != out_nx || y.size(3) != out_ny) {
@@ -477,7 +477,11 @@ torch::Tensor BevHeightHeadImpl::forward(const torch::Tensor& x) {
                               .align_corners(false));
   }
   y = post->forward(y);  // [B, outputs * nz, X', Y']
-  return y.view({B, outputs, out_nz, out_nx, out_ny}).permute({0, 1, 3, 4, 2}).contiguous();
+  return y.view({B, outputs, out_nz, out_nx, out_ny});
+}
+
+torch::Tensor BevHeightHeadImpl::forward(const torch::Tensor& x) {
+  return HeightMajor(x).permute({0, 1, 3, 4, 2}).contiguous();
 }
 
 PreWorldNetImpl::PreWorldNetImpl(const PreWorldConfig& c)
@@ -669,6 +673,45 @@ torch::Tensor PreWorldNetImpl::OccupancyLogits(const torch::Tensor& volume) {
     else y = torch::relu(y);
   }
   return y;
+}
+
+torch::Tensor PreWorldNetImpl::OccupancyLabels(const torch::Tensor& volume) {
+  if (volume.size(0) != 1) throw std::invalid_argument("OccupancyLabels: one volume at a time");
+  // logits [K, A, B, D] with the label of cell (a, b, d) at out[index(a, b, d)]:
+  // height-major (A, B, D) = (Z, X, Y) for the channel-to-height head, else (X, Y, Z).
+  const bool height_major = static_cast<bool>(occ_bev);
+  const torch::Tensor logits = (height_major ? occ_bev->HeightMajor(volume) : OccupancyLogits(volume))[0]
+                                   .to(torch::kFloat32)
+                                   .contiguous();
+  const int64_t K = logits.size(0), A = logits.size(1), Bn = logits.size(2), D = logits.size(3);
+  const int64_t N = A * Bn * D;
+  const int64_t nx = height_major ? Bn : A, ny = height_major ? D : Bn, nz = height_major ? A : D;
+  auto out = torch::empty({nx, ny, nz}, torch::kUInt8);
+  const float* src = logits.data_ptr<float>();
+  uint8_t* dst = out.data_ptr<uint8_t>();
+  std::vector<float> best(static_cast<size_t>(D));
+  std::vector<uint8_t> arg(static_cast<size_t>(D));
+  for (int64_t a = 0; a < A; ++a) {
+    for (int64_t b = 0; b < Bn; ++b) {
+      const int64_t row = (a * Bn + b) * D;  // one contiguous row of D cells per class
+      std::copy(src + row, src + row + D, best.begin());
+      std::fill(arg.begin(), arg.end(), 0);
+      for (int64_t k = 1; k < K; ++k) {
+        const float* r = src + k * N + row;
+        for (int64_t d = 0; d < D; ++d) {
+          if (r[d] > best[d]) {
+            best[d] = r[d];
+            arg[d] = static_cast<uint8_t>(k);
+          }
+        }
+      }
+      for (int64_t d = 0; d < D; ++d) {
+        const int64_t x = height_major ? b : a, y = height_major ? d : b, z = height_major ? a : d;
+        dst[(x * ny + y) * nz + z] = arg[d];
+      }
+    }
+  }
+  return out;
 }
 
 torch::Tensor PreWorldNetImpl::Fields(const torch::Tensor& volume) {

@@ -137,7 +137,10 @@ TORCH_MODULE(ResNet3dEncoder);
 /// channels (channel k * out_nz + z) -> [B, outputs, out_nx, out_ny, out_nz].
 struct BevHeightHeadImpl : torch::nn::Module {
   BevHeightHeadImpl(int in_bev, int hidden1, int hidden2, int outputs, const OccGridSpec& out_grid);
-  torch::Tensor forward(const torch::Tensor& volume);
+  torch::Tensor forward(const torch::Tensor& volume);  ///< [B, outputs, X', Y', nz]
+  /// The same outputs height-major, [B, outputs, nz, X', Y'], as the last
+  /// convolution writes them (forward() is this, permuted and copied).
+  torch::Tensor HeightMajor(const torch::Tensor& volume);
   int outputs = 0, out_nx = 0, out_ny = 0, out_nz = 0;
   torch::nn::Sequential pre{nullptr}, post{nullptr};
 };
@@ -176,6 +179,12 @@ struct PreWorldNetImpl : torch::nn::Module {
   torch::Tensor TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature);
   /// Occupancy head: [B, 18, X', Y', Z'] logits (17 = free) on out_grid.
   torch::Tensor OccupancyLogits(const torch::Tensor& volume);
+  /// The labels of one volume [1, C, X, Y, Z]: uint8 [X', Y', Z'] on out_grid,
+  /// the argmax of OccupancyLogits over the classes (the first on ties, as
+  /// torch::argmax). For inference: it reads the head's height-major output
+  /// in place instead of permuting 18 x 160,000 logits and reducing over a
+  /// strided dimension (those two were 75 % of a `small` Predict).
+  torch::Tensor OccupancyLabels(const torch::Tensor& volume);
   /// Attribute projection head on out_grid: [B, 21, X', Y', Z'] = density
   /// field d (softplus), 17 semantic logits, RGB (no activation: it is
   /// compared with ImageNet-normalised pixels, as the authors' RGB head).

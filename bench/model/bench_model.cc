@@ -276,9 +276,10 @@ void Profile(const std::string& cfg) {
   std::printf("%-28s %s\n", "ForecastStep x6", MedianMs(reps, [&] { v2 = vol; for (int s = 0; s < 6; ++s) v2 = net->ForecastStep(v2, ego); }).c_str());
   std::printf("%-28s %s\n", "TrajectoryOffset x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) net->TrajectoryOffset(vol, ego); }).c_str());
   std::printf("%-28s %s\n", "OccupancyLogits+argmax x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLogits(vol)[0].argmax(0); }).c_str());
+  std::printf("%-28s %s\n", "OccupancyLabels x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLabels(vol); }).c_str());
   std::printf("%-28s %s\n", "Fields+PreWorld-S x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) SelfSupervisedOccupancy(net->Fields(vol), 1.0); }).c_str());
   auto labels = net->OccupancyLogits(vol)[0].argmax(0);
-  std::printf("%-28s %s\n", "UpsampleLabels x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) UpsampleLabels(labels, net->grid); }).c_str());
+  std::printf("%-28s %s\n", "UpsampleLabels x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) UpsampleLabels(labels, net->out_grid); }).c_str());
   Prediction p;
   std::printf("%-28s %s\n", "Predict cold (2 keyframes)", MedianMs(reps, [&] { PredictWithNet(*net, OccupancySource::kHead, seq[1], &p); }).c_str());
   LiftCache cache;

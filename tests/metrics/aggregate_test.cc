@@ -106,6 +106,26 @@ TEST(AggregateTest, SummaryMeansPooledRatesAndFailedRuns) {
   EXPECT_NE(table.find("collision_rate"), std::string::npos);
 }
 
+TEST(AggregateTest, ComparisonTablePutsTheReferenceBesideTheRun) {
+  nlohmann::json run = BuildSuiteSummary({MakeRun("follow-s1", "car_following", 0, 500.0, 0.5),
+                                          MakeRun("follow-s2", "car_following", 0, 300.0, 0.25)});
+  run["planner"] = "preworld";
+  nlohmann::json expert = BuildSuiteSummary({MakeRun("follow-s1", "car_following", 0, 900.0, 1.0)});
+  expert["planner"] = "expert";
+  const std::string table = SuiteComparisonTable(run, expert);
+  EXPECT_NE(table.find("this run: preworld (2 runs)"), std::string::npos) << table;
+  EXPECT_NE(table.find("reference: expert (1 runs)"), std::string::npos) << table;
+  // route_completion: 0.375 here, 1.0 for the reference, delta -0.625.
+  const size_t row = table.find("route_completion (+)");
+  ASSERT_NE(row, std::string::npos) << table;
+  const std::string line = table.substr(row, table.find('\n', row) - row);
+  EXPECT_NE(line.find("0.3750"), std::string::npos) << line;
+  EXPECT_NE(line.find("1.0000"), std::string::npos) << line;
+  EXPECT_NE(line.find("-0.6250"), std::string::npos) << line;
+  // A metric neither summary measured (no model: no occupancy score) is left out.
+  EXPECT_EQ(table.find("occupancy_miou"), std::string::npos) << table;
+}
+
 TEST(AggregateTest, CsvOneRowPerRun) {
   const std::vector<RunRecord> runs = {MakeRun("follow-s1", "car_following", 1, 500.0, 1.0),
                                        MakeRun("left-s2", "unprotected_left", 0, 0.0, 0.0, false)};

@@ -507,6 +507,34 @@ TEST(ChannelToHeightTest, SmallPredictsOnTheOutputGridAndTrainsThroughIt) {
   EXPECT_EQ(up[Occ3dGrid().Index(199, 0, 15)], labels[99][0][15].item<int64_t>());
 }
 
+// Inference reads the labels off the head's height-major output: the same as
+// the argmax of the logits, on the channel-to-height head (small) and on the
+// per-voxel head (tiny), ties to the first class included.
+TEST(OccupancyLabelsTest, EqualsTheArgmaxOfTheLogits) {
+  for (const std::string name : {"small", "tiny"}) {
+    PreWorldConfig c = LoadPreWorldConfig(ConfigPath(name));
+    torch::manual_seed(3);
+    PreWorldNet net(c);
+    net->eval();
+    torch::NoGradGuard no_grad;
+    auto vol = torch::randn({1, c.volume.channels, c.volume.nx, c.volume.ny, c.volume.nz});
+    const auto want = net->OccupancyLogits(vol)[0].argmax(0).to(torch::kUInt8);
+    const auto got = net->OccupancyLabels(vol);
+    ASSERT_EQ(got.sizes(), want.sizes()) << name;
+    EXPECT_TRUE(torch::equal(got, want)) << name << ": " << got.ne(want).sum().item<int64_t>() << " labels differ";
+    EXPECT_GT(std::get<0>(at::_unique(want)).numel(), 1) << name;  // not a constant answer
+  }
+  // Ties: a zero volume through zeroed weights gives equal logits everywhere: class 0, as torch::argmax.
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("small"));
+  PreWorldNet net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  for (auto& p : net->occ_bev->parameters()) p.zero_();
+  auto vol = torch::zeros({1, c.volume.channels, c.volume.nx, c.volume.ny, c.volume.nz});
+  EXPECT_EQ(net->OccupancyLabels(vol).max().item<int>(), 0);
+  EXPECT_THROW(net->OccupancyLabels(torch::cat({vol, vol})), std::invalid_argument);
+}
+
 // The authors' detector lifts the history keyframe without gradients: the
 // training loss reaches the current keyframe's pixels only.
 TEST(EncodeVolumeTest, HistoryKeyframeIsLiftedWithoutGradients) {
