@@ -10,9 +10,10 @@ add_library(occloop_model
   preworld_net.cc
   losses.cc
   trainer.cc
+  threads.cc
   preworld_model.cc)
 target_include_directories(occloop_model PUBLIC ${OCCLOOP_ROOT})
 # Torch is public: model/ internal headers (preworld_net.h, losses.h) are used by tests/model.
-target_link_libraries(occloop_model PUBLIC occloop_core ${TORCH_LIBRARIES} PRIVATE occloop_warnings)
+target_link_libraries(occloop_model PUBLIC occloop_core ${TORCH_LIBRARIES} PRIVATE occloop_warnings ${CMAKE_DL_LIBS})
 target_include_directories(occloop_model SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
 target_precompile_headers(occloop_model PRIVATE <torch/torch.h>)

@@ -15,6 +15,7 @@
 #include "core/log.h"
 #include "core/time_base.h"
 #include "model/preworld_internal.h"
+#include "model/threads.h"
 
 namespace occloop::model {
 
@@ -197,7 +198,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
                                            " cameras, the model was built for " +
                                            std::to_string(net.config.num_cameras)};
   }
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;  // no autograd bookkeeping (lighter than NoGradGuard); nothing here trains
   net.eval();
   NetInputs in = BuildNetInputs(net, obs);
   auto volume = cache ? EncodeVolumeCached(net, in, obs.rig, cache) : net.EncodeVolume(in.images, in.X_hist_cur);
@@ -433,7 +434,7 @@ class PreWorldModel final : public WorldModel {
 
   Status Predict(const Observation& obs, Prediction* out) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (threads_ > 0 && torch::get_num_threads() != threads_) torch::set_num_threads(threads_);
+    if (threads_ > 0) SetIntraOpThreads(threads_);
     try {
       return PredictWithNet(*net_, source_, obs, out, &cache_);
     } catch (const c10::Error& e) {

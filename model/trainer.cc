@@ -15,6 +15,7 @@
 #include "core/log.h"
 #include "model/losses.h"
 #include "model/preworld_internal.h"
+#include "model/threads.h"
 
 namespace occloop::model {
 
@@ -275,7 +276,7 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
   config.Validate();
   if (train.size() == 0) throw std::invalid_argument("Train: the training source has no samples");
   if (opt.out_path.empty()) throw std::invalid_argument("Train: out_path is empty");
-  torch::set_num_threads(opt.threads > 0 ? opt.threads : config.train.threads);
+  SetIntraOpThreads(opt.threads > 0 ? opt.threads : config.train.threads);
   torch::manual_seed(config.train.seed);
   PreWorldNet net(config);
   torch::optim::AdamW optimizer(net->parameters(),

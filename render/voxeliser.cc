@@ -261,8 +261,11 @@ struct Occupied {
   std::vector<Vec3> centre_E;
 };
 
-Occupied ListOccupied(const OccupancyGrid& grid) {
-  Occupied o;
+// Into `o`, reusing its capacity (the scratch's: no reallocation per call).
+void ListOccupied(const OccupancyGrid& grid, Occupied* out) {
+  Occupied& o = *out;
+  o.index.clear();
+  o.centre_E.clear();
   const OccGridSpec& g = grid.spec;
   for (int i = 0; i < g.nx; ++i) {
     for (int j = 0; j < g.ny; ++j) {
@@ -276,7 +279,6 @@ Occupied ListOccupied(const OccupancyGrid& grid) {
       }
     }
   }
-  return o;
 }
 
 }  // namespace
@@ -285,6 +287,7 @@ struct Voxeliser::Scratch {
   std::mutex mutex;
   std::vector<uint8_t> ranks;
   std::vector<std::vector<uint8_t>> cam, lid;
+  Occupied occ;
 };
 
 int Occ3dVoxelRank(Occ3dClass c) {
@@ -425,7 +428,8 @@ std::vector<RayJob> LidarJobs(const VoxeliserConfig& cfg) {
 std::vector<uint8_t> Voxeliser::CameraMask(const OccupancyGrid& grid, const CameraRig& rig) const {
   std::vector<uint8_t> mask;
   std::lock_guard<std::mutex> lock(scratch_->mutex);
-  const Occupied occ = ListOccupied(grid);
+  Occupied& occ = scratch_->occ;
+  ListOccupied(grid, &occ);
   RunJobs(config_, grid, &rig, &occ, CameraJobs(rig, occ), &mask, nullptr, &scratch_->cam, &scratch_->lid);
   return mask;
 }
@@ -446,11 +450,22 @@ Occ3dLabels Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig) c
 void Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const {
   std::lock_guard<std::mutex> lock(scratch_->mutex);
   VoxeliseInto(scene, &out->semantics);
-  const Occupied occ = ListOccupied(out->semantics);
+  Occupied& occ = scratch_->occ;
+  ListOccupied(out->semantics, &occ);
   std::vector<RayJob> jobs = CameraJobs(rig, occ);
   const std::vector<RayJob> lidar = LidarJobs(config_);
   jobs.insert(jobs.end(), lidar.begin(), lidar.end());
   RunJobs(config_, out->semantics, &rig, &occ, jobs, &out->mask_camera, &out->mask_lidar, &scratch_->cam, &scratch_->lid);
+}
+
+void Voxeliser::ComputeWithCameraMask(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const {
+  std::lock_guard<std::mutex> lock(scratch_->mutex);
+  VoxeliseInto(scene, &out->semantics);
+  Occupied& occ = scratch_->occ;
+  ListOccupied(out->semantics, &occ);
+  RunJobs(config_, out->semantics, &rig, &occ, CameraJobs(rig, occ), &out->mask_camera, nullptr, &scratch_->cam,
+          &scratch_->lid);
+  out->mask_lidar.clear();
 }
 
 }  // namespace occloop

@@ -64,6 +64,9 @@ class Voxeliser {
   /// The same into `out`, reusing its buffers: fresh 640 kB arrays cost more
   /// in page faults than the voxelisation itself.
   void Compute(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const;
+  /// Semantics and mask_camera only (mask_lidar left empty): what the closed
+  /// loop's online scores read; the lidar's 34,560 rays were half the cost.
+  void ComputeWithCameraMask(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const;
 
   const VoxeliserConfig& config() const { return config_; }
 

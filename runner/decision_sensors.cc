@@ -86,7 +86,7 @@ void DecisionSensors::Render() {
 
 void DecisionSensors::ComputeGroundTruth() {
   const Clock::time_point t0 = Clock::now();
-  voxeliser_.Compute(scene_, rig_, &labels_);
+  voxeliser_.ComputeWithCameraMask(scene_, rig_, &labels_);
   labels_.semantics.t_s = state_.t_s;
   labels_.semantics.X_WE = state_.ego.X_WE;
   voxelise_ms_ = MsSince(t0);

@@ -14,6 +14,7 @@
 
 #include "core/log.h"
 #include "model/preworld_internal.h"
+#include "model/threads.h"
 #include "model/trainer.h"
 #include "tests/model/synthetic_scene.h"
 
@@ -117,7 +118,7 @@ Observation MakeObservation(const PreWorldConfig& c) {
 namespace {
 
 void BM_MatmulPeak(benchmark::State& state) {
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  SetIntraOpThreads(static_cast<int>(state.range(0)));
   auto a = torch::rand({2048, 2048}), b = torch::rand({2048, 2048});
   torch::mm(a, b);
   for (auto _ : state) benchmark::DoNotOptimize(torch::mm(a, b));
@@ -166,7 +167,7 @@ void BM_Inference(benchmark::State& state, const std::string& name) {
   PreWorldConfig c = BenchConfig(name);
   c.train.threads = static_cast<int>(state.range(0));
   const bool warm = state.range(1) != 0;
-  torch::set_num_threads(c.train.threads);
+  SetIntraOpThreads(c.train.threads);
   PreWorldNet net(c);
   net->eval();
   std::vector<Observation> seq = ObservationSequence(c);
@@ -253,7 +254,7 @@ std::string MedianMs(int reps, Fn fn) {
 // Time per stage of one Predict (medians of 15), then a Chrome trace.
 void Profile(const std::string& cfg) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath(cfg));
-  torch::set_num_threads(c.train.threads);
+  SetIntraOpThreads(c.train.threads);
   PreWorldNet net(c);
   net->eval();
   torch::NoGradGuard no_grad;

@@ -85,6 +85,17 @@ void BM_VoxeliseWithBothMasksOneThread(benchmark::State& state) {
 }
 BENCHMARK(BM_VoxeliseWithBothMasksOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// What the closed loop computes per decision (one thread, as its workers).
+void BM_VoxeliseWithCameraMaskOneThread(benchmark::State& state) {
+  VoxeliserConfig c;
+  c.threads = 1;
+  const Voxeliser v(c);
+  const CameraRig rig = NuScenesRig();
+  Occ3dLabels labels;
+  for (auto _ : state) v.ComputeWithCameraMask(F().scene, rig, &labels);
+}
+BENCHMARK(BM_VoxeliseWithCameraMaskOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // The closed-loop budget: six views at model resolution plus GT with masks.
 void BM_ModelFrame(benchmark::State& state) {
   const Voxeliser v;

@@ -17,6 +17,7 @@
 #include "model/losses.h"
 #include "model/preworld_internal.h"
 #include "model/preworld_net.h"
+#include "model/threads.h"
 #include "model/trainer.h"
 #include "tests/model/synthetic_scene.h"
 #include "tests/test_util.h"
@@ -636,6 +637,19 @@ TEST(ConfigTest, StretchedCurriculumLaysTheAuthorsScheduleOverFewerEpochs) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
   c.train.curriculum = "linear";
   EXPECT_THROW(c.Validate(), std::invalid_argument);
+}
+
+TEST(ThreadsTest, SetIntraOpThreadsReachesTheBlas) {
+  const int before = torch::get_num_threads();
+  SetIntraOpThreads(1);
+  EXPECT_EQ(torch::get_num_threads(), 1);
+  if (BlasThreads() < 0) GTEST_SKIP() << "the loaded BLAS is not OpenBLAS (scripts/install-deps.sh installs it)";
+  EXPECT_EQ(BlasThreads(), 1);
+  SetIntraOpThreads(2);
+  EXPECT_EQ(BlasThreads(), 2);
+  EXPECT_EQ(torch::get_num_threads(), 2);
+  SetIntraOpThreads(before);
+  EXPECT_THROW(SetIntraOpThreads(0), std::invalid_argument);
 }
 
 // ------------------------------------------------------- observations etc.

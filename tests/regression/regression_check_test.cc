@@ -5,11 +5,17 @@
 //   - `constant-velocity`, which hits the hard-braking lead and the blocked
 //     lane, fails the same check against the idm baseline (exit 1), so the
 //     gate can fail;
+//   - the shipped PreWorld-small (models/preworld-small/preworld-small.ckpt)
+//     behind the gate passes the same check against its own committed
+//     baseline (tests/data/baselines/smoke/preworld-small/summary.json);
 //   - a broken baseline is bad input (exit 2).
 // A change that makes the expert or idm collide more than the baseline fails
 // here. Refresh a baseline only on purpose:
 //   build/apps/occloop run scenarios/suites/smoke.yaml --planner idm -j 2 --out /tmp/b
 //   cp /tmp/b/summary.json tests/data/baselines/smoke/idm/summary.json
+// and, when a new checkpoint of the shipped model is committed:
+//   build/apps/occloop run scenarios/suites/smoke.yaml --model preworld:models/preworld-small/preworld-small.ckpt -j 2 --out /tmp/m
+//   cp /tmp/m/summary.json tests/data/baselines/smoke/preworld-small/summary.json
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -38,12 +44,15 @@ int Occloop(const std::string& args, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// Runs the smoke suite with `planner` (scenario cache shared by the runs).
-std::string RunSmoke(const std::string& planner) {
+const std::string kShippedModel = testing::SourceDir() + "/models/preworld-small/preworld-small.ckpt";
+
+// Runs the smoke suite with `planner` (scenario cache shared by the runs);
+// `args` replaces the --planner option when given (a --model run).
+std::string RunSmoke(const std::string& planner, const std::string& args = "") {
   const std::string out = BaseDir() + "/" + planner;
   std::string log;
-  const int rc = Occloop("run " + kSuite + " --planner " + planner + " -j 2 --out " + out + " --cache " + BaseDir() +
-                             "/.cache",
+  const int rc = Occloop("run " + kSuite + " " + (args.empty() ? "--planner " + planner : args) + " -j 2 --out " +
+                             out + " --cache " + BaseDir() + "/.cache",
                          &log);
   EXPECT_EQ(rc, 0) << log;
   return out + "/summary.json";
@@ -77,6 +86,19 @@ TEST_F(RegressionCheckTest, ExpertAndIdmDoNotCollideMoreThanTheirBaselines) {
     const nlohmann::json base = ReadJsonFile(Baseline(planner));
     EXPECT_EQ(base.at("metrics").at("collision_rate").at("mean").get<double>(), 0.0) << planner;
   }
+}
+
+TEST_F(RegressionCheckTest, ShippedModelDoesNotCollideMoreThanItsBaseline) {
+  ASSERT_TRUE(FileExists(kShippedModel)) << "make run's model is missing: " << kShippedModel;
+  ASSERT_TRUE(FileExists(Baseline("preworld-small"))) << Baseline("preworld-small");
+  const std::string summary = RunSmoke("preworld-small", "--model preworld:" + kShippedModel);
+  const nlohmann::json s = ReadJsonFile(summary);
+  EXPECT_EQ(s.at("planner").get<std::string>(), "model+gate");
+  EXPECT_EQ(s.at("runs_ok").get<int>(), 3) << s.dump(2);
+  int rc = -1;
+  const std::string table = Check(Baseline("preworld-small"), summary, &rc);
+  EXPECT_EQ(rc, 0) << table;
+  EXPECT_NE(table.find("PASS"), std::string::npos) << table;
 }
 
 TEST_F(RegressionCheckTest, ConstantVelocityFailsTheIdmBaseline) {
