@@ -12,12 +12,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
 #include <optional>
 #include <stdexcept>
+#include <vector>
 
 #include "core/error.h"
 #include "core/io.h"
@@ -88,7 +90,54 @@ void CloseFd(int* fd) {
   *fd = -1;
 }
 
-Worker SpawnWorker(const std::vector<std::string>& args, const std::string& log_path) {
+// In a forked worker that does not exec: close what exec would have closed
+// (every close-on-exec descriptor above stderr: the other workers' pipe ends,
+// whose EOF those workers wait for), as exec would.
+void CloseCloexecDescriptors() {
+  std::vector<int> fds;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc/self/fd", ec)) {
+    const int fd = std::atoi(e.path().filename().c_str());
+    if (fd > STDERR_FILENO) fds.push_back(fd);
+  }
+  for (int fd : fds) {
+    const int flags = ::fcntl(fd, F_GETFD);
+    if (flags >= 0 && (flags & FD_CLOEXEC) != 0) ::close(fd);
+  }
+}
+
+// The forked child's life when it serves in process: `occloop worker`'s
+// descriptor setup (apps/cmd_worker.cc), ServeWorker, and _exit (the parent's
+// atexit handlers and static destructors are the parent's).
+[[noreturn]] void ServeForkedWorker(const WorkerOptions& options) {
+  CloseCloexecDescriptors();
+  int rc = 2;
+  try {
+    std::fflush(stdout);
+    const int request_fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 3);
+    const int reply_fd = ::fcntl(STDOUT_FILENO, F_DUPFD_CLOEXEC, 3);
+    ::dup2(STDERR_FILENO, STDOUT_FILENO);
+    const int null_fd = ::open("/dev/null", O_RDONLY);
+    if (null_fd >= 0) {
+      ::dup2(null_fd, STDIN_FILENO);
+      ::close(null_fd);
+    }
+    rc = ServeWorker(options, request_fd, reply_fd);
+  } catch (const std::exception& e) {
+    Log().error("{}", e.what());
+  }
+  Log().flush();
+  std::fflush(nullptr);
+  ::_exit(rc);
+}
+
+/// Starts a worker: `args` exec'd, or, with `in_process`, the forked child
+/// serving ServeWorker(*in_process) itself (no exec: it starts in
+/// milliseconds instead of loading the binary's libraries again, ~0.6 s with
+/// libtorch's static initialisers; used when the batch has no model, so the
+/// parent has run no torch or OpenMP code the child could inherit half-done).
+Worker SpawnWorker(const std::vector<std::string>& args, const std::string& log_path,
+                   const WorkerOptions* in_process = nullptr) {
   int to_pipe[2], from_pipe[2];
   if (::pipe2(to_pipe, O_CLOEXEC) != 0 || ::pipe2(from_pipe, O_CLOEXEC) != 0) {
     throw std::runtime_error(std::string("cannot create worker pipes: ") + std::strerror(errno));
@@ -108,6 +157,7 @@ Worker SpawnWorker(const std::vector<std::string>& args, const std::string& log_
     ::dup2(to_pipe[0], STDIN_FILENO);
     ::dup2(from_pipe[1], STDOUT_FILENO);
     ::dup2(log_fd, STDERR_FILENO);
+    if (in_process != nullptr) ServeForkedWorker(*in_process);
     ::execv(argv[0], argv.data());
     const char msg[] = "occloop: cannot exec the worker binary\n";
     ssize_t ignored = ::write(STDERR_FILENO, msg, sizeof(msg) - 1);
@@ -297,6 +347,15 @@ BatchReport RunBatch(const BatchOptions& options) {
     worker_args.push_back(std::to_string(loop.render_width) + "x" + std::to_string(loop.render_height));
   }
   if (loop.video) worker_args.push_back("--video");
+  // Without a model the workers are forked and serve in process (start-up in
+  // milliseconds); with one they exec the binary afresh (see SpawnWorker).
+  const bool serve_in_process = !loop.uses_model() && options.worker_exe.empty();
+  WorkerOptions in_process;
+  in_process.suite_file = options.suite_file;
+  in_process.planner = options.planner;
+  in_process.loop = loop;
+  in_process.out_dir = options.out_dir;
+  in_process.cache_dir = cache_dir;
   ScopedIgnoreSigpipe ignore_sigpipe;
   const size_t slots = std::min(static_cast<size_t>(options.jobs), pending.size());
   std::vector<Worker> workers(slots);
@@ -360,7 +419,7 @@ BatchReport RunBatch(const BatchOptions& options) {
     for (size_t k = 0; k < workers.size(); ++k) {
       if (workers[k].alive() || pending.empty()) continue;
       const std::string log_path = (fs::path(options.out_dir) / "logs" / ("worker-" + std::to_string(k) + ".log")).string();
-      workers[k] = SpawnWorker(worker_args, log_path);
+      workers[k] = SpawnWorker(worker_args, log_path, serve_in_process ? &in_process : nullptr);
       dispatch(&workers[k]);
     }
     std::vector<pollfd> fds;
