@@ -3,6 +3,7 @@
 // processes (runner/batch.h); --model runs are gated by default (--no-gate: raw).
 #include <unistd.h>
 
+#include <cstdio>
 #include <iostream>
 
 #include "apps/command_registry.h"
@@ -148,8 +149,13 @@ const CommandRegistrar kRegistrar("run", [](CLI::App& app, int* exit_code) {
     if (!reference->empty()) std::cout << SuiteComparisonTable(report.summary, reference_summary);
     std::cout << report.executed << " runs executed";
     if (report.skipped > 0) std::cout << ", " << report.skipped << " resumed";
-    std::cout << " in " << FormatDuration(report.wall_s) << " with -j " << options->jobs << "; results in "
-              << options->out_dir << "/summary.json\n";
+    std::cout << " in " << FormatDuration(report.wall_s) << " with -j " << options->jobs;
+    if (report.wall_s > 0 && report.simulated_s > 0) {
+      char rate[32];
+      std::snprintf(rate, sizeof(rate), "%.2f", report.simulated_s / report.wall_s);
+      std::cout << " (" << rate << " simulated s per wall s)";
+    }
+    std::cout << "; results in " << options->out_dir << "/summary.json\n";
     *exit_code = report.failed > 0 ? 1 : 0;
   });
   return cmd;
