@@ -275,6 +275,14 @@ void Profile(const std::string& cfg) {
   std::printf("%-28s %s\n", "FuseVolumes (align+encoder)", MedianMs(reps, [&] { vol = net->FuseVolumes(lss, hist, in.X_hist_cur); }).c_str());
   ego = net->EgoFeature(in.ego_state);
   std::printf("%-28s %s\n", "ForecastStep x6", MedianMs(reps, [&] { v2 = vol; for (int s = 0; s < 6; ++s) v2 = net->ForecastStep(v2, ego); }).c_str());
+  {  // ForecastStep's parts (x6): libtorch 1.13's softplus (a scalar log1p) is ~45 % of it
+    const auto x = vol.flatten(2);
+    torch::Tensor h, sp;
+    std::printf("%-28s %s\n", "  fusion matmul x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) h = torch::matmul(net->fusion_volume->weight, x); }).c_str());
+    std::printf("%-28s %s\n", "  bias + ego adds x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) h = h + net->fusion_volume->bias.view({1, -1, 1}) + net->fusion_ego(ego).view({1, -1, 1}); }).c_str());
+    std::printf("%-28s %s\n", "  softplus x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) sp = torch::nn::functional::softplus(h); }).c_str());
+    std::printf("%-28s %s\n", "  out matmul x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) torch::matmul(net->fusion_out->weight, sp); }).c_str());
+  }
   std::printf("%-28s %s\n", "TrajectoryOffset x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) net->TrajectoryOffset(vol, ego); }).c_str());
   std::printf("%-28s %s\n", "OccupancyLogits+argmax x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLogits(vol)[0].argmax(0); }).c_str());
   std::printf("%-28s %s\n", "OccupancyLabels x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLabels(vol); }).c_str());
