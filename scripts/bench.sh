@@ -5,8 +5,11 @@
 #      a cold -j N run (fills the network cache), then warm -j 1 and -j 2 runs,
 #      each under /usr/bin/time -v: wall time, scenario-seconds simulated per
 #      wall second, peak resident memory (the largest single process: the
-#      parent or one worker), and the -j 2 speed-up over -j 1.
-# Environment: BENCH_SUITE, BENCH_OUT (default runs/bench), BENCH_SKIP_MICRO=1.
+#      parent or one worker), and the -j 2 speed-up over -j 1;
+#   3. the closed loop with the shipped model over bench/runner/model_loop.yaml:
+#      per-decision medians of each stage and simulated s per wall s (below).
+# Environment: BENCH_SUITE, BENCH_OUT (default runs/bench), BENCH_SKIP_MICRO=1,
+# BENCH_MODEL (a checkpoint), BENCH_LOOP_REPS (3).
 set -euo pipefail
 
 BUILD_DIR=${1:-build}
@@ -52,4 +55,48 @@ if cmp -s "$OUT/j1/summary.json" "$OUT/j2/summary.json"; then
 else
   echo "summary.json of -j 1 and -j 2 DIFFER" >&2
   exit 1
+fi
+
+# 3. The closed loop with the shipped model (BENCH_MODEL, default
+#    models/preworld-small/preworld-small.ckpt) over one fixed scenario
+#    (bench/runner/model_loop.yaml), -j 1, BENCH_LOOP_REPS times (3): per
+#    decision, the median over all decisions of the run of the model's
+#    latency, rendering, ground-truth voxelisation (with mask_camera), the
+#    planner (gate and fallback included) and everything else (the rest of the
+#    loop's wall time per decision: SUMO, the scene, scoring, logging); then
+#    simulated s per wall s. The figures printed are the medians over the repetitions.
+MODEL_CKPT=${BENCH_MODEL:-models/preworld-small/preworld-small.ckpt}
+if [ -f "$MODEL_CKPT" ]; then
+  echo "== closed loop, bench/runner/model_loop.yaml, preworld:$MODEL_CKPT + gate, -j 1"
+  for r in $(seq 1 "${BENCH_LOOP_REPS:-3}"); do
+    "$OCCLOOP" run bench/runner/model_loop.yaml --model "preworld:$MODEL_CKPT" -j 1 --out "$OUT/loop-$r" \
+      --cache "$CACHE" > "$OUT/loop-$r.log" 2>&1 || { echo "bench.sh: loop run $r failed, see $OUT/loop-$r.log" >&2; exit 1; }
+  done
+  python3 - "$OUT" "${BENCH_LOOP_REPS:-3}" <<'PY'
+import glob, json, statistics, sys
+out, reps = sys.argv[1], int(sys.argv[2])
+rows = []
+for r in range(1, reps + 1):
+    steps = [json.loads(l) for f in glob.glob(f"{out}/loop-{r}/scenarios/*/steps.jsonl") for l in open(f)]
+    dec = [s for s in steps if "model" in s]
+    timing = json.load(open(glob.glob(f"{out}/loop-{r}/scenarios/*/timing.json")[0]))
+    stage = {
+        "model": [s["model"]["latency_ms"] for s in dec],
+        "render": [s["sensors"]["render_ms"] for s in dec],
+        "ground truth": [s["sensors"]["voxelise_ms"] for s in dec],
+        "planner": [s["decision"]["planning_time_ms"] for s in dec],
+    }
+    med = {k: statistics.median(v) for k, v in stage.items()}
+    per_decision_ms = 1e3 * timing["wall_s"] / max(1, len(dec))
+    med["everything else"] = per_decision_ms - sum(med.values())
+    med["decision (wall / decisions)"] = per_decision_ms
+    med["simulated s per wall s"] = timing["simulated_s"] / timing["wall_s"]
+    rows.append(med)
+for k in rows[0]:
+    v = statistics.median(r[k] for r in rows)
+    unit = "" if k.startswith("simulated") else " ms"
+    print(f"  {k:28s} {v:8.2f}{unit}")
+PY
+else
+  echo "== closed loop with a model: skipped ($MODEL_CKPT not found; BENCH_MODEL=CKPT)"
 fi
