@@ -285,6 +285,18 @@ void Profile(const std::string& cfg) {
   }
   std::printf("%-28s %s\n", "TrajectoryOffset x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) net->TrajectoryOffset(vol, ego); }).c_str());
   std::printf("%-28s %s\n", "OccupancyLogits+argmax x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLogits(vol)[0].argmax(0); }).c_str());
+  if (net->occ_bev) {  // the channel-to-height head's parts (x4)
+    auto& hh = net->occ_bev;
+    const int64_t C = vol.size(1), X = vol.size(2), Y = vol.size(3), Z = vol.size(4);
+    torch::Tensor bev, pre, up, p1, p2;
+    std::printf("%-28s %s\n", "  to BEV (permute) x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) bev = vol.permute({0, 1, 4, 2, 3}).reshape({1, C * Z, X, Y}); }).c_str());
+    std::printf("%-28s %s\n", "  3x3 conv+BN+ReLU x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) pre = hh->pre->forward(bev); }).c_str());
+    std::printf("%-28s %s\n", "  bilinear x2 x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) up = torch::nn::functional::interpolate(pre, torch::nn::functional::InterpolateFuncOptions().size(std::vector<int64_t>{hh->out_nx, hh->out_ny}).mode(torch::kBilinear).align_corners(false)); }).c_str());
+    auto mods = hh->post->children();
+    std::printf("%-28s %s\n", "  1x1 conv 32 x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) p1 = mods[0]->as<torch::nn::Conv2d>()->forward(up); }).c_str());
+    std::printf("%-28s %s\n", "  BN+ReLU x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) p1 = torch::relu(mods[1]->as<torch::nn::BatchNorm2d>()->forward(p1)); }).c_str());
+    std::printf("%-28s %s\n", "  1x1 conv to 18x16 x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) p2 = mods.back()->as<torch::nn::Conv2d>()->forward(p1); }).c_str());
+  }
   std::printf("%-28s %s\n", "OccupancyLabels x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLabels(vol); }).c_str());
   std::printf("%-28s %s\n", "Fields+PreWorld-S x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) SelfSupervisedOccupancy(net->Fields(vol), 1.0); }).c_str());
   auto labels = net->OccupancyLogits(vol)[0].argmax(0);
