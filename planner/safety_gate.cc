@@ -85,7 +85,8 @@ HeightMap HeightMap::Build(const OccupancyGrid& grid, double z_min_m, double z_m
   return hm;
 }
 
-bool HeightMap::FootprintBlocked(const Box& box_W, int* i_out, int* j_out) const {
+template <typename Fn>
+bool HeightMap::ForEachFootprintCell(const Box& box_W, Fn&& fn) const {
   const Vec2 c = X_WG_.Inverse() * Vec2(box_W.center.x(), box_W.center.y());
   const double yaw = box_W.yaw - X_WG_.yaw;
   const double co = std::cos(yaw), si = std::sin(yaw);
@@ -100,22 +101,37 @@ bool HeightMap::FootprintBlocked(const Box& box_W, int* i_out, int* j_out) const
   const int j1 = std::min(spec_.ny - 1, static_cast<int>(std::floor((c.y() + ey - spec_.y_min_m) * inv)));
   const double reach_u = hl + h * (ac + as), reach_v = hw + h * (ac + as);
   for (int i = i0; i <= i1; ++i) {
-    const uint8_t* row = blocked_.data() + static_cast<size_t>(i) * spec_.ny;
     const double dx = spec_.x_min_m + (i + 0.5) * spec_.voxel_size_m - c.x();
     if (std::abs(dx) > h + ex) continue;
     for (int j = j0; j <= j1; ++j) {
-      if (!row[j]) continue;
       const double dy = spec_.y_min_m + (j + 0.5) * spec_.voxel_size_m - c.y();
       if (std::abs(dy) > h + ey) continue;
       // Separating axes of the ego box.
       if (std::abs(dx * co + dy * si) > reach_u) continue;
       if (std::abs(-dx * si + dy * co) > reach_v) continue;
-      if (i_out) *i_out = i;
-      if (j_out) *j_out = j;
-      return true;
+      if (fn(i, j)) return true;
     }
   }
   return false;
+}
+
+bool HeightMap::FootprintBlocked(const Box& box_W, int* i_out, int* j_out) const {
+  return ForEachFootprintCell(box_W, [&](int i, int j) {
+    if (!blocked_[Cell(i, j)]) return false;
+    if (i_out) *i_out = i;
+    if (j_out) *j_out = j;
+    return true;
+  });
+}
+
+void HeightMap::ClearFootprint(const Box& box_W) {
+  ForEachFootprintCell(box_W, [&](int i, int j) {
+    const size_t c = Cell(i, j);
+    blocked_[c] = 0;
+    lo_[c] = -1;
+    hi_[c] = -1;
+    return false;
+  });
 }
 
 // ---------------------------------------------------------------- GateConfig
@@ -169,6 +185,10 @@ void SafetyGate::Prepare(const PlannerInput& input) {
     if (config_.check_occupancy && input.perceived->occupancy) {
       for (const OccupancyGrid& g : input.perceived->occupancy->grids) {
         height_maps_.push_back(HeightMap::Build(g, config_.ego_z_min_m, config_.ego_z_max_m));
+        // The grid of the decision's own time: its cells under the ego are the ego's (GateConfig).
+        if (config_.clear_own_footprint_now && std::abs(g.t_s - t_s_) < 1e-6) {
+          height_maps_.back().ClearFootprint(EgoBox(X_WE_));
+        }
       }
     }
     for (const AgentState& a : input.perceived->agents) {

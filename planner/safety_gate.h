@@ -16,7 +16,10 @@
 //                   the grid), so an overhanging tree canopy does not. Cells
 //                   outside the 80 m x 80 m grid are unknown and treated free.
 //                   Exact: a 0.4 m cell counts when the rotated ego rectangle
-//                   intersects the cell's square (separating axes).
+//                   intersects the cell's square (separating axes). In the
+//                   grid of the decision's own time the columns under the
+//                   ego's footprint at the decision never block
+//                   (GateConfig::clear_own_footprint_now).
 //   2. agents     - no FCL overlap (planner/collision.h BoxesCollide) with a
 //                   perceived agent box moved at constant velocity
 //                   (box centre + v_W * tau, yaw kept), nor with a static prop
@@ -81,8 +84,14 @@ class HeightMap {
   /// True when any blocked column intersects the footprint of `box` (box in
   /// world); on true, *i_out / *j_out name the first such column.
   bool FootprintBlocked(const Box& box_W, int* i_out = nullptr, int* j_out = nullptr) const;
+  /// Unblocks (and empties) every column that intersects the footprint of `box_W`.
+  void ClearFootprint(const Box& box_W);
 
  private:
+  /// Calls fn(i, j) for each column whose cell square intersects the rotated
+  /// footprint (separating axes); stops and returns true when fn does.
+  template <typename Fn>
+  bool ForEachFootprintCell(const Box& box_W, Fn&& fn) const;
   size_t Cell(int i, int j) const { return static_cast<size_t>(i) * spec_.ny + j; }
   OccGridSpec spec_;
   Pose2 X_WG_;
@@ -105,6 +114,15 @@ struct GateConfig {
   bool check_agents = true;             ///< perceived agents and map props
   bool check_drivable = true;
   bool check_kinematics = true;
+  /// In the occupancy grid of the decision's own time, the columns under the
+  /// ego's footprint at the decision are not obstacles: nothing but the ego
+  /// can be there (an obstacle there would already be a collision), the
+  /// cameras do not see it, and a model's guess there is no evidence. Ground
+  /// truth never has an obstacle there (the voxeliser leaves the ego out), so
+  /// oracle-occupancy runs are unchanged; a camera model's hallucination under
+  /// the ego would otherwise reject every candidate and make the fallback's
+  /// start pose invalid. Later grids are checked in full.
+  bool clear_own_footprint_now = true;
 
   /// @throws std::invalid_argument naming the first bad field and its value.
   void Validate() const;

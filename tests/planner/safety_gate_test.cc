@@ -106,6 +106,48 @@ TEST(SafetyGate, UsesTheGridNearestInTime) {
   EXPECT_NE(r.occupancy.detail.find("t+3.0 s"), std::string::npos) << r.occupancy.detail;
 }
 
+// A camera model's guess under the ego itself (the cameras do not see there)
+// does not block in the grid of the decision's time; the same voxels in a
+// later grid, and next to the ego, still do.
+TEST(SafetyGate, TheEgosOwnFootprintNowIsNotAnObstacle) {
+  Scene s;
+  s.ego = EgoAt(Pose2(0, 0, 0), 0.0);  // standing: every sample is over the footprint of now
+  s.perceived.occupancy = FreeForecast(s.ego.X_WE, 0.0);
+  // The ego box spans x in [-1.542, 2.542]: columns i = 96..106; y in [-0.925, 0.925]: j = 97..102.
+  Fill(&s.perceived.occupancy->grids[0], 102, kJ0, 3, 4, kCar);
+  Trajectory stay;
+  for (auto& p : stay.p_E) p = Vec2(0, 0);
+  SafetyGate gate;
+  gate.Prepare(s.input());
+  const GateResult r = gate.Check(stay);
+  EXPECT_TRUE(r.accepted) << r.reason << " " << r.occupancy.detail;
+  EXPECT_FALSE(gate.height_maps()[0].blocked(102, kJ0));
+  EXPECT_EQ(gate.CheckPose(s.ego.X_WE, 0.0), PoseVerdict::kFree);  // the fallback's start pose
+  // Off: the same guess blocks at once.
+  GateConfig off;
+  off.clear_own_footprint_now = false;
+  SafetyGate strict(off);
+  strict.Prepare(s.input());
+  const GateResult r_off = strict.Check(stay);
+  EXPECT_EQ(r_off.reason, "collision");
+  EXPECT_NEAR(r_off.occupancy.first_failure_s, 0.1, 1e-9);
+  // In the +1 s grid the same cell is a predicted obstacle where the ego will be: rejected.
+  Fill(&s.perceived.occupancy->grids[1], 102, kJ0, 3, 4, kCar);
+  gate.Prepare(s.input());
+  const GateResult r1 = gate.Check(stay);
+  EXPECT_EQ(r1.reason, "collision");
+  EXPECT_NE(r1.occupancy.detail.find("t+1.0 s"), std::string::npos) << r1.occupancy.detail;
+  // Just outside the footprint (x in [4.4, 4.8], i = 111) it stays an obstacle, now and later.
+  s.perceived.occupancy = FreeForecast(s.ego.X_WE, 0.0);
+  for (auto& g : s.perceived.occupancy->grids) Fill(&g, 111, kJ0, 3, 4, kCar);
+  gate.Prepare(s.input());
+  EXPECT_TRUE(gate.height_maps()[0].blocked(111, kJ0));
+  EXPECT_TRUE(gate.Check(stay).accepted);
+  Trajectory creep;
+  for (int k = 0; k < kHorizonWaypoints; ++k) creep.p_E[k] = Vec2(1.0 * (k + 1), 0.0);
+  EXPECT_EQ(gate.Check(creep).reason, "collision");
+}
+
 TEST(SafetyGate, RejectsCollisionWithAStoppedAgentAndAcceptsAMatchingLead) {
   Scene s;
   s.perceived.agents = {Agent("lead", GroundBox(20, 0, 0, 4.5, 1.9), Vec2::Zero())};
