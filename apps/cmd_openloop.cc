@@ -57,6 +57,9 @@ const CommandRegistrar kRegistrar("openloop", [](CLI::App& app, int* exit_code) 
   cmd->add_option("-j,--jobs", o->jobs, "worker threads (each loads the model)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--limit", o->limit, "evaluate only the first N samples (0 = all)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--copy-paste", o->copy_paste, "add the Copy&Paste row (the prediction at t copied to 1/2/3 s) to Table 2");
+  cmd->add_flag("--constant-velocity", o->constant_velocity,
+                "add constant-velocity rows to Table 3 (the ego's velocity at t, from the previous keyframe, held for 3 s; "
+                "the same samples)");
   cmd->add_option("--dump", o->dump_dir, "also write the predictions in the `occloop score` folder format");
   cmd->add_flag("--resume", o->resume, "continue an interrupted run in --out");
   cmd->add_option("--out", o->out_dir, "output folder")->required();

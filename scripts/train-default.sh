@@ -52,7 +52,7 @@ if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
   M="preworld:$OUT/preworld-small.ckpt"
   run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
     --out "$RUNS/openloop-ceiling" -j "$JOBS"
-  run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "$M" --copy-paste \
+  run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "$M" --copy-paste --constant-velocity \
     --out "$RUNS/openloop-small" -j "$JOBS"
   run "$B" run scenarios/suites/default.yaml --model "$M" -j "$JOBS" --out "$RUNS/closedloop-small"
   run "$B" run scenarios/suites/default.yaml --model "$M" --no-gate -j "$JOBS" --out "$RUNS/closedloop-small-nogate"

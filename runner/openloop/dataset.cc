@@ -177,6 +177,13 @@ SampleGroundTruth OpenLoopDataset::LoadGroundTruth(size_t i, std::optional<SkipR
     const Isometry3 X_EF = X_EW * f->X_WE;
     gt.trajectory.p_E[k - 1] = Vec2(X_EF.translation().x(), X_EF.translation().y());
   }
+  if (const Keyframe* prev = KeyframeAt(i, -1); prev != nullptr && prev->has_pose) {
+    const double dt = (cur->timestamp_us - prev->timestamp_us) * 1e-6;
+    if (dt > 0) {
+      const Vec3 d = (X_EW * prev->X_WE).translation();  // the previous pose in E_t: behind by v dt
+      gt.v_E_mps = Vec2(-d.x() / dt, -d.y() / dt);
+    }
+  }
   // Agents: instances annotated at t, followed along their next links.
   std::array<std::string, kHorizonWaypoints + 1> kf_tokens;
   for (int k = 0; k <= kHorizonWaypoints; ++k) {

@@ -75,6 +75,9 @@ struct SampleGroundTruth {
   std::array<SkipReason, 4> label_missing;  ///< why labels[h] is absent
   bool full_future = false;                 ///< keyframes t+1..t+6 exist
   Trajectory trajectory;                    ///< GT ego trajectory (valid when full_future)
+  /// The ego's velocity at t in its frame, from the previous keyframe's pose
+  /// (a backward difference: no future in it); absent for a scene's first keyframe.
+  std::optional<Vec2> v_E_mps;
   std::vector<AgentTrack> agents;           ///< boxes at t..t+6 in E
   std::vector<Vec3> ray_origins_E;          ///< selected (SelectRayOrigins)
 };

@@ -33,8 +33,11 @@ bool ExpectedReason(const std::string& category) {
 json RunIdentity(const OpenLoopOptions& o, size_t samples) {
   return json{{"format", "occloop.openloop_run/1"}, {"dataroot", o.dataroot}, {"version", o.version},
               {"occ", o.occ_dir},                    {"split", o.split},       {"model", o.model_name},
-              {"copy_paste", o.copy_paste},          {"limit", o.limit},       {"samples", samples}};
+              {"copy_paste", o.copy_paste},          {"limit", o.limit},       {"samples", samples},
+              {"constant_velocity", o.constant_velocity}};
 }
+
+Baselines BaselinesOf(const OpenLoopOptions& o) { return Baselines{o.copy_paste, o.constant_velocity}; }
 
 SampleScore EvaluateSample(const OpenLoopDataset& data, size_t i, SamplePredictor* predictor, const OpenLoopOptions& o) {
   try {
@@ -49,12 +52,12 @@ SampleScore EvaluateSample(const OpenLoopDataset& data, size_t i, SamplePredicto
       }
     }
     if (!failure && !o.dump_dir.empty()) WriteDumpedPrediction(o.dump_dir, data.token(i), pred);
-    return ScoreSample(gt, pred, failure, o.copy_paste);
+    return ScoreSample(gt, pred, failure, BaselinesOf(o));
   } catch (const std::exception& e) {
     SampleGroundTruth empty;
     empty.token = data.token(i);
     return ScoreSample(empty, SamplePrediction{}, SkipReason{"internal error", "sample " + data.token(i) + ": " + e.what()},
-                       o.copy_paste);
+                       BaselinesOf(o));
   }
 }
 
@@ -150,7 +153,7 @@ OpenLoopRunResult RunOpenLoop(const OpenLoopOptions& options, const PredictorFac
   }
   WriteJsonFileAtomic(run_path, identity);
 
-  OpenLoopTables tables(o.model_name, o.copy_paste);
+  OpenLoopTables tables(o.model_name, BaselinesOf(o));
   OpenLoopRunResult result;
   ReasonLog reason_log;
   std::unordered_set<std::string> done;

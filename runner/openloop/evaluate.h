@@ -36,6 +36,7 @@ struct OpenLoopOptions {
   int jobs = 1;
   long limit = 0;            ///< 0: every sample
   bool copy_paste = false;   ///< add the Copy&Paste row to Table 2
+  bool constant_velocity = false;  ///< add the constant-velocity rows to Table 3
   bool resume = false;
 };
 

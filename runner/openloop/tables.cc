@@ -138,13 +138,27 @@ OccupancyConfusion ConfusionFromCounts(const std::array<uint64_t, kCells>& count
 
 // ---- scoring ----
 
+namespace {
+// A baseline's metric that this evaluation does not compute.
+bool MetricOff(const std::string& m, const Baselines& b) {
+  return (m == "forecast_copy_paste" && !b.copy_paste) || (m == "planning_constant_velocity" && !b.constant_velocity);
+}
+}  // namespace
+
+Trajectory ConstantVelocityTrajectory(const Vec2& v_E_mps) {
+  Trajectory t;
+  for (int k = 0; k < kHorizonWaypoints; ++k) t.p_E[k] = v_E_mps * (kKeyframeDt_s * (k + 1));
+  return t;
+}
+
 SampleScore ScoreSample(const SampleGroundTruth& gt, const SamplePrediction& pred, const std::optional<SkipReason>& failure,
-                        bool copy_paste) {
+                        const Baselines& baselines) {
+  const bool copy_paste = baselines.copy_paste;
   SampleScore s;
   s.token = gt.token;
   if (failure) {
     for (const char* m : kMetricNames) {
-      if (!copy_paste && std::string(m) == "forecast_copy_paste") continue;
+      if (MetricOff(m, baselines)) continue;
       s.skipped[m] = *failure;
     }
     return s;
@@ -201,12 +215,17 @@ SampleScore ScoreSample(const SampleGroundTruth& gt, const SamplePrediction& pre
   forecast(false, "forecast");
   if (copy_paste) forecast(true, "forecast_copy_paste");
   // Table 3.
+  // The constant-velocity baseline: on the samples the model's planning is scored on.
+  auto skip_planning = [&](const SkipReason& r) {
+    s.skipped["planning"] = r;
+    if (baselines.constant_velocity) s.skipped["planning_constant_velocity"] = r;
+  };
   if (!gt.full_future) {
-    s.skipped["planning"] = {"no 6 future keyframes", "sample " + gt.token + " has fewer than 6 future keyframes"};
+    skip_planning({"no 6 future keyframes", "sample " + gt.token + " has fewer than 6 future keyframes"});
   } else if (!pred.trajectory) {
-    s.skipped["planning"] = pred.trajectory_missing.category.empty()
-                                ? SkipReason{"no prediction", "sample " + gt.token + ": no trajectory"}
-                                : pred.trajectory_missing;
+    skip_planning(pred.trajectory_missing.category.empty()
+                      ? SkipReason{"no prediction", "sample " + gt.token + ": no trajectory"}
+                      : pred.trajectory_missing);
   } else {
     OpenLoopSample p;
     p.pred = *pred.trajectory;
@@ -216,6 +235,14 @@ SampleScore ScoreSample(const SampleGroundTruth& gt, const SamplePrediction& pre
       if (IsDynamicClass(a.cls)) p.agents.push_back(a);
     }
     s.planning = std::move(p);
+    if (baselines.constant_velocity) {
+      if (gt.v_E_mps) {
+        s.planning_constant_velocity = ConstantVelocityTrajectory(*gt.v_E_mps);
+      } else {
+        s.skipped["planning_constant_velocity"] = {"no previous keyframe",
+                                                   "sample " + gt.token + ": no velocity at t (first keyframe of its scene)"};
+      }
+    }
   }
   return s;
 }
@@ -251,6 +278,7 @@ json SampleScore::ToJson() const {
     }
     j["planning"] = {{"pred", TrajectoryJson(planning->pred)}, {"gt", TrajectoryJson(planning->gt)}, {"agents", agents}};
   }
+  if (planning_constant_velocity) j["planning_constant_velocity"] = TrajectoryJson(*planning_constant_velocity);
   json sk = json::object();
   for (const auto& [metric, r] : skipped) sk[metric] = {{"category", r.category}, {"message", r.message}};
   j["skipped"] = sk;
@@ -302,6 +330,9 @@ SampleScore SampleScore::FromJson(const json& j, const std::string& file) {
       }
       s.planning = std::move(o);
     }
+    if (j.contains("planning_constant_velocity")) {
+      s.planning_constant_velocity = TrajectoryFromJson(j["planning_constant_velocity"]);
+    }
     for (const auto& [metric, r] : j.at("skipped").items()) {
       s.skipped[metric] = {r.at("category").get<std::string>(), r.at("message").get<std::string>()};
     }
@@ -313,8 +344,8 @@ SampleScore SampleScore::FromJson(const json& j, const std::string& file) {
 
 // ---- tables ----
 
-OpenLoopTables::OpenLoopTables(std::string model_name, bool copy_paste)
-    : model_name_(std::move(model_name)), copy_paste_(copy_paste) {}
+OpenLoopTables::OpenLoopTables(std::string model_name, const Baselines& baselines)
+    : model_name_(std::move(model_name)), baselines_(baselines) {}
 
 void OpenLoopTables::Add(const SampleScore& s) {
   ++samples_;
@@ -323,6 +354,11 @@ void OpenLoopTables::Add(const SampleScore& s) {
   if (s.forecast) for (int h = 0; h < 3; ++h) fc_[h].Merge((*s.forecast)[h]);
   if (s.forecast_copy_paste) for (int h = 0; h < 3; ++h) fc_cp_[h].Merge((*s.forecast_copy_paste)[h]);
   if (s.planning) plan_.Add(*s.planning);
+  if (s.planning && s.planning_constant_velocity) {
+    OpenLoopSample cv = *s.planning;
+    cv.pred = *s.planning_constant_velocity;
+    plan_cv_.Add(cv);
+  }
   for (const auto& [metric, r] : s.skipped) ++skipped_[metric][r.category];
 }
 
@@ -377,17 +413,19 @@ json OpenLoopTables::ToJson() const {
   j["rayiou"] = ray;
   json t2 = json::array();
   t2.push_back(ForecastRow(model_name_, fc_));
-  if (copy_paste_) t2.push_back(ForecastRow("copy-paste:" + model_name_, fc_cp_));
+  if (baselines_.copy_paste) t2.push_back(ForecastRow("copy-paste:" + model_name_, fc_cp_));
   j["table2_forecast"] = t2;
   j["table3_planning"] = plan_.Finish().ToJson();
+  if (baselines_.constant_velocity) j["table3_planning_constant_velocity"] = plan_cv_.Finish().ToJson();
   json scored = json::object(), skipped = json::object();
   const std::map<std::string, int> counts = {{"occupancy", occ_.samples()},
                                              {"rayiou", ray_.samples},
                                              {"forecast", fc_[0].samples()},
                                              {"forecast_copy_paste", fc_cp_[0].samples()},
-                                             {"planning", plan_.Finish().samples}};
+                                             {"planning", plan_.Finish().samples},
+                                             {"planning_constant_velocity", plan_cv_.Finish().samples}};
   for (const char* m : kMetricNames) {
-    if (!copy_paste_ && std::string(m) == "forecast_copy_paste") continue;
+    if (MetricOff(m, baselines_)) continue;
     scored[m] = counts.at(m);
     json reasons = json::object();
     auto it = skipped_.find(m);
@@ -431,19 +469,26 @@ std::string OpenLoopTables::ToMarkdown() const {
     o << " " << Fmt(P * a) << " |\n";
   };
   row2(model_name_, fc_);
-  if (copy_paste_) row2("copy-paste:" + model_name_, fc_cp_);
+  if (baselines_.copy_paste) row2("copy-paste:" + model_name_, fc_cp_);
   o << "\n" << fc_[0].samples() << " samples.\n\n";
   // Table 3.
-  const OpenLoopMetrics m = plan_.Finish();
   o << "## Table 3: open-loop planning\n\n| metric | 1s | 2s | 3s | Avg |\n|---|---:|---:|---:|---:|\n";
-  auto row3 = [&](const std::string& name, const std::array<double, 3>& v) {
-    o << "| " << name << " | " << Fmt(v[0]) << " | " << Fmt(v[1]) << " | " << Fmt(v[2]) << " | " << Fmt(m.Avg(v)) << " |\n";
+  auto rows3 = [&](const OpenLoopMetrics& m, const std::string& prefix) {
+    auto row3 = [&](const std::string& name, const std::array<double, 3>& v) {
+      o << "| " << prefix << name << " | " << Fmt(v[0]) << " | " << Fmt(v[1]) << " | " << Fmt(v[2]) << " | "
+        << Fmt(m.Avg(v)) << " |\n";
+    };
+    row3("L2 stp3 (m; ST-P3/VAD/paper: mean over the horizon)", m.l2_stp3_m);
+    row3("L2 at (m; UniAD: at the horizon)", m.l2_at_m);
+    row3("Collision stp3 (%; ST-P3 grid, unrotated ego box)", m.collision_stp3_pct);
+    row3("Collision exact (%; FCL, rotated ego box, 0.1 s)", m.collision_exact_pct);
   };
-  row3("L2 stp3 (m; ST-P3/VAD/paper: mean over the horizon)", m.l2_stp3_m);
-  row3("L2 at (m; UniAD: at the horizon)", m.l2_at_m);
-  row3("Collision stp3 (%; ST-P3 grid, unrotated ego box)", m.collision_stp3_pct);
-  row3("Collision exact (%; FCL, rotated ego box, 0.1 s)", m.collision_exact_pct);
-  o << "\n" << m.samples << " samples.\n\n";
+  const OpenLoopMetrics m = plan_.Finish();
+  rows3(m, "");
+  if (baselines_.constant_velocity) rows3(plan_cv_.Finish(), "constant velocity: ");
+  o << "\n" << m.samples << " samples";
+  if (baselines_.constant_velocity) o << " (constant velocity: " << plan_cv_.Finish().samples << ")";
+  o << ".\n\n";
   // Left out.
   o << "## Samples left out of a metric\n\n| metric | scored | left out | why |\n|---|---:|---:|---|\n";
   const json j = ToJson();

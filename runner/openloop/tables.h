@@ -4,7 +4,9 @@
 //   Table 2  4D forecasting at 1/2/3 s and Avg, full grid, one confusion per
 //            horizon; with copy_paste a second row: the prediction at t copied
 //            to every horizon (the Copy&Paste baseline of the same model);
-//   Table 3  L2 (stp3, at) and collision (stp3 grid, exact FCL) at 1/2/3 s and Avg.
+//   Table 3  L2 (stp3, at) and collision (stp3 grid, exact FCL) at 1/2/3 s and Avg;
+//            with constant_velocity the same for the ego's velocity at t held
+//            for 3 s (a straight line, the baseline on the same samples).
 // Occupancy numbers are printed and written in percent (x 100), L2 in metres,
 // collision rates in percent. Confusion matrices and ray counts are summed over
 // the set; planning samples are added in sample order, so totals do not depend
@@ -36,7 +38,17 @@
 namespace occloop::openloop {
 
 /// The metric names used for skip counts and in tables.json.
-inline const std::array<const char*, 5> kMetricNames = {"occupancy", "rayiou", "forecast", "forecast_copy_paste", "planning"};
+inline const std::array<const char*, 6> kMetricNames = {"occupancy", "rayiou", "forecast", "forecast_copy_paste",
+                                                        "planning", "planning_constant_velocity"};
+
+/// The baselines scored beside the model on the same samples.
+struct Baselines {
+  bool copy_paste = false;         ///< Table 2: the prediction at t copied to 1/2/3 s
+  bool constant_velocity = false;  ///< Table 3: the ego's velocity at t held for 3 s
+};
+
+/// The ego's velocity at t held for 3 s: waypoint k at v (0.5 k) s.
+Trajectory ConstantVelocityTrajectory(const Vec2& v_E_mps);
 
 /// RayIoU counts summed over samples (RayIoUAccumulator's counts, mergeable).
 /// IoU_c,th = TP / (gt + pred - TP), NaN when 0 / 0; RayIoU@th = NaN-mean over
@@ -60,6 +72,9 @@ struct SampleScore {
   std::optional<RayCounts> ray;
   std::optional<std::array<OccupancyConfusion, 3>> forecast, forecast_copy_paste;
   std::optional<OpenLoopSample> planning;
+  /// The constant-velocity trajectory of the same sample (scored against
+  /// planning's ground truth and agents); present only with planning.
+  std::optional<Trajectory> planning_constant_velocity;
   /// metric name (kMetricNames) -> why this sample is not in it.
   std::map<std::string, SkipReason> skipped;
 
@@ -72,7 +87,7 @@ struct SampleScore {
 /// Scores one sample. `failure` (a whole-sample prediction failure, or no
 /// ego pose) leaves the sample out of every metric with that reason.
 SampleScore ScoreSample(const SampleGroundTruth& gt, const SamplePrediction& pred, const std::optional<SkipReason>& failure,
-                        bool copy_paste);
+                        const Baselines& baselines);
 
 /// A confusion matrix with exactly these counts and one sample (rebuilt
 /// through OccupancyConfusion::Add, so the metric code stays the one definition).
@@ -81,7 +96,7 @@ OccupancyConfusion ConfusionFromCounts(const std::array<uint64_t, kNumOcc3dClass
 /// Sums SampleScores (Add in sample order).
 class OpenLoopTables {
  public:
-  OpenLoopTables(std::string model_name, bool copy_paste);
+  OpenLoopTables(std::string model_name, const Baselines& baselines);
   void Add(const SampleScore& s);
 
   int samples() const { return samples_; }
@@ -90,6 +105,7 @@ class OpenLoopTables {
   const std::array<OccupancyConfusion, 3>& forecast() const { return fc_; }
   const std::array<OccupancyConfusion, 3>& forecast_copy_paste() const { return fc_cp_; }
   OpenLoopMetrics planning() const { return plan_.Finish(); }
+  OpenLoopMetrics planning_constant_velocity() const { return plan_cv_.Finish(); }
   /// metric -> reason category -> samples.
   const std::map<std::string, std::map<std::string, int>>& skipped() const { return skipped_; }
 
@@ -101,12 +117,12 @@ class OpenLoopTables {
 
  private:
   std::string model_name_;
-  bool copy_paste_;
+  Baselines baselines_;
   int samples_ = 0;
   OccupancyConfusion occ_;
   RayCounts ray_;
   std::array<OccupancyConfusion, 3> fc_, fc_cp_;
-  OpenLoopAccumulator plan_;
+  OpenLoopAccumulator plan_, plan_cv_;
   std::map<std::string, std::map<std::string, int>> skipped_;
 };
 

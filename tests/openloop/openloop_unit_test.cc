@@ -251,9 +251,9 @@ TEST(OpenLoopTables, HandComputedOccupancyForecastAndPlanning) {
   SamplePrediction pb;
   for (int h = 0; h < 4; ++h) pb.occupancy[h] = FixedLabels().semantics;
 
-  OpenLoopTables tables("fixed", /*copy_paste=*/true);
-  const SampleScore sa = ScoreSample(a, pa, std::nullopt, true);
-  const SampleScore sb = ScoreSample(b, pb, std::nullopt, true);
+  OpenLoopTables tables("fixed", Baselines{/*copy_paste=*/true, /*constant_velocity=*/false});
+  const SampleScore sa = ScoreSample(a, pa, std::nullopt, Baselines{true, false});
+  const SampleScore sb = ScoreSample(b, pb, std::nullopt, Baselines{true, false});
   EXPECT_EQ(sa.skipped.at("forecast").category, "occ.npz has no forecast");
   EXPECT_FALSE(sa.skipped.count("forecast_copy_paste"));
   EXPECT_EQ(sb.skipped.at("planning").category, "no 6 future keyframes");
@@ -315,6 +315,58 @@ TEST(OpenLoopTables, HandComputedOccupancyForecastAndPlanning) {
   EXPECT_NE(md.find("| L2 stp3 (m; ST-P3/VAD/paper: mean over the horizon) | 0.75 | 1.25 | 1.75 | 1.25 |"), std::string::npos) << md;
 }
 
+// The constant-velocity baseline: the ego's velocity at t held for 3 s,
+// scored against the same ground truth and agents as the model's trajectory.
+TEST(OpenLoopTables, ConstantVelocityRowsOnTheModelsSamples) {
+  EXPECT_NEAR(ConstantVelocityTrajectory(Vec2(4.0, 1.0)).p_E[5].x(), 12.0, 1e-12);
+  EXPECT_NEAR(ConstantVelocityTrajectory(Vec2(4.0, 1.0)).p_E[0].y(), 0.5, 1e-12);
+  // The ground truth drives at 5 m/s (2.5 m per step); the previous keyframe says 4 m/s:
+  // the baseline falls behind by 0.5 m per step (L2 stp3 0.75 / 1.25 / 1.75 m), no collision.
+  SampleGroundTruth a = FixedGroundTruth();
+  a.v_E_mps = Vec2(4.0, 0.0);
+  SamplePrediction pa;
+  pa.occupancy[0] = FixedLabels().semantics;
+  pa.trajectory = a.trajectory;  // the model: perfect
+  // Sample B: the first keyframe of its scene (no velocity): the model is scored, the baseline is not.
+  SampleGroundTruth b = FixedGroundTruth();
+  b.token = Tok("f1ed", 2);
+  SamplePrediction pb = pa;
+  // Sample C: no six future keyframes: neither.
+  SampleGroundTruth c = FixedGroundTruth();
+  c.token = Tok("f1ed", 3);
+  c.full_future = false;
+  c.v_E_mps = Vec2(4.0, 0.0);
+  const Baselines with{false, true};
+  OpenLoopTables tables("fixed", with);
+  const SampleScore sa = ScoreSample(a, pa, std::nullopt, with);
+  ASSERT_TRUE(sa.planning_constant_velocity);
+  tables.Add(SampleScore::FromJson(nlohmann::json::parse(sa.ToJson().dump()), "journal"));  // via the journal
+  const SampleScore sb = ScoreSample(b, pb, std::nullopt, with);
+  EXPECT_EQ(sb.skipped.at("planning_constant_velocity").category, "no previous keyframe");
+  EXPECT_FALSE(sb.skipped.count("planning"));
+  tables.Add(sb);
+  const SampleScore sc = ScoreSample(c, pb, std::nullopt, with);
+  EXPECT_EQ(sc.skipped.at("planning_constant_velocity").category, "no 6 future keyframes");
+  tables.Add(sc);
+  const nlohmann::json j = tables.ToJson();
+  EXPECT_EQ(j["table3_planning"]["samples"], 2);
+  EXPECT_NEAR(j["table3_planning"]["l2_stp3_m_3s"].get<double>(), 0.0, 1e-12);
+  const auto& cv = j["table3_planning_constant_velocity"];
+  EXPECT_EQ(cv["samples"], 1);
+  EXPECT_NEAR(cv["l2_stp3_m_1s"].get<double>(), 0.75, 1e-9);
+  EXPECT_NEAR(cv["l2_stp3_m_3s"].get<double>(), 1.75, 1e-9);
+  EXPECT_NEAR(cv["collision_exact_pct_3s"].get<double>(), 0.0, 1e-12);
+  EXPECT_EQ(j["skipped"]["planning_constant_velocity"]["no previous keyframe"], 1);
+  const std::string md = tables.ToMarkdown();
+  EXPECT_NE(md.find("| constant velocity: L2 stp3 (m; ST-P3/VAD/paper: mean over the horizon) | 0.75 | 1.25 | 1.75 | 1.25 |"),
+            std::string::npos) << md;
+  // Off: no row, no count.
+  OpenLoopTables off("fixed", Baselines{});
+  off.Add(ScoreSample(a, pa, std::nullopt, Baselines{}));
+  EXPECT_FALSE(off.ToJson().contains("table3_planning_constant_velocity"));
+  EXPECT_FALSE(off.ToJson()["scored"].contains("planning_constant_velocity"));
+}
+
 TEST(OpenLoopTables, RayCountsMergeLikeTheAccumulator) {
   SampleGroundTruth gt = FixedGroundTruth();
   // A wall of manmade in front of the lidar, a car behind it in the prediction only.
@@ -341,9 +393,9 @@ TEST(OpenLoopTables, RayCountsMergeLikeTheAccumulator) {
 
 TEST(OpenLoopTables, WholeSampleFailureIsCountedUnderEveryMetric) {
   const SampleGroundTruth gt = FixedGroundTruth();
-  const SampleScore s = ScoreSample(gt, SamplePrediction{}, SkipReason{"image unreadable", "a.jpg: cannot be decoded"}, false);
+  const SampleScore s = ScoreSample(gt, SamplePrediction{}, SkipReason{"image unreadable", "a.jpg: cannot be decoded"}, Baselines{});
   EXPECT_EQ(s.skipped.size(), 4u);  // no copy-paste row
-  OpenLoopTables t("m", false);
+  OpenLoopTables t("m", Baselines{});
   t.Add(s);
   const auto j = t.ToJson();
   for (const char* m : {"occupancy", "rayiou", "forecast", "planning"}) {
