@@ -58,7 +58,7 @@ struct LoopOutput {
   int decisions = 0;
   double planning_ms_sum = 0.0;
   double planning_ms_max = 0.0;
-  EpisodeTiming::Part render, voxelise, model, gate, fallback;
+  EpisodeTiming::Part render, voxelise, model, gate, fallback, score, sim;
   int video_frames = 0;
   bool scored = false;
   OccupancyScorer scorer;
@@ -163,7 +163,9 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
             ++out.model_failures;
             Log().warn("model failed at t = {} s: {}", state->t_s, st.ToString());
           }
+          const Clock::time_point ts = Clock::now();
           out.scorer.Add(sensors->labels(), prediction ? &*prediction : nullptr);
+          out.score.Add(1e3 * SecondsSince(ts));
           model_line = {{"status", StatusJson(st)}, {"command", static_cast<int>(command)}, {"latency_ms", model_ms}};
           if (model_planner != nullptr) {
             if (prediction) {
@@ -248,8 +250,10 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
         out.planning_ms_sum += record.planning_time_ms;
         out.planning_ms_max = std::max(out.planning_ms_max, record.planning_time_ms);
       }
+      const Clock::time_point tsim = Clock::now();
       const TrackerOutput command = tracker.Step(state->ego, state->t_s);
       state = &sim->StepWithEgo(command.X_WE, command.speed_mps);
+      out.sim.Add(1e3 * SecondsSince(tsim));
     }
     recorder.AddStep(*state);
     ++step;
@@ -350,6 +354,8 @@ nlohmann::json EpisodeTiming::ToJson() const {
           {"model", model.ToJson()},
           {"gate", gate.ToJson()},
           {"fallback", fallback.ToJson()},
+          {"score", score.ToJson()},
+          {"sim", sim.ToJson()},
           {"model_load_ms", model_load_ms},
           {"video_frames", video_frames}};
 }
@@ -431,6 +437,8 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     timing.model = loop.model;
     timing.gate = loop.gate;
     timing.fallback = loop.fallback;
+    timing.score = loop.score;
+    timing.sim = loop.sim;
     timing.video_frames = loop.video_frames;
   } catch (const std::exception& e) {
     result = FailedResult(id, DescribeException(id, e));

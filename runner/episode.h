@@ -79,15 +79,17 @@ struct EpisodeTiming {
   /// Per-decision means and maxima (ms) of the parts, over the decisions
   /// where the part ran: render (six views), voxelise (GT + masks, and the
   /// oracle forecast), model (Predict), gate (the check of the candidate),
-  /// fallback (OMPL search, decisions where it ran). model_load_ms: loading
-  /// inside this run (0 when the worker had it loaded).
+  /// fallback (OMPL search, decisions where it ran), score (the online
+  /// occupancy scores, decisions with a model), sim (one 0.1 s step of the
+  /// tracker and SUMO, per step of a planner-driven run). model_load_ms:
+  /// loading inside this run (0 when the worker had it loaded).
   struct Part {
     int n = 0;
     double sum_ms = 0.0, max_ms = 0.0;
     void Add(double ms);
     nlohmann::json ToJson() const;
   };
-  Part render, voxelise, model, gate, fallback;
+  Part render, voxelise, model, gate, fallback, score, sim;
   double model_load_ms = 0.0;
   int video_frames = 0;
   nlohmann::json ToJson() const;
