@@ -62,8 +62,9 @@ fi
 #    (bench/runner/model_loop.yaml), -j 1, BENCH_LOOP_REPS times (3): per
 #    decision, the median over all decisions of the run of the model's
 #    latency, rendering, ground-truth voxelisation (with mask_camera), the
-#    planner (gate and fallback included) and everything else (the rest of the
-#    loop's wall time per decision: SUMO, the scene, scoring, logging); then
+#    planner (gate and fallback included), the means of the online scores and
+#    of SUMO + tracker, and everything else (the rest of the loop's wall time
+#    per decision: the scene, observation copies, logging); then
 #    simulated s per wall s. The figures printed are the medians over the repetitions.
 MODEL_CKPT=${BENCH_MODEL:-models/preworld-small/preworld-small.ckpt}
 if [ -f "$MODEL_CKPT" ]; then
@@ -87,6 +88,9 @@ for r in range(1, reps + 1):
         "planner": [s["decision"]["planning_time_ms"] for s in dec],
     }
     med = {k: statistics.median(v) for k, v in stage.items()}
+    # timing.json's means: the online scores, and SUMO + tracker over a decision's 5 steps.
+    med["online scores (mean)"] = timing["score"]["mean_ms"]
+    med["SUMO + tracker (mean)"] = timing["sim"]["mean_ms"] * timing["steps"] / max(1, len(dec))
     per_decision_ms = 1e3 * timing["wall_s"] / max(1, len(dec))
     med["everything else"] = per_decision_ms - sum(med.values())
     med["decision (wall / decisions)"] = per_decision_ms
