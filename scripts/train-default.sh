@@ -42,10 +42,14 @@ if [ "$STAGE" = pretrain ] || [ "$STAGE" = all ]; then
   stopped pre-training
 fi
 if [ "$STAGE" = finetune ] || [ "$STAGE" = all ]; then
+  # The run's own checkpoint is finetune.ckpt (resumable, mid-epoch too); the
+  # shipped preworld-small.ckpt is a copy of it once the stage is complete
+  # (MODEL_CARD.md says which state a commit ships while it is not).
   run "$B" train --config "$CONFIG" --stage finetune --init "$OUT/pretrain.ckpt" --data "$DATA/train" \
-    --out "$OUT/preworld-small.ckpt" --resume ${FINETUNE_EPOCHS:+--epochs "$FINETUNE_EPOCHS"} \
+    --out "$OUT/finetune.ckpt" --resume ${FINETUNE_EPOCHS:+--epochs "$FINETUNE_EPOCHS"} \
     ${TIME_LIMIT:+--time-limit "$TIME_LIMIT"} | tee "$LOG"
   stopped fine-tuning
+  cp "$OUT/finetune.ckpt" "$OUT/preworld-small.ckpt"
 fi
 if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
   GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$CONFIG")
