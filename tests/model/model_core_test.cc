@@ -718,7 +718,7 @@ TEST(PreWorldModelTest, UntrainedModelPredictsFourHorizonsOnTheOcc3dGrid) {
 // prediction without the cache predicts.
 TEST(LiftCacheTest, ConsecutiveKeyframesReuseTheHistoryVolumeAndPredictTheSame) {
   PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
-  torch::set_num_threads(1);
+  SetIntraOpThreads(1);
   torch::manual_seed(3);
   PreWorldNet net(c);
   const CameraRig rig = NuScenesRig().Scaled(c.image_width, c.image_height);
@@ -767,7 +767,7 @@ TEST(CheckpointTest, SavedAndLoadedModelGivesIdenticalPredictions) {
     const std::string path = TempPath("ckpt");
     SaveCheckpoint(path, CheckpointMeta{c, "finetune", 1, 0, {}}, *net, &opt);
     Prediction a;
-    torch::set_num_threads(1);  // as the loaded model runs (float sums depend on the split)
+    SetIntraOpThreads(1);  // as the loaded model runs: torch and OpenBLAS (float sums depend on the split)
     ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, obs, &a).ok());
     auto loaded = LoadPreWorldModel(path, 1);
     Prediction b;
