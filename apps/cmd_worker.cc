@@ -1,10 +1,5 @@
 // `occloop worker` (hidden): the worker process of `occloop run`
 // (runner/worker.h has the protocol). Not meant to be run by hand.
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cstdio>
-
 #include "apps/command_registry.h"
 #include "core/log.h"
 #include "render/rasteriser.h"
@@ -29,22 +24,7 @@ const CommandRegistrar kRegistrar("worker", [](CLI::App& app, int* exit_code) {
   cmd->callback([&app, options, render_size, exit_code] {
     SetLogLevel(app.get_option("--log-level")->as<std::string>());
     if (!render_size->empty()) ParseResolution(*render_size, &options->loop.render_width, &options->loop.render_height);
-    // Replies go to the original stdout; everything else printed to stdout
-    // (SUMO's messages) is sent to stderr so it cannot corrupt the protocol.
-    // Both channels move to close-on-exec descriptors, and stdin becomes
-    // /dev/null, so tools the scenario generation runs never see them.
-    std::fflush(stdout);
-    const int request_fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 3);
-    const int reply_fd = ::fcntl(STDOUT_FILENO, F_DUPFD_CLOEXEC, 3);
-    ::dup2(STDERR_FILENO, STDOUT_FILENO);
-    const int null_fd = ::open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) {
-      ::dup2(null_fd, STDIN_FILENO);
-      ::close(null_fd);
-    }
-    *exit_code = ServeWorker(*options, request_fd, reply_fd);
-    ::close(request_fd);
-    ::close(reply_fd);
+    *exit_code = ServeWorkerOnStdio(*options);
   });
   return cmd;
 });

@@ -106,23 +106,14 @@ void CloseCloexecDescriptors() {
   }
 }
 
-// The forked child's life when it serves in process: `occloop worker`'s
-// descriptor setup (apps/cmd_worker.cc), ServeWorker, and _exit (the parent's
-// atexit handlers and static destructors are the parent's).
+// The forked child's life when it serves in process: ServeWorkerOnStdio,
+// as `occloop worker` runs it, and _exit (the parent's atexit handlers and
+// static destructors are the parent's).
 [[noreturn]] void ServeForkedWorker(const WorkerOptions& options) {
   CloseCloexecDescriptors();
   int rc = 2;
   try {
-    std::fflush(stdout);
-    const int request_fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 3);
-    const int reply_fd = ::fcntl(STDOUT_FILENO, F_DUPFD_CLOEXEC, 3);
-    ::dup2(STDERR_FILENO, STDOUT_FILENO);
-    const int null_fd = ::open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) {
-      ::dup2(null_fd, STDIN_FILENO);
-      ::close(null_fd);
-    }
-    rc = ServeWorker(options, request_fd, reply_fd);
+    rc = ServeWorkerOnStdio(options);
   } catch (const std::exception& e) {
     Log().error("{}", e.what());
   }

@@ -1,8 +1,10 @@
 #include "runner/worker.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -95,6 +97,30 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
     WriteAll(out_fd, std::to_string(index) + (result.ok ? " ok\n" : " failed\n"));
   }
   return 0;
+}
+
+int ServeWorkerOnStdio(const WorkerOptions& options) {
+  std::fflush(stdout);
+  const int request_fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 3);
+  const int reply_fd = ::fcntl(STDOUT_FILENO, F_DUPFD_CLOEXEC, 3);
+  if (request_fd < 0 || reply_fd < 0) throw std::runtime_error(std::string("worker: cannot move its pipes: ") + std::strerror(errno));
+  ::dup2(STDERR_FILENO, STDOUT_FILENO);
+  const int null_fd = ::open("/dev/null", O_RDONLY);
+  if (null_fd >= 0) {
+    ::dup2(null_fd, STDIN_FILENO);
+    ::close(null_fd);
+  }
+  int rc = 0;
+  try {
+    rc = ServeWorker(options, request_fd, reply_fd);
+  } catch (...) {
+    ::close(request_fd);
+    ::close(reply_fd);
+    throw;
+  }
+  ::close(request_fd);
+  ::close(reply_fd);
+  return rc;
 }
 
 }  // namespace occloop

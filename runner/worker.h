@@ -41,4 +41,12 @@ struct WorkerOptions {
 ///   when the reply channel fails.
 int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd);
 
+/// ServeWorker on the process's standard descriptors, as a worker process
+/// runs it (`occloop worker`, or a child forked by RunBatch): requests on
+/// stdin, replies on the original stdout; both move to close-on-exec
+/// descriptors, stdout becomes stderr (so SUMO's messages cannot corrupt the
+/// protocol) and stdin /dev/null (so tools the scenario generation runs never
+/// see them). Same return and exceptions as ServeWorker.
+int ServeWorkerOnStdio(const WorkerOptions& options);
+
 }  // namespace occloop

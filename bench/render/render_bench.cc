@@ -75,26 +75,21 @@ void BM_VoxeliseWithBothMasks(benchmark::State& state) {
 }
 BENCHMARK(BM_VoxeliseWithBothMasks)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_VoxeliseWithBothMasksOneThread(benchmark::State& state) {
+// One thread, as the closed loop's workers. Arg 1: both masks (what `gen`
+// exports); arg 0: semantics and mask_camera, what the loop computes per decision.
+void BM_VoxeliseOneThread(benchmark::State& state) {
   VoxeliserConfig c;
   c.threads = 1;
   const Voxeliser v(c);
   const CameraRig rig = NuScenesRig();
   Occ3dLabels labels;
-  for (auto _ : state) v.Compute(F().scene, rig, &labels);
+  const bool lidar = state.range(0) != 0;
+  for (auto _ : state) {
+    if (lidar) v.Compute(F().scene, rig, &labels);
+    else v.ComputeWithCameraMask(F().scene, rig, &labels);
+  }
 }
-BENCHMARK(BM_VoxeliseWithBothMasksOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-// What the closed loop computes per decision (one thread, as its workers).
-void BM_VoxeliseWithCameraMaskOneThread(benchmark::State& state) {
-  VoxeliserConfig c;
-  c.threads = 1;
-  const Voxeliser v(c);
-  const CameraRig rig = NuScenesRig();
-  Occ3dLabels labels;
-  for (auto _ : state) v.ComputeWithCameraMask(F().scene, rig, &labels);
-}
-BENCHMARK(BM_VoxeliseWithCameraMaskOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VoxeliseOneThread)->ArgName("lidar_mask")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The closed-loop budget: six views at model resolution plus GT with masks.
 void BM_ModelFrame(benchmark::State& state) {
