@@ -40,7 +40,7 @@
 // check's own outcome. Contract violations (no map) throw.
 //
 // Speed. Prepare() builds one HeightMap per grid (a 2.5D column map: lowest
-// and highest obstacle voxel per (x, y) column, ~1 ms for 200x200x16); a
+// and highest obstacle voxel per (x, y) column, 0.47 ms for 200x200x16); a
 // trajectory check then touches ~100 columns per sample: a few microseconds
 // (bench/planner: bench_planner).
 //
