@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <random>
+
 #include <cmath>
 
 #include "metrics/ray_iou.h"
@@ -59,6 +63,37 @@ TEST(OccupancyTest, BadLabelNamesValueAndVoxelAndLeavesCountsUnchanged) {
   }
   EXPECT_EQ(c.count(4, 4), 0u);
   EXPECT_THROW(c.Add(std::vector<uint8_t>{4}, std::vector<uint8_t>{4, 4}), std::invalid_argument);
+}
+
+// The counts equal a voxel-by-voxel count whatever the mix of all-free
+// eight-voxel runs, masked-off runs, partial masks and mask values > 1.
+TEST(OccupancyTest, CountsEqualANaiveCountOnGridsWithFreeRuns) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    const size_t n = 1000 + rng() % 77;  // not a multiple of 8
+    std::vector<uint8_t> pred(n, kFreeLabel), gt(n, kFreeLabel), mask(n, 1);
+    for (size_t i = 0; i < n; ++i) {
+      if (rng() % 5 == 0) pred[i] = static_cast<uint8_t>(rng() % 18);
+      if (rng() % 5 == 0) gt[i] = static_cast<uint8_t>(rng() % 18);
+      if (rng() % 4 == 0) mask[i] = static_cast<uint8_t>(rng() % 3);  // 0, 1 or 2
+    }
+    for (size_t i = 0; i < n; i += 97) std::fill_n(mask.begin() + i, std::min<size_t>(24, n - i), 0);
+    for (size_t i = 40; i < n; i += 131) {
+      std::fill_n(pred.begin() + i, std::min<size_t>(32, n - i), kFreeLabel);
+      std::fill_n(gt.begin() + i, std::min<size_t>(32, n - i), kFreeLabel);
+      std::fill_n(mask.begin() + i, std::min<size_t>(32, n - i), 1);
+    }
+    for (const bool masked : {true, false}) {
+      OccupancyConfusion c;
+      c.Add(pred, gt, masked ? &mask : nullptr);
+      std::array<uint64_t, kNumOcc3dClasses * kNumOcc3dClasses> want{};
+      for (size_t i = 0; i < n; ++i)
+        if (!masked || mask[i] != 0) ++want[gt[i] * kNumOcc3dClasses + pred[i]];
+      for (int g = 0; g < kNumOcc3dClasses; ++g)
+        for (int p = 0; p < kNumOcc3dClasses; ++p)
+          ASSERT_EQ(c.count(g, p), want[g * kNumOcc3dClasses + p]) << trial << " " << masked << " " << g << " " << p;
+    }
+  }
 }
 
 TEST(OccupancyTest, ForecastPerHorizonAndAverage) {
