@@ -5,9 +5,8 @@
 
 #include <algorithm>
 #include <array>
-#include <random>
-
 #include <cmath>
+#include <random>
 
 #include "metrics/ray_iou.h"
 
