@@ -54,6 +54,30 @@ bool FootprintsCollide(const Box& a, const Box& b) {
 
 Vec2 Heading(double yaw) { return {std::cos(yaw), std::sin(yaw)}; }
 
+double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+bool SegmentsIntersect(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const double d1 = Cross(b - a, c - a), d2 = Cross(b - a, d - a);
+  const double d3 = Cross(d - c, a - c), d4 = Cross(d - c, b - c);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) return true;
+  auto on = [](const Vec2& p, const Vec2& q, const Vec2& r, double cr) {
+    return cr == 0.0 && std::min(p.x(), q.x()) <= r.x() && r.x() <= std::max(p.x(), q.x()) &&
+           std::min(p.y(), q.y()) <= r.y() && r.y() <= std::max(p.y(), q.y());
+  };
+  return on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4);
+}
+
+/// The segment a-b touches the (planar) box: an end inside it or a crossing of an edge.
+bool SegmentTouchesBox(const Vec2& a, const Vec2& b, const Box& box) {
+  const std::array<Vec2, 4> q = box.Corners2();
+  const std::vector<Vec2> poly(q.begin(), q.end());
+  if (PointInPolygon(poly, a) || PointInPolygon(poly, b)) return true;
+  for (size_t i = 0; i < 4; ++i) {
+    if (SegmentsIntersect(a, b, q[i], q[(i + 1) % 4])) return true;
+  }
+  return false;
+}
+
 Vec2 AgentVelocity(const AgentState& a) {
   if (a.v_W.squaredNorm() > 0.0 || a.speed_mps == 0.0) return a.v_W;
   return a.speed_mps * Heading(a.box_W.yaw);
@@ -205,12 +229,39 @@ nlohmann::json DecisionRecord::ToJson() const {
   return j;
 }
 
+bool EgoWithinItsLane(const std::array<Vec2, 4>& corners_W, const std::string& ego_lane_id, const StaticMap& map) {
+  const MapArea* own = nullptr;
+  bool has_lanes = false;
+  for (const MapArea& a : map.areas()) {
+    if (a.kind != MapAreaKind::kLane) continue;
+    has_lanes = true;
+    if (a.id == ego_lane_id) own = &a;
+  }
+  if (!has_lanes) return true;
+  for (const Vec2& c : corners_W) {
+    if (!map.IsDrivable(c)) return false;
+  }
+  if (ego_lane_id.empty() || ego_lane_id[0] == ':' || own == nullptr) return true;
+  for (const Vec2& c : corners_W) {
+    if (PointInPolygon(own->polygon_W, c)) continue;
+    bool in_junction = false;
+    for (const MapArea& a : map.areas()) {
+      const bool junction_part = a.kind == MapAreaKind::kJunction || (a.kind == MapAreaKind::kLane && !a.id.empty() && a.id[0] == ':');
+      if (junction_part && PointInPolygon(a.polygon_W, c)) { in_junction = true; break; }
+    }
+    if (!in_junction) return false;
+  }
+  return true;
+}
+
 nlohmann::json CollisionEvent::ToJson() const {
   nlohmann::json j;
   j["t_s"] = Num(t_s);
   j["other_id"] = other_id;
   j["other_class"] = other_class;
   j["is_static"] = is_static;
+  j["kind"] = kind;
+  j["ego_within_lane"] = ego_within_lane;
   j["at_fault"] = at_fault;
   j["ego_speed_mps"] = Num(ego_speed_mps);
   return j;
@@ -396,15 +447,21 @@ ClosedLoopMetrics ClosedLoopRecorder::Finish(const ExpertLog* expert) const {
       e.other_class = std::string(Occ3dClassName(p.cls));
       e.is_static = p.is_static;
       e.ego_speed_mps = ego.speed_mps;
-      const bool stopped = ego_speed < kStoppedSpeed_mps;
-      bool hit_from_behind = false;
-      if (!p.is_static) {
-        const Vec2 c(p.box.center.x(), p.box.center.y());
-        const bool behind = (c - p_rear).dot(heading) < 0.0;
-        const bool approaching = p.v_W.dot(heading) > v_ego.dot(heading);
-        hit_from_behind = behind && approaching;
+      const std::array<Vec2, 4> ego_corners = ego_box.Corners2();
+      e.ego_within_lane = EgoWithinItsLane(ego_corners, w.ego_lane_id, map_);
+      const Vec2 c(p.box.center.x(), p.box.center.y());
+      if (ego_speed < kStoppedSpeed_mps) {
+        e.kind = "stopped_ego";
+      } else if (p.is_static || p.v_W.norm() < kStoppedSpeed_mps) {
+        e.kind = "stopped_other";
+      } else if ((c - p_rear).dot(heading) < 0.0) {
+        e.kind = "rear";
+      } else if (SegmentTouchesBox(ego_corners[0], ego_corners[3], p.box)) {
+        e.kind = "front";
+      } else {
+        e.kind = "lateral";
       }
-      e.at_fault = !stopped && !hit_from_behind;
+      e.at_fault = e.kind == "stopped_other" || e.kind == "front" || (e.kind == "lateral" && !e.ego_within_lane);
       if (e.at_fault) {
         ++m.at_fault_collisions;
         if (p.is_static) {

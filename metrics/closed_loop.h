@@ -7,10 +7,16 @@
 // - collision: the ego box (EgoBox) overlapping or touching an agent's box or
 //   a StaticMap prop, tested with FCL at every recorded step. A contact episode
 //   with one party (consecutive steps in contact) counts once, at its first step.
-//   At fault unless, at first contact, the ego was stopped (|speed| <
-//   kStoppedSpeed_mps) or was hit from behind: the other party is an agent whose
-//   box centre lies behind the ego's rear-axle line and whose velocity along the
-//   ego heading exceeds the ego's (it is closing in from behind).
+//   Each collision is classified as nuPlan's no_ego_at_fault_collisions does
+//   (CollisionEvent::kind), in this order: "stopped_ego" (|ego speed| <
+//   kStoppedSpeed_mps), "stopped_other" (a prop, or an agent slower than
+//   kStoppedSpeed_mps), "rear" (the other's box centre lies behind the ego's
+//   rear-axle line), "front" (the ego's front edge touches the other's box),
+//   else "lateral". At fault: "stopped_other" and "front" always; "lateral" when
+//   the ego was not within its own lane at first contact (EgoWithinItsLane:
+//   straddling a lane boundary, on the opposite carriageway or off the
+//   drivable area); never "stopped_ego" or "rear". So a vehicle that runs a red
+//   light into the side of an ego driving in its lane is not the ego's fault.
 // - off-road: a step is off-road when any ego box corner is outside
 //   StaticMap::IsDrivable. An off-road episode is a run of consecutive off-road
 //   steps lasting more than 0.5 s (more than 5 steps, each step stands for 0.1 s).
@@ -60,6 +66,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
@@ -107,11 +114,22 @@ struct DecisionRecord {
   nlohmann::json ToJson() const;
 };
 
+/// True when every corner of the ego box lies on the drivable area and, while
+/// the ego is on a normal (not internal, not ':'-prefixed) lane, each corner
+/// lies in that lane's polygon, a junction polygon or an internal lane's
+/// polygon: not straddling into a neighbouring or opposing lane. Inside a
+/// junction (internal lane; SUMO's internal lanes overlap by design) only the
+/// drivable-area test applies. Maps without lane polygons: always true.
+bool EgoWithinItsLane(const std::array<Vec2, 4>& corners_W, const std::string& ego_lane_id, const StaticMap& map);
+
 struct CollisionEvent {
   double t_s = 0.0;              ///< first contact
   std::string other_id;
   std::string other_class;       ///< Occ3D class name of the agent or prop
   bool is_static = false;        ///< a StaticMap prop
+  /// "stopped_ego" | "stopped_other" | "rear" | "front" | "lateral" (see the top of this file)
+  std::string kind;
+  bool ego_within_lane = true;   ///< EgoWithinItsLane at first contact
   bool at_fault = true;
   double ego_speed_mps = 0.0;
   nlohmann::json ToJson() const;

@@ -124,6 +124,25 @@ void NeedPositive(YamlMap& m, const std::string& key, double v, bool allow_zero 
   }
 }
 
+/// Upper bounds that keep a scenario finite and its generation quick; a value
+/// beyond one is a typo far more often than a wish (documented in README.md).
+constexpr double kMaxDuration_s = 3600.0;        // one simulated hour per episode
+constexpr double kMaxDepart_s = 3600.0;
+constexpr double kMaxLength_m = 5000.0;          // generated edge / arm length
+constexpr int kMaxGridNodes = 50;                // grid x_number, y_number
+constexpr int kMaxSpiderArms = 32, kMaxSpiderCircles = 50, kMaxRandomIterations = 10000;
+constexpr double kMaxFlowPerHour = 20000.0;      // vehicles or pedestrians per hour
+constexpr double kMaxAgentRadius_m = 1000.0;
+
+template <typename T>
+void NeedAtMost(YamlMap& m, const std::string& key, T v, T max) {
+  if (v > max) {
+    std::ostringstream o;
+    o << "expected at most " << max << ", got " << v;
+    m.Fail(key, o.str());
+  }
+}
+
 std::string AttrValue(const std::string& text, const std::string& tag) {
   const std::regex re("<" + tag + "\\s+value=\"([^\"]*)\"");
   std::smatch m;
@@ -177,16 +196,23 @@ NetworkSpec ParseNetwork(YamlMap m) {
     if (n.lanes < 1 || n.lanes > 6) g.Fail("lanes", "expected 1..6, got " + std::to_string(n.lanes));
     n.length_m = g.Optional<double>("length_m", 100.0);
     NeedPositive(g, "length_m", n.length_m);
+    NeedAtMost(g, "length_m", n.length_m, kMaxLength_m);
     n.x_number = g.Optional<int>("x_number", 3);
     n.y_number = g.Optional<int>("y_number", 3);
     if (n.x_number < 2 || n.y_number < 1) g.Fail("x_number", "grid needs x_number >= 2 and y_number >= 1");
+    NeedAtMost(g, "x_number", n.x_number, kMaxGridNodes);
+    NeedAtMost(g, "y_number", n.y_number, kMaxGridNodes);
     n.attach_length_m = g.Optional<double>("attach_length_m", 0.0);
     NeedPositive(g, "attach_length_m", n.attach_length_m, true);
+    NeedAtMost(g, "attach_length_m", n.attach_length_m, kMaxLength_m);
     n.arms = g.Optional<int>("arms", 4);
     n.circles = g.Optional<int>("circles", 2);
     if (n.arms < 3 || n.circles < 1) g.Fail("arms", "spider needs arms >= 3 and circles >= 1");
+    NeedAtMost(g, "arms", n.arms, kMaxSpiderArms);
+    NeedAtMost(g, "circles", n.circles, kMaxSpiderCircles);
     n.iterations = g.Optional<int>("iterations", 50);
     if (n.iterations < 1) g.Fail("iterations", "expected >= 1");
+    NeedAtMost(g, "iterations", n.iterations, kMaxRandomIterations);
     n.traffic_lights = g.Optional<bool>("traffic_lights", false);
     n.speed_mps = g.Optional<double>("speed_mps", 13.89);
     NeedPositive(g, "speed_mps", n.speed_mps);
@@ -257,8 +283,10 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
   p.spec.seed = m.Optional<uint64_t>("seed", 0);
   p.spec.duration_s = m.Optional<double>("duration_s", 30.0);
   NeedPositive(m, "duration_s", p.spec.duration_s);
+  NeedAtMost(m, "duration_s", p.spec.duration_s, kMaxDuration_s);
   p.agent_radius_m = m.Optional<double>("agent_radius_m", 100.0);
   NeedPositive(m, "agent_radius_m", p.agent_radius_m);
+  NeedAtMost(m, "agent_radius_m", p.agent_radius_m, kMaxAgentRadius_m);
   p.net = ParseNetwork(m.Map("network"));
   for (const auto& a : m.List<std::string>("additional_files")) p.additional_files.push_back(RequireFile(m, "additional_files", a));
 
@@ -273,6 +301,7 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
     }
     p.ego.depart_s = e.Optional<double>("depart_s", 0.0);
     NeedPositive(e, "depart_s", p.ego.depart_s, true);
+    NeedAtMost(e, "depart_s", p.ego.depart_s, kMaxDepart_s);
     p.ego.depart_speed_mps = e.Optional<double>("depart_speed_mps", 0.0);
     NeedPositive(e, "depart_speed_mps", p.ego.depart_speed_mps, true);
     p.ego.depart_pos_m = e.Optional<double>("depart_pos_m", 0.0);
@@ -295,6 +324,7 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
     for (const auto& r : d.List<std::string>("route_files")) p.demand.route_files.push_back(RequireFile(d, "route_files", r));
     p.demand.vehicles_per_hour = d.Optional<double>("vehicles_per_hour", 0.0);
     NeedPositive(d, "vehicles_per_hour", p.demand.vehicles_per_hour, true);
+    NeedAtMost(d, "vehicles_per_hour", p.demand.vehicles_per_hour, kMaxFlowPerHour);
     if (auto cm = d.MaybeMap("class_mix")) {
       double total = 0.0;
       for (const auto& k : cm->Keys()) {
@@ -314,10 +344,13 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
     if (!(p.demand.near_ego >= 0 && p.demand.near_ego <= 1)) d.Fail("near_ego", "expected a share in [0, 1]");
     p.demand.pedestrians_per_hour = d.Optional<double>("pedestrians_per_hour", 0.0);
     NeedPositive(d, "pedestrians_per_hour", p.demand.pedestrians_per_hour, true);
+    NeedAtMost(d, "pedestrians_per_hour", p.demand.pedestrians_per_hour, kMaxFlowPerHour);
     p.demand.pedestrian_edges = d.List<std::string>("pedestrian_edges");
     p.demand.exclude_origins = d.List<std::string>("exclude_origins");
     p.demand.begin_s = d.Optional<double>("begin_s", 0.0);
     p.demand.end_s = d.Optional<double>("end_s", -1.0);
+    NeedAtMost(d, "begin_s", p.demand.begin_s, kMaxDepart_s + kMaxDuration_s);
+    NeedAtMost(d, "end_s", p.demand.end_s, kMaxDepart_s + kMaxDuration_s);
     for (YamlMap v : d.MapList("vehicles")) {
       VehicleSpec s;
       s.id = v.Required<std::string>("id");
@@ -363,6 +396,7 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
     else e.Fail("kind", "expected brake_to, stop, lane_change or speed_change, got '" + kind + "'");
     ev.t_s = e.Required<double>("t_s");
     NeedPositive(e, "t_s", ev.t_s, true);
+    NeedAtMost(e, "t_s", ev.t_s, kMaxDuration_s);
     ev.vehicle_id = e.Optional<std::string>("vehicle", "lead");
     ev.speed_mps = e.Optional<double>("speed_mps", 0.0);
     NeedPositive(e, "speed_mps", ev.speed_mps, true);
@@ -621,20 +655,24 @@ class Rng {
   std::mt19937_64 gen_;
 };
 
+/// occloop's own vType ids carry a prefix so that they never collide with the
+/// vTypes of a user's route files (OSM Web Wizard declares "passenger", ...).
+std::string DemandTypeId(const std::string& vehicle_class) { return "occloop_" + vehicle_class; }
+
 const char* kTypesXml = R"(<additional>
   <!-- occloop demand vehicle types (SUMO's class defaults for sizes and dynamics) -->
-  <vType id="passenger" vClass="passenger" speedDev="0.1"/>
-  <vType id="delivery" vClass="delivery"/>
-  <vType id="truck" vClass="truck"/>
-  <vType id="trailer" vClass="trailer"/>
-  <vType id="bus" vClass="bus"/>
-  <vType id="motorcycle" vClass="motorcycle"/>
-  <vType id="moped" vClass="moped"/>
-  <vType id="bicycle" vClass="bicycle"/>
-  <vType id="construction" vClass="truck" length="7.0" width="2.5" height="3.0" maxSpeed="8">
+  <vType id="occloop_passenger" vClass="passenger" speedDev="0.1"/>
+  <vType id="occloop_delivery" vClass="delivery"/>
+  <vType id="occloop_truck" vClass="truck"/>
+  <vType id="occloop_trailer" vClass="trailer"/>
+  <vType id="occloop_bus" vClass="bus"/>
+  <vType id="occloop_motorcycle" vClass="motorcycle"/>
+  <vType id="occloop_moped" vClass="moped"/>
+  <vType id="occloop_bicycle" vClass="bicycle"/>
+  <vType id="occloop_construction" vClass="truck" length="7.0" width="2.5" height="3.0" maxSpeed="8">
     <param key="occ3d_class" value="construction_vehicle"/>
   </vType>
-  <vType id="pedestrian" vClass="pedestrian"/>
+  <vType id="occloop_pedestrian" vClass="pedestrian"/>
 </additional>
 )";
 
@@ -683,8 +721,8 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   for (const auto& r : p.demand.route_files) s.route_files.push_back(r);
 
   // Demand: keyed by everything that shapes it.
-  // "demand-v2": bump when the generator changes, so old caches are not reused.
-  const std::string key = "demand-v4|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
+  // The version prefix changes with the generator, so old caches are not reused.
+  const std::string key = "demand-v5|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
   const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex(Fnv1a(key));
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
@@ -760,7 +798,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
         }
         const std::string to = (*dests)[rng.Index(dests->size())];
         std::ostringstream x;
-        x << "  <trip id=\"v" << i << "_" << cls << "\" type=\"" << cls << "\" depart=\"" << Fmt(t) << "\" from=\"" << from
+        x << "  <trip id=\"v" << i << "_" << cls << "\" type=\"" << DemandTypeId(cls) << "\" depart=\"" << Fmt(t) << "\" from=\"" << from
           << "\" to=\"" << to << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"base\"/>\n";
         items.push_back({t, x.str()});
       }
@@ -777,7 +815,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
           std::string to = from;
           for (int guard = 0; to == from && guard < 20; ++guard) to = pool[rng.Index(pool.size())];
           std::ostringstream x;
-          x << "  <person id=\"p" << i << "\" type=\"pedestrian\" depart=\"" << Fmt(t) << "\" departPos=\"random\">\n"
+          x << "  <person id=\"p" << i << "\" type=\"occloop_pedestrian\" depart=\"" << Fmt(t) << "\" departPos=\"random\">\n"
             << "    <walk from=\"" << from << "\" to=\"" << to << "\" arrivalPos=\"random\"/>\n  </person>\n";
           items.push_back({t, x.str()});
         }
@@ -800,7 +838,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
     std::vector<Item> named;
     for (const auto& v : d.vehicles) {
       std::ostringstream x;
-      x << "  <" << (v.route.empty() ? "trip" : "vehicle") << " id=\"" << XmlEscape(v.id) << "\" type=\"" << v.type
+      x << "  <" << (v.route.empty() ? "trip" : "vehicle") << " id=\"" << XmlEscape(v.id) << "\" type=\"" << DemandTypeId(v.type)
         << "\" depart=\"" << Fmt(v.depart_s) << "\" departPos=\"" << Fmt(v.depart_pos_m) << "\" departSpeed=\""
         << Fmt(v.depart_speed_mps) << "\" departLane=\"" << XmlEscape(v.depart_lane) << "\"";
       if (v.route.empty()) {
@@ -812,7 +850,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
     }
     for (const auto& q : d.persons) {
       std::ostringstream x;
-      x << "  <person id=\"" << XmlEscape(q.id) << "\" type=\"pedestrian\" depart=\"" << Fmt(q.depart_s)
+      x << "  <person id=\"" << XmlEscape(q.id) << "\" type=\"occloop_pedestrian\" depart=\"" << Fmt(q.depart_s)
         << "\" departPos=\"" << Fmt(q.depart_pos_m) << "\">\n    <walk ";
       if (q.edges.empty()) x << "from=\"" << XmlEscape(q.from) << "\" to=\"" << XmlEscape(q.to) << "\"";
       else x << "edges=\"" << XmlEscape(Join(q.edges)) << "\"";

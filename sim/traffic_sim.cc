@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -31,6 +32,8 @@ constexpr const char* kPropPrefix = "occloop_prop_";
 constexpr const char* kTrailerSuffix = "/trailer";
 // Longest a scenario may keep the ego waiting for insertion, past depart_s.
 constexpr double kMaxInsertionWait_s = 120.0;
+// Messages kept for grouping (GroupWarnings counts them; the cap bounds memory).
+constexpr size_t kMaxWarnings = 100000;
 // SUMO's default speed mode and the same without the deceleration limit.
 constexpr int kDefaultSpeedMode = 31;
 constexpr int kSpeedModeNoDecelLimit = 27;
@@ -220,7 +223,7 @@ void TrafficSim::Impl::CollectSumoMessages() {
       continue;
     }
     if (FarFromEgo(line)) continue;
-    if (warnings_.size() < 200) warnings_.push_back(line);
+    if (warnings_.size() < kMaxWarnings) warnings_.push_back(line);
   }
 }
 
@@ -742,6 +745,27 @@ bool TrafficSim::Finished() const {
   return s.ego_arrived || s.t_s >= impl_->setup_.duration_s - 1e-9;
 }
 
-const std::vector<std::string>& TrafficSim::sim_warnings() const { return impl_->warnings_; }
+std::vector<std::string> TrafficSim::sim_warnings() const { return GroupWarnings(impl_->warnings_); }
+
+std::vector<std::string> GroupWarnings(const std::vector<std::string>& messages) {
+  static const std::regex kQuoted("'[^']*'"), kNumber("[-+]?[0-9]+(\\.[0-9]+)?([eE][-+]?[0-9]+)?");
+  std::vector<std::string> kinds, firsts;
+  std::vector<long> counts;
+  std::map<std::string, size_t> index;
+  for (const std::string& m : messages) {
+    const std::string kind = std::regex_replace(std::regex_replace(m, kQuoted, "'%'"), kNumber, "%");
+    const auto [it, inserted] = index.emplace(kind, firsts.size());
+    if (inserted) {
+      firsts.push_back(m);
+      counts.push_back(0);
+    }
+    ++counts[it->second];
+  }
+  std::vector<std::string> out;
+  for (size_t i = 0; i < firsts.size(); ++i) {
+    out.push_back(counts[i] == 1 ? firsts[i] : firsts[i] + " (" + std::to_string(counts[i]) + " messages of this kind)");
+  }
+  return out;
+}
 
 }  // namespace occloop

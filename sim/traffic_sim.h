@@ -53,8 +53,9 @@ class TrafficSim {
   /// Warnings SUMO raised that the episode result should carry (teleports,
   /// emergency braking, ...). SUMO's emergency-braking warnings about
   /// vehicles farther than agent_radius_m from the ego at that step are left
-  /// out (debug log only): they are outside the episode's world.
-  const std::vector<std::string>& sim_warnings() const;
+  /// out (debug log only): they are outside the episode's world. Grouped by
+  /// kind (GroupWarnings), first occurrence first.
+  std::vector<std::string> sim_warnings() const;
 
   class Impl;
 
@@ -62,6 +63,12 @@ class TrafficSim {
   explicit TrafficSim(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+/// Groups messages by kind: a message's kind is its text with every quoted
+/// '...' part and every number replaced by '%' (SUMO's own aggregation). A
+/// kind seen once keeps its message; one seen n > 1 times becomes its first
+/// message followed by " (n messages of this kind)". Order of first occurrence.
+std::vector<std::string> GroupWarnings(const std::vector<std::string>& messages);
 
 /// The Occ3D class of a SUMO vehicle: the vType parameter "occ3d_class"
 /// (an Occ3D class name) when set, else "construction" in the type id gives

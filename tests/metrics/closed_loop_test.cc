@@ -165,6 +165,74 @@ TEST(ClosedLoopTest, AtFaultRules) {
   }
 }
 
+/// Two lanes of one edge, e_0 (y in [-3.2, 0]) and e_1 (y in [0, 3.2]).
+StaticMap TwoLaneMap() {
+  MapArea l0, l1;
+  l0.id = "e_0";
+  l0.polygon_W = {{-20, -3.2}, {300, -3.2}, {300, 0}, {-20, 0}};
+  l1.id = "e_1";
+  l1.polygon_W = {{-20, 0}, {300, 0}, {300, 3.2}, {-20, 3.2}};
+  return StaticMap({l0, l1}, {}, Polyline2({{0, -1.6}, {100, -1.6}}));
+}
+
+/// A car crossing the road southwards (heading -y at 8 m/s), centred at (cx, cy).
+AgentState CrossingCar(double cx, double cy) {
+  AgentState a = Car("crosser", cx, cy, 8.0);
+  a.box_W.yaw = -M_PI / 2;
+  a.v_W = Vec2(0.0, -8.0);
+  return a;
+}
+
+ClosedLoopMetrics OneContact(const StaticMap& map, double ego_y, const AgentState& other) {
+  ClosedLoopRecorder rec(map);
+  WorldState w = EgoAt(0, 10, ego_y, 0, 10.0);
+  w.ego_lane_id = "e_0";
+  w.agents.push_back(other);
+  rec.AddStep(w);
+  return rec.Finish(nullptr);
+}
+
+TEST(ClosedLoopTest, CollisionKindsFollowNuPlan) {
+  const StaticMap map = TwoLaneMap();
+  // The ego (rear axle x = 10, box x in [8.458, 12.542]) in the middle of e_0;
+  // a red-light runner hits its side (box x in [10.1, 11.9]): lateral, not at fault.
+  ClosedLoopMetrics m = OneContact(map, -1.6, CrossingCar(11.0, 1.0));
+  ASSERT_EQ(m.collisions.size(), 1u);
+  EXPECT_EQ(m.collisions[0].kind, "lateral");
+  EXPECT_TRUE(m.collisions[0].ego_within_lane);
+  EXPECT_FALSE(m.collisions[0].at_fault);
+  EXPECT_EQ(m.at_fault_collisions, 0);
+  // The same side impact while the ego straddles into e_1 (its box reaches y = 0.725): at fault.
+  m = OneContact(map, -0.2, CrossingCar(11.0, 2.4));
+  ASSERT_EQ(m.collisions.size(), 1u);
+  EXPECT_EQ(m.collisions[0].kind, "lateral");
+  EXPECT_FALSE(m.collisions[0].ego_within_lane);
+  EXPECT_TRUE(m.collisions[0].at_fault);
+  // The ego's front edge (x = 12.542) drives into the crossing car: front, at fault.
+  m = OneContact(map, -1.6, CrossingCar(13.3, -1.6));
+  ASSERT_EQ(m.collisions.size(), 1u);
+  EXPECT_EQ(m.collisions[0].kind, "front");
+  EXPECT_TRUE(m.collisions[0].at_fault);
+  // Side-swiping a stopped car is the ego's fault whatever the geometry.
+  AgentState parked = CrossingCar(11.0, 1.0);
+  parked.speed_mps = 0.0;
+  parked.v_W = Vec2::Zero();
+  m = OneContact(map, -1.6, parked);
+  ASSERT_EQ(m.collisions.size(), 1u);
+  EXPECT_EQ(m.collisions[0].kind, "stopped_other");
+  EXPECT_TRUE(m.collisions[0].at_fault);
+}
+
+TEST(ClosedLoopTest, EgoWithinItsLaneChecksEveryCorner) {
+  const StaticMap map = TwoLaneMap();
+  EXPECT_TRUE(EgoWithinItsLane(EgoBox(Pose2(10, -1.6, 0)).Corners2(), "e_0", map));
+  EXPECT_FALSE(EgoWithinItsLane(EgoBox(Pose2(10, -0.2, 0)).Corners2(), "e_0", map));   // into e_1
+  EXPECT_FALSE(EgoWithinItsLane(EgoBox(Pose2(10, -2.8, 0)).Corners2(), "e_0", map));   // off the road
+  EXPECT_TRUE(EgoWithinItsLane(EgoBox(Pose2(10, 1.6, 0)).Corners2(), "e_1", map));
+  // On an internal lane only the drivable-area test applies.
+  EXPECT_TRUE(EgoWithinItsLane(EgoBox(Pose2(10, -0.2, 0)).Corners2(), ":j_0_0", map));
+}
+
 TEST(ClosedLoopTest, OffroadNeedsMoreThanHalfASecond) {
   const StaticMap map = StraightMap();
   for (int off_steps : {5, 6}) {

@@ -87,6 +87,27 @@ TEST(ScenarioValidation, MissingConnectionPatchAndBadExcludeOriginsNameTheirKey)
   EXPECT_NE(m.find("demand.exclude_origins"), std::string::npos) << m;
 }
 
+TEST(ScenarioValidation, EndlessOrHugeValuesAreLoadTimeErrors) {
+  struct Case { const char* from; const char* to; const char* key; };
+  const Case cases[] = {
+      {"duration_s: 5", "duration_s: 1e12", "duration_s"},
+      {"x_number: 3", "x_number: 100000", "network.generate.x_number"},
+      {"length_m: 100", "length_m: 1e9", "network.generate.length_m"},
+      {"depart_speed_mps: 5}", "depart_speed_mps: 5, depart_s: 1e9}", "ego.depart_s"},
+  };
+  for (const Case& c : cases) {
+    std::string text = kGood;
+    text.replace(text.find(c.from), std::string(c.from).size(), c.to);
+    const std::string m = ErrorOf(WriteScenario("huge.yaml", text));
+    EXPECT_NE(m.find("huge.yaml"), std::string::npos) << m;
+    EXPECT_NE(m.find(c.key), std::string::npos) << m;
+    EXPECT_NE(m.find("at most"), std::string::npos) << m;
+  }
+  const std::string m = ErrorOf(WriteScenario("huge.yaml", std::string(kGood) + "demand: {vehicles_per_hour: 1e9}\n"));
+  EXPECT_NE(m.find("demand.vehicles_per_hour"), std::string::npos) << m;
+  EXPECT_EQ(ErrorOf(WriteScenario("fine.yaml", kGood)), "");
+}
+
 TEST(ScenarioValidation, SuiteWithBadScenarioFailsAndRunIdsAreNamed) {
   const std::string good = WriteScenario("good.yaml", kGood);
   const std::string suite = WriteScenario("suite.yaml", "name: s\nscenarios:\n  - {file: good.yaml, seeds: [3, 1]}\n");

@@ -62,3 +62,25 @@ TEST(SumoClasses, VehicleClassesMapToOcc3d) {
 
 }  // namespace
 }  // namespace occloop
+
+namespace occloop {
+namespace {
+
+TEST(GroupWarnings, SameKindIsCountedOnceWithItsFirstExample) {
+  const std::vector<std::string> in = {
+      "Warning: Actuated phase 2 of tls 'J4' has no controlling detector.",
+      "Warning: Vehicle 'v7' performs emergency braking on lane 'A0B0_0' with decel=9.0, wished=4.5, time=12.30.",
+      "Warning: Actuated phase 3 of tls 'cluster_1_2' has no controlling detector.",
+      "Warning: Actuated phase 0 of tls 'J9' has no controlling detector.",
+      "Warning: Teleporting vehicle 'v3'; waited too long (jam), lane='B0C0_1', time=40.00.",
+  };
+  const std::vector<std::string> out = GroupWarnings(in);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0], in[0] + " (3 messages of this kind)");
+  EXPECT_EQ(out[1], in[1]);
+  EXPECT_EQ(out[2], in[4]);
+  EXPECT_TRUE(GroupWarnings({}).empty());
+}
+
+}  // namespace
+}  // namespace occloop
