@@ -91,24 +91,24 @@ const CommandRegistrar kRegistrar("episode", [](CLI::App& app, int* exit_code) {
     options.id.planner = args->planner;
     options.id.scenario = std::filesystem::path(args->scenario_file).stem().string();
     options.id.seed = args->seed;
-    bool bad_input = false;
     try {
       const ScenarioSpec spec = LoadScenario(args->scenario_file);
       options.id.scenario = spec.name;
       options.id.scenario_type = spec.type;
       if (seed_opt->count() == 0) options.id.seed = spec.seed;
     } catch (const InputError&) {
-      bad_input = true;  // RunEpisode records the same error in result.json
+      // RunEpisode meets the same error, records it in result.json and says it was bad input.
     }
     options.id.run_id = options.id.scenario + "-s" + std::to_string(options.id.seed);
     options.run_dir = args->out;
     options.loop = loop_args->loop;
+    options.log_failure = false;  // reported below, once
     options.cache_dir = args->cache.empty() ? DefaultCacheDir(args->out) : args->cache;
     EpisodeTiming timing;
     const EpisodeResult result = RunEpisode(options, &timing);
     if (!result.ok) {
       std::cerr << "occloop: " << result.error << "\n";
-      *exit_code = bad_input ? 2 : 1;
+      *exit_code = result.bad_input ? 2 : 1;
       return;
     }
     std::cout << result.id.run_id << " (" << result.id.planner << "): ok, " << timing.simulated_s << " s simulated in "

@@ -7,9 +7,13 @@
 //   DIR/depth/CAM_*/<same stem>.png        uint16 millimetres, 0 = no surface
 //   DIR/semantic/CAM_*/<same stem>.png     uint8 Occ3D class ids, 17 = sky
 //   DIR/gts/<scene>/<sample_token>/labels.npz   Occ3D semantics + masks
+//   DIR/maps/<token>.png                   the devkit's map mask (datasets/map_mask.h)
 //
-// Annotations are the agents and props of the world state (global frame,
-// size w, l, h). No point cloud is exported, so sample_annotation.num_lidar_pts
+// The export's global frame is SUMO's world frame shifted by
+// kExportGlobalOffset_m (100 m) in x and y (datasets/map_mask.h: the devkit's
+// map mask cannot hold negative coordinates, and a SUMO network's lanes reach
+// below 0 by up to half a road width). Annotations are the agents and props of
+// the world state (global frame, size w, l, h). No point cloud is exported, so sample_annotation.num_lidar_pts
 // holds the number of the instance's voxels the simulated lidar observed
 // (mask_lidar), and visibility_token bins the share of its voxels in
 // mask_camera (1: 0-40 %, 2: 40-60 %, 3: 60-80 %, 4: 80-100 %).
@@ -34,6 +38,7 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "core/time_base.h"
+#include "datasets/map_mask.h"
 #include "datasets/nuscenes.h"
 #include "render/rasteriser.h"
 #include "render/scene.h"
@@ -136,7 +141,12 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
   AddFixedRows(&t);
   const std::string log_token = Tok(scene_name + ":log");
   t.log.push_back({log_token, scene_name, "occloop-sim", "2020-09-13", spec.name});
-  t.map.push_back({Tok("map:occloop"), "semantic_prior", "maps/occloop-sim.png", {log_token}});
+  // The devkit's map mask of the drivable area, one file per distinct network.
+  const std::string mask_png = EncodeMapMaskPng(DrivableAreaMask(sim->static_map(), kExportGlobalOffset_m, spec.file));
+  const std::string map_token = Tok("map:" + mask_png);
+  const std::string map_file = "maps/" + map_token + ".png";
+  if (!FileExists(args.out + "/" + map_file)) WriteFileAtomic(args.out + "/" + map_file, mask_png);
+  t.map.push_back({map_token, "semantic_prior", map_file, {log_token}});
   for (const CameraSpec& c : rig.cameras) {
     NuCalibratedSensor cs;
     cs.token = Tok(scene_name + ":calibrated_sensor:" + c.name);
@@ -178,7 +188,7 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
         NuEgoPose ep;
         ep.token = Tok(scene_name + ":ego_pose:" + std::to_string(keyframe) + ":" + im.camera_name);
         ep.timestamp = ts;
-        ep.translation = {state.ego.X_WE.x, state.ego.X_WE.y, 0.0};
+        ep.translation = {state.ego.X_WE.x + kExportGlobalOffset_m, state.ego.X_WE.y + kExportGlobalOffset_m, 0.0};
         ep.rotation = YawQuaternion(state.ego.X_WE.yaw);
         t.ego_pose.push_back(ep);
         NuSampleData d;
@@ -217,7 +227,8 @@ void GenerateScene(const GenArgs& args, const SuiteEntry& entry, size_t entry_in
         int visible_pct = 0;
         BoxVisibility(labels, o.box_W.TransformedBy(X_EW), &visible_pct, &a.num_lidar_pts);
         a.visibility_token = visible_pct < 40 ? "1" : visible_pct < 60 ? "2" : visible_pct < 80 ? "3" : "4";
-        a.translation = {o.box_W.center.x(), o.box_W.center.y(), o.box_W.center.z()};
+        a.translation = {o.box_W.center.x() + kExportGlobalOffset_m, o.box_W.center.y() + kExportGlobalOffset_m,
+                         o.box_W.center.z()};
         a.size = {o.box_W.width, o.box_W.length, o.box_W.height};
         a.rotation = YawQuaternion(o.box_W.yaw);
         std::string attribute;

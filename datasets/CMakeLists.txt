@@ -1,4 +1,4 @@
-add_library(occloop_datasets nuscenes.cc sample_source.cc)
+add_library(occloop_datasets nuscenes.cc sample_source.cc map_mask.cc)
 target_include_directories(occloop_datasets PUBLIC ${OCCLOOP_ROOT})
 # sample_source.h returns model/trainer.h's plain TrainingSample (model/ never
 # includes datasets/, so this adds no cycle); OpenCV decodes the images.

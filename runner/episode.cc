@@ -440,12 +440,15 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     timing.score = loop.score;
     timing.sim = loop.sim;
     timing.video_frames = loop.video_frames;
+  } catch (const InputError& e) {
+    result = FailedResult(id, DescribeException(id, e));
+    result.bad_input = true;
   } catch (const std::exception& e) {
     result = FailedResult(id, DescribeException(id, e));
   } catch (...) {
     result = FailedResult(id, id.scenario_file + ": unknown exception");
   }
-  if (!result.ok) Log().warn("{} ({}) failed: {}", id.run_id, id.planner, result.error);
+  if (!result.ok && options.log_failure) Log().warn("{} ({}) failed: {}", id.run_id, id.planner, result.error);
   timing.wall_s = SecondsSince(t0);
 
   MakeDirs(options.run_dir);

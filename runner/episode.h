@@ -64,6 +64,8 @@ struct EpisodeOptions {
   /// The loaded model (borrowed; a worker loads it once for all its runs).
   /// Null with loop.model_spec set: RunEpisode loads it for this run.
   model::WorldModel* model = nullptr;
+  /// Log a failed run as a warning (batches); `occloop episode` reports it itself.
+  bool log_failure = true;
 };
 
 /// Wall-clock figures of one run (timing.json; never in result.json).

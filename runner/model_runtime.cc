@@ -75,6 +75,13 @@ void ModelInputSize(const std::string& spec, int* width, int* height) {
   if (kind == "preworld") {
     if (!FileExists(arg)) throw InputError(arg, "", "checkpoint file not found");
     const std::string bytes = ReadFileToString(arg);
+    // A torch archive is a zip: local header first, end-of-central-directory record last.
+    const bool zip = bytes.rfind("PK\x03\x04", 0) == 0;
+    const bool complete = bytes.size() >= 22 && bytes.find("PK\x05\x06", bytes.size() - std::min<size_t>(bytes.size(), 65557)) != std::string::npos;
+    if (!zip || !complete) {
+      throw InputError(arg, "", std::string("not a PreWorld checkpoint: expected a torch archive (zip), got ") +
+                                    (zip ? "a truncated one (no end-of-archive record)" : "another file type"));
+    }
     *width = EmbeddedConfigInt(bytes, "image_width", arg);
     *height = EmbeddedConfigInt(bytes, "image_height", arg);
     return;

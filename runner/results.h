@@ -48,6 +48,10 @@ struct EpisodeResult {
   std::string error;                       ///< one line; empty when ok
   nlohmann::json metrics;                  ///< ClosedLoopMetrics::ToJson(); null when failed
   std::vector<std::string> sim_warnings;   ///< SUMO warnings the episode raised
+  /// The failure was bad input (an InputError: a scenario, network or model
+  /// file): `occloop episode` exits 2 for it, 1 for other failures. Not in
+  /// result.json.
+  bool bad_input = false;
 
   nlohmann::json ToJson() const;
   /// @throws InputError naming `file` when a key is missing or mistyped.

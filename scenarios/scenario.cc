@@ -470,13 +470,37 @@ std::string UniqueSuffix() {
 }
 
 /// Runs a SUMO tool; @throws SimError with its output on failure.
-void RunTool(const std::string& scenario_file, const std::string& what, const std::string& cmd, const std::string& log) {
+/// A file of the user's that a SUMO tool reads, and the scenario key naming it.
+struct UserInput {
+  std::string path, key;
+};
+
+/// The user's files a run of a tool on the scenario's network reads.
+std::vector<UserInput> NetInputs(const NetworkSpec& n) {
+  if (n.kind.empty()) return {{n.file, "network.file"}};
+  if (n.kind != "plain") return {{n.connections, "network.generate.connections"}};
+  return {{n.nodes, "network.plain.nodes"}, {n.edges, "network.plain.edges"}, {n.connections, "network.plain.connections"}};
+}
+
+/// Runs a SUMO tool. When it fails on one of the user's files (SUMO names it:
+/// "In file '<path>'"), that is bad input: an InputError naming the key and
+/// SUMO's first error. Otherwise a SimError with the tool's whole output.
+void RunTool(const std::string& scenario_file, const std::string& what, const std::string& cmd, const std::string& log,
+             const std::vector<UserInput>& inputs = {}) {
   const std::string full = "SUMO_HOME=/usr/share/sumo " + cmd + " > " + Quote(log) + " 2>&1";
   Log().debug("running {}", full);
   const int rc = std::system(full.c_str());
   if (rc != 0) {
     std::string out = ReadText(log);
     std::replace(out.begin(), out.end(), '\n', ' ');
+    for (const UserInput& in : inputs) {
+      if (in.path.empty() || out.find("'" + in.path + "'") == std::string::npos) continue;
+      std::string first = out.substr(std::min(out.size(), out.find("Error: ")));
+      const size_t next = first.find("Error: ", 7), in_file = first.find(" In file");
+      first = first.substr(0, std::min({first.size(), next, in_file}));
+      while (!first.empty() && first.back() == ' ') first.pop_back();
+      throw InputError(scenario_file, in.key, "SUMO cannot read '" + in.path + "': " + first);
+    }
     throw SimError(scenario_file + ": " + what + " failed (exit " + std::to_string(rc) + "): " + out);
   }
 }
@@ -558,14 +582,14 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   if (n.crossings) cmd << " --crossings.guess true";
   if (!n.turnarounds) cmd << " --no-turnarounds true";
   cmd << " --no-warnings true -o " << Quote(tmp);
-  RunTool(p.spec.file, tool, cmd.str(), tmp + ".log");
+  RunTool(p.spec.file, tool, cmd.str(), tmp + ".log", NetInputs(n));
   fs::remove(tmp + ".log");
   if (n.kind != "plain" && !n.connections.empty()) {
     // Connection patches (e.g. visibility) on the generated network.
     const std::string patched = tmp + ".patched.net.xml";
     RunTool(p.spec.file, "netconvert (connections " + n.connections + ")",
             "netconvert -s " + Quote(tmp) + " -x " + Quote(n.connections) + " --no-warnings true -o " + Quote(patched),
-            tmp + ".log");
+            tmp + ".log", NetInputs(n));
     fs::remove(tmp + ".log");
     fs::rename(patched, tmp);
   }
@@ -685,7 +709,7 @@ std::vector<std::string> EgoRoute(const Parsed& p, const std::string& net, const
   RunTool(p.spec.file, "duarouter (ego route " + p.ego.from + " -> " + p.ego.to + ")",
           "duarouter -n " + Quote(net) + " -r " + Quote(trips) + " -o " + Quote(out) +
               " --no-step-log true --no-warnings true --xml-validation never",
-          work_dir + "/ego.log");
+          work_dir + "/ego.log", NetInputs(p.net));
   static const std::regex edges_re("<route edges=\"([^\"]*)\"");
   std::smatch m;
   const std::string text = ReadText(out);
@@ -830,7 +854,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
                 Quote(tmp + "/random.trips.xml") + " -o " + Quote(tmp + "/random.rou.xml") + " --vtype-output " +
                 Quote(tmp + "/vtypes.out.xml") + " --ignore-errors true --no-step-log true --no-warnings true --seed " +
                 std::to_string(seed % 2147483647ULL) + " --xml-validation never --write-license false",
-            tmp + "/duarouter.log");
+            tmp + "/duarouter.log", NetInputs(p.net));
     for (const char* f : {"/random.rou.xml", "/random.rou.alt.xml", "/vtypes.out.xml"}) {
       if (fs::is_regular_file(tmp + f)) StripGeneratorComment(tmp + f);
     }

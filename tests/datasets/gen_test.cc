@@ -10,6 +10,7 @@
 #include "core/camera_rig.h"
 #include "core/io.h"
 #include "core/time_base.h"
+#include "datasets/map_mask.h"
 #include "datasets/nuscenes.h"
 #include "render/scene.h"
 #include "render/voxeliser.h"
@@ -53,6 +54,12 @@ TEST(Gen, TablesAndLabelsMatchTheExpertDrive) {
     EXPECT_NEAR(cs.translation[2], c.X_EC.translation().z(), 1e-12);
   }
 
+  // The map mask the devkit loads: the file map.json names, linked to the scene's log.
+  ASSERT_EQ(t.map.size(), 1u);
+  EXPECT_EQ(t.map[0].category, "semantic_prior");
+  EXPECT_EQ(t.map[0].log_tokens, std::vector<std::string>{t.scene[0].log_token});
+  const MapMask mask = ReadMapMaskPng(out + "/" + t.map[0].filename);
+
   // Replay the expert in this process and compare poses, boxes and labels.
   const ScenarioSpec spec = LoadScenario(testing::SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml");
   SimSetup setup = MaterialiseScenario(spec, 0, out + "/.cache");
@@ -66,15 +73,24 @@ TEST(Gen, TablesAndLabelsMatchTheExpertDrive) {
     const WorldState& s = sim->state();
     const NuSampleData& d = *idx.KeyframeData(t.sample[k].token).at("CAM_FRONT");
     const NuEgoPose& ep = idx.ego_pose(d.ego_pose_token);
-    EXPECT_NEAR(ep.translation[0], s.ego.X_WE.x, 1e-9) << "keyframe " << k;
-    EXPECT_NEAR(ep.translation[1], s.ego.X_WE.y, 1e-9);
+    EXPECT_NEAR(ep.translation[0], s.ego.X_WE.x + kExportGlobalOffset_m, 1e-9) << "keyframe " << k;
+    EXPECT_NEAR(ep.translation[1], s.ego.X_WE.y + kExportGlobalOffset_m, 1e-9);
+    EXPECT_TRUE(mask.IsOnMask(ep.translation[0], ep.translation[1])) << "keyframe " << k;
+    // 40 m to the left and to the right of the straight two-lane road: off the mask.
+    for (double lateral_m : {40.0, -40.0}) {
+      const Vec2 beside = s.ego.X_WE * Vec2(0.0, lateral_m) + Vec2::Constant(kExportGlobalOffset_m);
+      EXPECT_FALSE(mask.IsOnMask(beside.x(), beside.y())) << "keyframe " << k;
+    }
     EXPECT_NEAR(Pose2::FromIsometry3(Isometry3(RotationFromWxyz(ep.rotation))).yaw, s.ego.X_WE.yaw, 1e-9);
     const auto anns = idx.Annotations(t.sample[k].token);
     ASSERT_EQ(anns.size(), s.agents.size() + sim->static_map().props().size());
     for (const AgentState& a : s.agents) {
       bool found = false;
       for (const NuSampleAnnotation* ann : anns) {
-        if (std::abs(ann->translation[0] - a.box_W.center.x()) > 1e-9 || std::abs(ann->translation[1] - a.box_W.center.y()) > 1e-9) continue;
+        if (std::abs(ann->translation[0] - kExportGlobalOffset_m - a.box_W.center.x()) > 1e-9 ||
+            std::abs(ann->translation[1] - kExportGlobalOffset_m - a.box_W.center.y()) > 1e-9) {
+          continue;
+        }
         found = true;
         EXPECT_EQ(ann->size, (std::array<double, 3>{a.box_W.width, a.box_W.length, a.box_W.height}));  // w, l, h
       }

@@ -1,0 +1,6 @@
+name: huge_grid
+type: t
+duration_s: 5
+network:
+  generate: {kind: grid, x_number: 100000, y_number: 1, length_m: 100, lanes: 1}
+ego: {route: [A0B0, B0C0]}

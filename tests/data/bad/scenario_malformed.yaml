@@ -1,0 +1,3 @@
+name: malformed
+type: [unclosed
+duration_s: 5

@@ -1,0 +1,3 @@
+name: missing
+scenarios:
+  - {file: nowhere.yaml, seeds: [0]}

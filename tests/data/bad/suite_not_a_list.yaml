@@ -1,0 +1,2 @@
+name: bad_list
+scenarios: 3
