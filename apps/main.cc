@@ -1,5 +1,6 @@
 // occloop: closed-loop evaluation of vision-centric 3D occupancy world models.
 #include <malloc.h>
+#include <signal.h>
 
 #include <cstdlib>
 #include <exception>
@@ -26,6 +27,11 @@ int main(int argc, char** argv) {
   // one scene of the default export ran at 1.31 instead of 0.58 samples/s.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);   // glibc's largest
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  // A file-size limit (RLIMIT_FSIZE, ulimit -f) would kill occloop with
+  // SIGXFSZ in the middle of a write; ignored, the write fails with EFBIG
+  // instead, which occloop reports like a full disk (ENOSPC): one line naming
+  // the file, and no half-written result (core/io.h writes atomically).
+  signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"occloop: closed-loop evaluation harness for 3D occupancy world models (PreWorld)"};
   app.require_subcommand(1);
   std::string log_level = "info";

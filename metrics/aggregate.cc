@@ -7,6 +7,7 @@
 #include <random>
 #include <sstream>
 
+#include "core/hash.h"
 #include "metrics/json_number.h"
 
 namespace occloop {
@@ -17,14 +18,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-uint64_t Fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 /// numpy's default (linear) quantile of sorted values.
 double Quantile(const std::vector<double>& sorted, double q) {
@@ -80,7 +73,7 @@ double PerRunValue(const SuiteMetricDefinition& d, const nlohmann::json& metrics
 
 Estimate EstimateMetric(const SuiteMetricDefinition& d, const std::vector<const RunRecord*>& runs,
                         const AggregateOptions& options, const std::string& group) {
-  const uint64_t seed = options.bootstrap_seed ^ Fnv1a(group + "/" + d.name);
+  const uint64_t seed = options.bootstrap_seed ^ Fnv1a64(group + "/" + d.name);
   if (d.pooled) {
     std::vector<double> num, den;
     for (const RunRecord* r : runs) {

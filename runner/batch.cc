@@ -16,6 +16,7 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -82,8 +83,20 @@ struct Worker {
   Clock::time_point task_started;  ///< dispatch, then reset when the worker reports "start"
   bool task_running = false;       ///< the worker reported "start" for the task
   bool timed_out = false;  ///< killed by the parent for exceeding the episode timeout
+  std::string log_path;    ///< its stdout/stderr log
   bool alive() const { return pid > 0; }
 };
+
+/// The last "[error]" line of a worker's log, without its timestamp ("" when none).
+std::string LastErrorLine(const std::string& log_path) {
+  std::ifstream in(log_path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    const size_t at = line.find("[error] ");
+    if (at != std::string::npos) last = line.substr(at + 8);
+  }
+  return last;
+}
 
 void CloseFd(int* fd) {
   if (*fd >= 0) ::close(*fd);
@@ -400,7 +413,9 @@ BatchReport RunBatch(const BatchOptions& options) {
       finish_run(index, written->ok, written->error, SecondsSince(w->task_started));
       return;
     }
-    const EpisodeResult failed = FailedResult(id, id.scenario_file + ": worker process " + reason + " while running " + id.run_id);
+    const std::string last_error = LastErrorLine(w->log_path);
+    const EpisodeResult failed = FailedResult(id, id.scenario_file + ": worker process " + reason + " while running " +
+                                                      id.run_id + (last_error.empty() ? "" : ": " + last_error));
     WriteResult(run_dir, failed);
     finish_run(index, false, failed.error, SecondsSince(w->task_started));
   };
@@ -411,6 +426,7 @@ BatchReport RunBatch(const BatchOptions& options) {
       if (workers[k].alive() || pending.empty()) continue;
       const std::string log_path = (fs::path(options.out_dir) / "logs" / ("worker-" + std::to_string(k) + ".log")).string();
       workers[k] = SpawnWorker(worker_args, log_path, serve_in_process ? &in_process : nullptr);
+      workers[k].log_path = log_path;
       dispatch(&workers[k]);
     }
     std::vector<pollfd> fds;

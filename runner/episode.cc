@@ -11,7 +11,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/cache_entry.h"
 #include "core/error.h"
+#include "core/hash.h"
 #include "core/io.h"
 #include "core/log.h"
 #include "core/time_base.h"
@@ -272,21 +274,13 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
   return out;
 }
 
-uint64_t Fnv1a64(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 /// The expert log for a planner run: from the cache, or by running the
 /// expert now (and caching it).
 ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setup, uint64_t seed,
                           const std::string& cache_dir, EpisodeTiming* timing) {
   const std::string path = ExpertLogCachePath(cache_dir, spec, seed);
-  if (FileExists(path)) {
+  if (FileChecksumMatches(path)) {
     try {
       ExpertLog log = ExpertLog::FromJson(ReadJsonFile(path), path);
       timing->expert_log_cached = true;
@@ -294,6 +288,8 @@ ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setu
     } catch (const InputError& e) {
       Log().warn("ignoring a malformed expert log cache entry, recomputing it: {}", e.what());
     }
+  } else if (FileExists(path)) {
+    Log().warn("{}: the cached expert log {} is damaged (its checksum does not match); recomputing it", spec.file, path);
   }
   const Clock::time_point t0 = Clock::now();
   SimSetup expert_setup = planner_setup;
@@ -301,7 +297,10 @@ ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setu
   LoopSetup expert_loop;
   expert_loop.planner = kExpertPlanner;
   LoopOutput expert = RunLoop(expert_setup, expert_loop, nullptr);
-  WriteJsonFileAtomic(path, expert.ego_log.ToJson());
+  const std::string text = expert.ego_log.ToJson().dump(2) + "\n";
+  // Checksum first: a reader that finds the log finds its checksum.
+  WriteFileAtomic(path + ".fnv1a", Hex64(Fnv1a64(text)) + "\n");
+  WriteFileAtomic(path, text);
   timing->expert_wall_s = SecondsSince(t0);
   return expert.ego_log;
 }

@@ -89,7 +89,7 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
       std::abort();
     }
     if (hang_run != nullptr && episode.id.run_id == hang_run) {
-      Log().error("{} is set to {}: hanging on purpose", kHangTestHookEnv, hang_run);
+      Log().error("worker {}: {} is set to {}: hanging on purpose", ::getpid(), kHangTestHookEnv, hang_run);
       while (true) ::pause();
     }
     Log().info("worker {}: running {} ({})", ::getpid(), episode.id.run_id, options.planner);

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,7 +15,9 @@
 #include <set>
 #include <sstream>
 
+#include "core/cache_entry.h"
 #include "core/error.h"
+#include "core/hash.h"
 #include "core/log.h"
 #include "core/yaml_util.h"
 
@@ -446,17 +449,6 @@ Parsed ParseScenario(const std::string& text, const std::string& file) {
 
 // ---- generation helpers ----
 
-uint64_t Fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) { h ^= c; h *= 1099511628211ULL; }
-  return h;
-}
-
-std::string Hex(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 std::string Quote(const std::string& s) {
   std::string out = "'";
@@ -502,6 +494,24 @@ void RunTool(const std::string& scenario_file, const std::string& what, const st
       throw InputError(scenario_file, in.key, "SUMO cannot read '" + in.path + "': " + first);
     }
     throw SimError(scenario_file + ": " + what + " failed (exit " + std::to_string(rc) + "): " + out);
+  }
+}
+
+/// SUMO's tools do not check their writes: on a full disk (or under a file
+/// size limit) they exit 0 leaving a cut-off file. Their XML output is whole
+/// only when it ends with its closing tag.
+void RequireWholeXml(const std::string& scenario_file, const std::string& what, const std::string& path,
+                     const std::string& root_tag) {
+  std::string text = fs::is_regular_file(path) ? ReadText(path) : "";
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+  const std::string closing = "</" + root_tag + ">";
+  const bool closed = text.size() >= closing.size() && text.compare(text.size() - closing.size(), closing.size(), closing) == 0;
+  const size_t last_open = text.rfind('<');
+  const bool self_closed = text.size() >= 2 && text.compare(text.size() - 2, 2, "/>") == 0 && last_open != std::string::npos &&
+                           text.compare(last_open, root_tag.size() + 1, "<" + root_tag) == 0;  // an empty <routes .../>
+  if (!closed && !self_closed) {
+    throw SimError(scenario_file + ": " + what + " wrote an incomplete " + path + " (no closing </" + root_tag +
+                   ">; is the disk full?)");
   }
 }
 
@@ -551,8 +561,9 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   if (n.kind.empty()) return n.file;
   const std::string dir = cache_dir + "/nets";
   fs::create_directories(dir);
-  const std::string out = dir + "/" + n.kind + "-" + Hex(Fnv1a(n.key_text)) + ".net.xml";
-  if (fs::is_regular_file(out)) return out;
+  const std::string out = dir + "/" + n.kind + "-" + Hex64(Fnv1a64(n.key_text)) + ".net.xml";
+  if (FileChecksumMatches(out)) return out;
+  if (fs::is_regular_file(out)) Log().warn("{}: the cached network {} is damaged; generating it again", p.spec.file, out);
   const std::string tmp = out + UniqueSuffix() + ".net.xml";
   std::ostringstream cmd;
   std::string tool;
@@ -593,7 +604,11 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
     fs::remove(tmp + ".log");
     fs::rename(patched, tmp);
   }
+  RequireWholeXml(p.spec.file, tool, tmp, "net");
   StripGeneratorComment(tmp);
+  // Checksum first, then the network: a reader that sees the network finds its checksum.
+  WriteFileChecksum(tmp);
+  fs::rename(tmp + ".fnv1a", out + ".fnv1a");
   fs::rename(tmp, out);
   return out;
 }
@@ -747,9 +762,14 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   // Demand: keyed by everything that shapes it.
   // The version prefix changes with the generator, so old caches are not reused.
   const std::string key = "demand-v5|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
-  const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex(Fnv1a(key));
+  const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex64(Fnv1a64(key));
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
+  if (fs::is_directory(dir) && !FolderManifestMatches(dir)) {
+    Log().warn("{}: the cached demand {} is damaged; generating it again", spec.file, dir);
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
   if (!fs::is_regular_file(ego_file)) {
     const std::string tmp = dir + UniqueSuffix();
     fs::create_directories(tmp);
@@ -855,6 +875,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
                 Quote(tmp + "/vtypes.out.xml") + " --ignore-errors true --no-step-log true --no-warnings true --seed " +
                 std::to_string(seed % 2147483647ULL) + " --xml-validation never --write-license false",
             tmp + "/duarouter.log", NetInputs(p.net));
+    RequireWholeXml(spec.file, "duarouter (random demand)", tmp + "/random.rou.xml", "routes");
     for (const char* f : {"/random.rou.xml", "/random.rou.alt.xml", "/vtypes.out.xml"}) {
       if (fs::is_regular_file(tmp + f)) StripGeneratorComment(tmp + f);
     }
@@ -889,6 +910,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
     ex << "</routes>\n";
     std::ofstream(tmp + "/explicit.rou.xml") << ex.str();
     std::ofstream(tmp + "/ego.txt") << Join(ego_route) << "\n";
+    WriteFolderManifest(tmp);
     std::error_code ec;
     fs::rename(tmp, dir, ec);  // another process may have won the race: its copy is identical
     if (ec) fs::remove_all(tmp, ec);

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -93,9 +94,22 @@ Occ3dClass Occ3dClassFromSumo(const std::string& vclass, const std::string& type
   return Occ3dClass::kCar;  // passenger, private, taxi, delivery, emergency, authority, evehicle, ...
 }
 
+/// OCCLOOP_TEST_SUMO_FAULT=<scenario file name>:<t> (traffic_sim.h): the episode time from
+/// which this scenario's steps fail, or +inf.
+static double SumoFaultTime(const std::string& scenario_file) {
+  const char* env = std::getenv("OCCLOOP_TEST_SUMO_FAULT");
+  if (env == nullptr) return std::numeric_limits<double>::infinity();
+  const std::string v = env;
+  const size_t colon = v.rfind(':');
+  if (colon == std::string::npos || std::filesystem::path(scenario_file).filename().string() != v.substr(0, colon)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return std::stod(v.substr(colon + 1));
+}
+
 class TrafficSim::Impl {
  public:
-  explicit Impl(SimSetup setup) : setup_(std::move(setup)) {}
+  explicit Impl(SimSetup setup) : setup_(std::move(setup)), sumo_fault_t_s_(SumoFaultTime(setup_.scenario_file)) {}
   ~Impl() {
     CaptureEnd();
     if (far_warnings_ > 0) {
@@ -159,6 +173,7 @@ class TrafficSim::Impl {
   double prev_yaw_ = 0.0;
   bool ego_gone_ = false;
   long far_warnings_ = 0;
+  double sumo_fault_t_s_;  ///< OCCLOOP_TEST_SUMO_FAULT (traffic_sim.h); +inf without it
 };
 
 void TrafficSim::Impl::Fail(const std::string& what) {
@@ -680,6 +695,7 @@ void TrafficSim::Impl::ApplyEvents() {
 
 void TrafficSim::Impl::Advance(const Pose2* X_WE, double speed_mps) {
   try {
+    if (state_.t_s + 1e-9 >= sumo_fault_t_s_) libsumo::Vehicle::getSpeed("occloop_test_fault_no_such_vehicle");
     ApplyEvents();
     if (X_WE && !ego_gone_) {
       const Vec2 front = SumoFrontFromEgoPose(*X_WE, kEgoLength_m);

@@ -14,6 +14,12 @@
 //     StepWithEgo() (moveToXY; SUMO's speed and lane-change safety off).
 // SUMO's own collision handling never removes or teleports anybody because
 // of the ego; collisions are detected by occloop (planner/, metrics/).
+//
+// A SUMO error during a step (libsumo's TraCIException) becomes a SimError
+// "<scenario>: SUMO error at t=<t> s: <SUMO's message>".
+// Fault injection for tests: OCCLOOP_TEST_SUMO_FAULT=<scenario file name>:<t>
+// makes the first step at episode time >= t ask SUMO about a vehicle that does
+// not exist, so SUMO itself raises the error mid-episode.
 #pragma once
 
 #include <memory>

@@ -13,6 +13,8 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <thread>
 
 #include "core/io.h"
@@ -235,6 +237,150 @@ TEST_F(RunnerBatchTest, StuckWorkerIsKilledAfterTheEpisodeTimeout) {
   EXPECT_NE(hung.at("error").get<std::string>().find("killed after exceeding the episode timeout of 5 s"), std::string::npos)
       << hung.dump();
   for (size_t i = 1; i < ids.size(); ++i) EXPECT_EQ(Result(out, ids[i]).at("status"), "ok") << ids[i];
+}
+
+/// The pids of `parent`'s child processes (Linux /proc).
+std::vector<pid_t> ChildrenOf(pid_t parent) {
+  std::ifstream in("/proc/" + std::to_string(parent) + "/task/" + std::to_string(parent) + "/children");
+  std::vector<pid_t> out;
+  for (pid_t p; in >> p;) out.push_back(p);
+  return out;
+}
+
+TEST_F(RunnerBatchTest, SigkilledWorkerFailsItsRunAndResumeGivesTheUninterruptedBytes) {
+  ASSERT_EQ(code_expert_j2_, 0);
+  const std::vector<std::string> ids = RunIds(expert_j2_);
+  const std::string out = BaseDir() + "/sigkill";
+  // The worker handed ids[1] hangs; this test kills it with SIGKILL (as the
+  // kernel's OOM killer or an operator would).
+  const pid_t pid = StartOccloop({"run", kSmokeSuite, "-j", "2", "--out", out, "--cache", Cache()},
+                                 BaseDir() + "/sigkill.log", {{"OCCLOOP_TEST_HANG_RUN", ids[1]}});
+  bool killed = false;
+  for (int i = 0; i < 600 && !killed; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (pid_t child : ChildrenOf(pid)) {
+      std::ifstream log(out + "/logs/worker-0.log"), log1(out + "/logs/worker-1.log");
+      const std::string text = std::string(std::istreambuf_iterator<char>(log), {}) +
+                               std::string(std::istreambuf_iterator<char>(log1), {});
+      const std::string mark = "worker " + std::to_string(child) + ": OCCLOOP_TEST_HANG_RUN is set to " + ids[1];
+      if (text.find(mark) != std::string::npos) {
+        kill(child, SIGKILL);
+        killed = true;
+      }
+    }
+  }
+  ASSERT_TRUE(killed) << Slurp(BaseDir() + "/sigkill.log");
+  EXPECT_EQ(Wait(pid), 1);
+  const nlohmann::json r = Result(out, ids[1]);
+  EXPECT_EQ(r.at("status"), "failed");
+  EXPECT_NE(r.at("error").get<std::string>().find("killed by signal " + std::to_string(SIGKILL)), std::string::npos) << r.dump();
+  std::string log;
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "-j", "2", "--out", out, "--cache", Cache(), "--resume"}, &log), 0) << log;
+  EXPECT_EQ(Slurp(out + "/summary.json"), Slurp(expert_j2_ + "/summary.json"));
+  for (const std::string& id : ids) {
+    EXPECT_EQ(Slurp(out + "/scenarios/" + id + "/result.json"), Slurp(expert_j2_ + "/scenarios/" + id + "/result.json")) << id;
+  }
+}
+
+TEST_F(RunnerBatchTest, SumoFailingMidEpisodeFailsThatRunWithSumosReasonAndTheBatchGoesOn) {
+  ASSERT_EQ(code_expert_j2_, 0);
+  const std::vector<std::string> ids = RunIds(expert_j2_);
+  const std::string out = BaseDir() + "/sumo-fault";
+  std::string log;
+  // SUMO raises an error at t = 3 s of the hard-braking scenario (traffic_sim.h).
+  const int code = RunOccloop({"run", kSmokeSuite, "--planner", "idm", "-j", "2", "--out", out, "--cache", Cache()}, &log,
+                              {{"OCCLOOP_TEST_SUMO_FAULT", "hard_braking_lead.yaml:3"}});
+  EXPECT_EQ(code, 1) << log;
+  const nlohmann::json s = Summary(out);
+  EXPECT_EQ(s.at("runs_ok"), 2) << s.dump(2);
+  ASSERT_EQ(s.at("failed").size(), 1u);
+  const std::string error = s.at("failed")[0].at("error");
+  EXPECT_NE(error.find("hard_braking_lead.yaml: SUMO error at t=3.000 s: Vehicle 'occloop_test_fault_no_such_vehicle' is not known"),
+            std::string::npos)
+      << error;
+}
+
+/// Runs occloop under a file-size limit of `bytes` (util-linux prlimit sets
+/// RLIMIT_FSIZE): writes beyond it fail as on a full disk.
+int RunOccloopWithFileSizeLimit(long bytes, std::vector<std::string> args, std::string* output) {
+  static int counter = 0;
+  const std::string log = BaseDir() + "/fsize-" + std::to_string(counter++) + ".log";
+  args.insert(args.begin(), {"--fsize=" + std::to_string(bytes), OCCLOOP_BIN});
+  const int code = Wait(testing::StartProcess("/usr/bin/prlimit", args, log));
+  *output = ReadFileToString(log);
+  return code;
+}
+
+TEST(RunnerFaultTest, FullDiskDuringResultWritesIsOneClearErrorAndNoTruncatedResult) {
+  const std::string base = BaseDir() + "/disk-full";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const std::string scenario = testing::SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml";
+  std::string log;
+  // Warm the cache without a limit, so only the result writes meet it.
+  ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "idm", "--out", base + "/warm", "--cache", base + "/cache"}, &log), 0)
+      << log;
+  // 4000 bytes per file: steps.jsonl (about 9 kB) cannot be written (prlimit sets RLIMIT_FSIZE).
+  const int code = RunOccloopWithFileSizeLimit(
+      4000, {"episode", scenario, "--planner", "idm", "--out", base + "/episode", "--cache", base + "/cache"}, &log);
+  EXPECT_EQ(code, 1) << log;
+  EXPECT_NE(log.find("cannot write " + base + "/episode/steps.jsonl"), std::string::npos) << log;
+  EXPECT_NE(log.find("File too large"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(base + "/episode/result.json"));
+  // A batch: every result.json on disk is whole (written atomically), and the
+  // runs that could not be written are failures naming the file.
+  EXPECT_EQ(RunOccloopWithFileSizeLimit(
+                4000, {"run", kSmokeSuite, "--planner", "idm", "-j", "2", "--out", base + "/batch", "--cache", base + "/cache"},
+                &log),
+            1)
+      << log;
+  EXPECT_NE(log.find("File too large"), std::string::npos) << log;
+  for (const auto& e : fs::directory_iterator(base + "/batch/scenarios")) {
+    const std::string result = e.path().string() + "/result.json";
+    if (!fs::exists(result)) continue;
+    EXPECT_NO_THROW(ReadResult(e.path().string())) << result;
+  }
+}
+
+TEST(RunnerFaultTest, DamagedCacheEntriesAreRegeneratedNotTrusted) {
+  const std::string base = BaseDir() + "/damaged-cache";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const std::string scenario = testing::SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml";
+  std::string log;
+  ASSERT_EQ(RunOccloop({"episode", scenario, "--planner", "idm", "--out", base + "/first", "--cache", base + "/cache"}, &log),
+            0)
+      << log;
+  // Damage one entry of each kind: the network, a demand file, the expert log
+  // (still valid JSON, with a different number in it).
+  std::vector<std::string> damaged;
+  for (const char* sub : {"nets", "demand", "expert"}) {
+    for (const auto& e : fs::recursive_directory_iterator(base + "/cache/" + std::string(sub))) {
+      const std::string p = e.path().string();
+      if (!e.is_regular_file() || p.find(".fnv1a") != std::string::npos) continue;
+      if (std::string(sub) == "demand" && e.path().filename() != "random.rou.xml") continue;
+      std::string text = Slurp(p);
+      if (std::string(sub) == "expert") {
+        const size_t digit = text.find_first_of("123456789");
+        ASSERT_NE(digit, std::string::npos);
+        text[digit] = text[digit] == '9' ? '8' : static_cast<char>(text[digit] + 1);
+      } else {
+        text = text.substr(0, text.size() / 2);
+      }
+      std::ofstream(p) << text;
+      damaged.push_back(p);
+      break;
+    }
+  }
+  ASSERT_EQ(damaged.size(), 3u);
+  ASSERT_EQ(RunOccloop({"episode", scenario, "--planner", "idm", "--out", base + "/second", "--cache", base + "/cache"}, &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("cached network"), std::string::npos) << log;
+  EXPECT_NE(log.find("cached demand"), std::string::npos) << log;
+  EXPECT_NE(log.find("cached expert log"), std::string::npos) << log;
+  EXPECT_EQ(Slurp(base + "/second/result.json"), Slurp(base + "/first/result.json"));
+  EXPECT_FALSE(ReadJsonFile(base + "/second/timing.json").at("expert_log_cached").get<bool>());
 }
 
 TEST_F(RunnerBatchTest, ShardsMergeToTheUnshardedSummary) {
