@@ -12,7 +12,7 @@ SUITE ?= scenarios/suites/default.yaml
 OUT ?= runs/default
 export SUMO_HOME ?= /usr/share/sumo
 
-.PHONY: deps configure build run test bench clean
+.PHONY: deps configure build run test bench fuzz test-sanitize test-tsan clean
 
 deps:
 	@scripts/install-deps.sh
@@ -37,6 +37,18 @@ test: build
 
 bench: build
 	scripts/bench.sh $(BUILD_DIR)
+
+# libFuzzer over the parsers, FUZZ_SECONDS (600) per target (tests/fuzz/README.md).
+fuzz: deps
+	scripts/fuzz.sh
+
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer
+# (build-asan/), and the threaded tests under ThreadSanitizer (build-tsan/).
+test-sanitize: deps
+	scripts/sanitize.sh address
+
+test-tsan: deps
+	scripts/sanitize.sh thread
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -64,6 +64,9 @@ nlohmann::json ReadJsonFile(const std::string& path) {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path, "", std::string("malformed JSON at byte ") + std::to_string(e.byte) + ": " + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // A number too large for a double (out_of_range 406), invalid UTF-8 ...
+    throw InputError(path, "", std::string("unreadable JSON: ") + e.what());
   }
 }
 

@@ -87,15 +87,21 @@ YAML::Node YamlMap::Raw(const std::string& key) {
   return node_[key];
 }
 
+std::string YamlMap::KeyText(const YAML::Node& key) const {
+  // A key that is itself a list or a mapping ("[a, b]: 1", "{x: 1}: 2") names nothing.
+  if (!key.IsScalar()) Fail("", "expected plain keys, got a " + std::string(key.IsMap() ? "mapping" : key.IsSequence() ? "list" : "null") + " as a key");
+  return key.Scalar();
+}
+
 std::vector<std::string> YamlMap::Keys() const {
   std::vector<std::string> keys;
-  for (const auto& kv : node_) keys.push_back(kv.first.as<std::string>());
+  for (const auto& kv : node_) keys.push_back(KeyText(kv.first));
   return keys;
 }
 
 void YamlMap::Finish() const {
   for (const auto& kv : node_) {
-    const std::string k = kv.first.as<std::string>();
+    const std::string k = KeyText(kv.first);
     if (!used_.count(k)) Fail(k, "unknown key");
   }
 }

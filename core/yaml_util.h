@@ -61,6 +61,8 @@ class YamlMap {
 
  private:
   template <class T> T Convert(const YAML::Node& n, const std::string& key) const;
+  /// A key as text. @throws InputError for a key that is a list or a mapping.
+  std::string KeyText(const YAML::Node& key) const;
 
   YAML::Node node_;
   std::string file_;

@@ -9,6 +9,7 @@
 #include "core/io.h"
 #include "model/config.h"
 #include "model/preworld_model.h"
+#include "runner/checkpoint_file.h"
 
 namespace occloop {
 
@@ -22,26 +23,6 @@ void SplitSpec(const std::string& spec, std::string* kind, std::string* arg) {
   }
   *kind = spec.substr(0, colon);
   *arg = spec.substr(colon + 1);
-}
-
-/// One "key: <int>" line of the YAML a checkpoint embeds. The checkpoint is
-/// a torch archive (an uncompressed zip whose pickled strings appear verbatim),
-/// so the config text can be found without torch.
-int EmbeddedConfigInt(const std::string& bytes, const std::string& key, const std::string& path) {
-  const std::string needle = "\n" + key + ": ";
-  const size_t at = bytes.find(needle);
-  size_t end = at == std::string::npos ? at : at + needle.size();
-  int value = 0;
-  bool digits = false;
-  while (end != std::string::npos && end < bytes.size() && bytes[end] >= '0' && bytes[end] <= '9' && value < 100000) {
-    value = value * 10 + (bytes[end] - '0');
-    digits = true;
-    ++end;
-  }
-  if (!digits || value <= 0) {
-    throw InputError(path, key, "no embedded PreWorld config with " + key + " found in the checkpoint (give --render-size WxH)");
-  }
-  return value;
 }
 
 }  // namespace
@@ -74,16 +55,9 @@ void ModelInputSize(const std::string& spec, int* width, int* height) {
   }
   if (kind == "preworld") {
     if (!FileExists(arg)) throw InputError(arg, "", "checkpoint file not found");
-    const std::string bytes = ReadFileToString(arg);
-    // A torch archive is a zip: local header first, end-of-central-directory record last.
-    const bool zip = bytes.rfind("PK\x03\x04", 0) == 0;
-    const bool complete = bytes.size() >= 22 && bytes.find("PK\x05\x06", bytes.size() - std::min<size_t>(bytes.size(), 65557)) != std::string::npos;
-    if (!zip || !complete) {
-      throw InputError(arg, "", std::string("not a PreWorld checkpoint: expected a torch archive (zip), got ") +
-                                    (zip ? "a truncated one (no end-of-archive record)" : "another file type"));
-    }
-    *width = EmbeddedConfigInt(bytes, "image_width", arg);
-    *height = EmbeddedConfigInt(bytes, "image_height", arg);
+    const CheckpointImageSize size = ReadCheckpointImageSize(ReadFileToString(arg), arg);
+    *width = size.width;
+    *height = size.height;
     return;
   }
   if (kind == "torchscript") {

@@ -41,3 +41,23 @@ foreach(dir core sim scenarios planner metrics render datasets model train runne
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# Fuzzing (tests/fuzz, a clang project of its own): ctest builds it under
+# build/fuzz, then runs each target for 15 s over its committed corpus (new
+# inputs go to a scratch folder, never into the corpus). Label "fuzz".
+# `make fuzz` runs each target for FUZZ_SECONDS (600) and merges what it
+# found into the corpus.
+find_program(OCCLOOP_CLANGXX clang++)
+if(OCCLOOP_CLANGXX)
+  set(fuzz_build ${CMAKE_BINARY_DIR}/fuzz)
+  add_test(NAME fuzz_build
+    COMMAND sh -c "${CMAKE_COMMAND} -S ${OCCLOOP_ROOT}/tests/fuzz -B ${fuzz_build} -G Ninja -DCMAKE_CXX_COMPILER=${OCCLOOP_CLANGXX} -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null && ${CMAKE_COMMAND} --build ${fuzz_build}")
+  set_tests_properties(fuzz_build PROPERTIES FIXTURES_SETUP fuzz_targets LABELS fuzz TIMEOUT 900 COST 1000)
+  foreach(target scenario suite nuscenes_tables npz prediction summary checkpoint)
+    add_test(NAME fuzz_${target}
+      COMMAND sh -c "rm -rf ${fuzz_build}/scratch/${target} && mkdir -p ${fuzz_build}/scratch/${target} && ${fuzz_build}/fuzz_${target} -max_total_time=15 -timeout=10 -rss_limit_mb=2048 -artifact_prefix=${fuzz_build}/ ${fuzz_build}/scratch/${target} ${OCCLOOP_ROOT}/tests/fuzz/corpus/${target}")
+    set_tests_properties(fuzz_${target} PROPERTIES FIXTURES_REQUIRED fuzz_targets LABELS fuzz TIMEOUT 120)
+  endforeach()
+else()
+  message(STATUS "clang++ not found: the fuzz tests (label fuzz) are not registered")
+endif()

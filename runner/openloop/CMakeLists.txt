@@ -26,6 +26,7 @@ add_library(occloop_openloop
   splits.cc
   ${split_cc}
   dataset.cc
+  prediction.cc
   predictor.cc
   tables.cc
   evaluate.cc)

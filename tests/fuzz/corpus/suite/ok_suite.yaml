@@ -1,0 +1,3 @@
+name: s
+scenarios:
+  - {file: ok.yaml, seeds: [0, 1]}
