@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "core/error.h"
 
@@ -28,6 +29,24 @@ TEST(Io, AtomicWriteAndJsonErrors) {
   const nlohmann::json j = {{"n", "x"}};
   EXPECT_THROW(JsonGet<int>(j, "n", "f.json"), InputError);
   EXPECT_THROW(JsonGet<int>(j, "m", "f.json"), InputError);
+}
+
+}  // namespace
+}  // namespace occloop
+
+namespace occloop {
+namespace {
+
+// Found by fuzz_nuscenes_tables: a number beyond a double's range.
+TEST(Io, JsonNumberOverflowIsAnInputError) {
+  const std::string path = ::testing::TempDir() + "/occloop_io_overflow.json";
+  std::ofstream(path) << "{\"x\": 1e99999}";
+  try {
+    ReadJsonFile(path);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

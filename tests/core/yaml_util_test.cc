@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
+
 namespace occloop {
 namespace {
 
@@ -42,6 +44,26 @@ TEST(YamlMap, MissingRequiredAndMalformed) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), "l.yaml: xs[2]: expected a number, got 'x'");
+  }
+}
+
+}  // namespace
+}  // namespace occloop
+
+namespace occloop {
+namespace {
+
+// Found by fuzz_suite: a key that is itself a list or a mapping.
+TEST(YamlMap, AKeyThatIsAListOrAMappingIsAnInputError) {
+  for (const char* text : {"[a, b]: 1\n", "{x: 1}: 2\n", "s: {[1]: 2}\n"}) {
+    YamlMap m = YamlMap::LoadString(text, "k.yaml");
+    try {
+      if (m.Has("s")) m.Map("s").Finish();
+      m.Finish();
+      FAIL() << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("expected plain keys"), std::string::npos) << e.what();
+    }
   }
 }
 
