@@ -32,7 +32,7 @@ constexpr double kEgoLength_m = 4.084;
 constexpr double kEgoWidth_m = 1.85;
 constexpr double kEgoHeight_m = 1.6;
 /// The ego frame's origin is the rear-axle centre; the box centre lies this
-/// far ahead of it (the figure ST-P3's collision protocol uses, METRICS.md).
+/// far ahead of it (the figure ST-P3's collision protocol uses, docs/metrics.md).
 constexpr double kEgoRearAxleToCenter_m = 0.5;
 constexpr double kEgoWheelbase_m = 2.588;
 

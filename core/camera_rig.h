@@ -1,4 +1,4 @@
-// The six-camera nuScenes rig as data (DESIGN.md). Camera frames are OpenCV
+// The six-camera nuScenes rig as data (docs/architecture.md). Camera frames are OpenCV
 // (x right, y down, z forward); X_EC is the camera pose in the ego frame.
 #pragma once
 

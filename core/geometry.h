@@ -1,7 +1,7 @@
 // SE(2)/SE(3) helpers with frame-named variables (Drake style: X_WE is the
 // pose of frame E in frame W, p_EA a point A expressed in E).
 //
-// Frames used across occloop (DESIGN.md):
+// Frames used across occloop (docs/architecture.md):
 //   W  world  = SUMO network frame, metres, x east, y north, z up
 //   E  ego    = nuScenes ego frame, origin at the rear-axle centre on the
 //               ground, x forward, y left, z up

@@ -1,4 +1,4 @@
-// The Occ3D-nuScenes class taxonomy (METRICS.md) and grid (DESIGN.md).
+// The Occ3D-nuScenes class taxonomy (docs/metrics.md) and grid (docs/architecture.md).
 #pragma once
 
 #include <array>

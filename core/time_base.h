@@ -1,4 +1,4 @@
-// The time base shared by every part (DESIGN.md, "Time").
+// The time base shared by every part (docs/architecture.md, "Time").
 #pragma once
 
 namespace occloop {

@@ -1,4 +1,4 @@
-# occloop_metrics: every metric in METRICS.md (closed loop, open-loop planning,
+# occloop_metrics: every metric in docs/metrics.md (closed loop, open-loop planning,
 # occupancy mIoU/IoU, RayIoU, 4D forecasting), suite aggregation with bootstrap
 # confidence intervals, and the regression check behind `occloop check`.
 # Pure code over core types; FCL collision checks come from occloop_planner.

@@ -1,4 +1,4 @@
-// Suite aggregation (METRICS.md, "Aggregation"): per-suite mean and a 95 %
+// Suite aggregation (docs/metrics.md, "Aggregation"): per-suite mean and a 95 %
 // bootstrap confidence interval over scenario runs for every scalar metric,
 // overall and per scenario type; failed runs counted, listed and excluded.
 // Deterministic: a fixed-seed bootstrap, sorted keys, numbers rounded to 1e-6,

@@ -1,9 +1,9 @@
-// Closed-loop driving metrics of one scenario run (METRICS.md, "Closed loop").
+// Closed-loop driving metrics of one scenario run (docs/metrics.md, "Closed loop").
 // Pure: fed core types (world states, the static map, decisions), it never
 // touches the simulator. Collisions are exact FCL OBB tests every 0.1 s.
 //
-// Definitions (METRICS.md is the authority; the choices it leaves open are
-// fixed here):
+// Definitions (docs/metrics.md describes them for users; this header fixes
+// every choice and is the authority where the two differ):
 // - collision: the ego box (EgoBox) overlapping or touching an agent's box or
 //   a StaticMap prop, tested with FCL at every recorded step. A contact episode
 //   with one party (consecutive steps in contact) counts once, at its first step.

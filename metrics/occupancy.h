@@ -1,4 +1,4 @@
-// Occupancy metrics (METRICS.md, "3D occupancy prediction" and "4D occupancy
+// Occupancy metrics (docs/metrics.md, "3D occupancy prediction" and "4D occupancy
 // forecasting"): an 18 x 18 confusion matrix summed over the whole set (never
 // averaged per sample), per-class IoU, mIoU and geometric IoU.
 //

@@ -1,4 +1,4 @@
-// Open-loop planning metrics (METRICS.md, "Open-loop planning"): L2 and
+// Open-loop planning metrics (docs/metrics.md, "Open-loop planning"): L2 and
 // collision at 1/2/3 s, each in both conventions. Waypoints: 6 at 0.5 s in the
 // ego frame at the sample time (x forward, y left, rear axle); horizon N s =
 // steps 1..2N.

@@ -1,4 +1,4 @@
-// RayIoU (METRICS.md, "RayIoU"; SparseOcc's loaders/ray_metrics.py and its
+// RayIoU (docs/metrics.md, "RayIoU"; SparseOcc's loaders/ray_metrics.py and its
 // dvr ray marcher, reimplemented to give the same rays, distances and labels).
 //
 // Rays: SparseOcc's pitch list (-(pi/2 - atan(k)), k = 1..10, then extended by

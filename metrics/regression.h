@@ -1,4 +1,4 @@
-// The regression check behind `occloop check` (METRICS.md, "Aggregation"):
+// The regression check behind `occloop check` (docs/metrics.md, "Aggregation"):
 // compares a candidate suite summary against a baseline with the bootstrap
 // intervals BuildSuiteSummary wrote.
 //

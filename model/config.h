@@ -1,5 +1,5 @@
 // PreWorld configuration (model/configs/{tiny,small,paper}.yaml), as a
-// validated struct. MODEL.md gives the paper's figures; the YAML keys mirror
+// validated struct. docs/model.md gives the paper's figures; the YAML keys mirror
 // the fields below one to one (nested maps per struct).
 #pragma once
 
@@ -46,7 +46,7 @@ struct VolumeConfig {
 /// (Yu et al. 2023): F viewed as BEV features [C * Z, X, Y] goes through a
 /// 3x3 conv (+ BN, ReLU), is upsampled bilinearly to nx x ny, and a 1x1 conv
 /// (+ BN, ReLU) and a last 1x1 conv give nz x (the head's outputs) channels
-/// per BEV cell, unfolded into nz height cells. MODEL.md "What the output grid
+/// per BEV cell, unfolded into nz height cells. docs/model.md "What the output grid
 /// can represent": 1.6 m height cells cap mIoU at 26, 16 layers at 0.8 m x, y
 /// at 65.
 struct OutputConfig {
@@ -56,7 +56,7 @@ struct OutputConfig {
 
 /// The volume encoder (fusion of the current and aligned history volumes),
 /// run as 2D BEV convolutions over height-stacked channels (the volume
-/// [C, X, Y, Z] viewed as [C * Z, X, Y]; MODEL.md "What the CPU budget looks
+/// [C, X, Y, Z] viewed as [C * Z, X, Y]; docs/model.md "What the CPU budget looks
 /// like"): one ResNet basic block per level, an FPN back to the volume's X x Y
 /// resolution, and a final conv of `final_kernel`, output C * Z channels
 /// unstacked back to [C, X, Y, Z].

@@ -1,4 +1,4 @@
-// PreWorld's training losses (MODEL.md "Losses"). Internal to model/ and
+// PreWorld's training losses (docs/model.md "Losses"). Internal to model/ and
 // tests/model/: this header includes torch. Every loss returns a scalar.
 #pragma once
 

@@ -1,4 +1,4 @@
-// PreWorld as torch::nn modules (MODEL.md, paper Fig. 2). Internal to
+// PreWorld as torch::nn modules (docs/model.md, paper Fig. 2). Internal to
 // model/ and tests/model/: this header includes torch.
 //
 // Tensor layouts: images [B, T, N, 3, H, W] (T = 1 + history keyframes,

@@ -1,4 +1,4 @@
-// Two-stage PreWorld training (MODEL.md "Losses", issue 5 "Training").
+// Two-stage PreWorld training (docs/model.md "Losses", issue 5 "Training").
 // Plain C++: samples are core types; torch lives in trainer.cc.
 //
 // Pre-training supervises the attribute projection head through volume

@@ -1,4 +1,4 @@
-// The world-model interface the closed loop calls (DESIGN.md, "The loop").
+// The world-model interface the closed loop calls (docs/architecture.md, "The loop").
 // Plain C++: no torch types here, so any folder may include it.
 //
 // A WorldModel turns one Observation (six camera images for the current

@@ -1,5 +1,5 @@
 // GatedPlanner: any Planner behind the safety gate, with the OMPL fallback
-// and an emergency stop (DESIGN.md "The loop"):
+// and an emergency stop (docs/architecture.md "The loop"):
 //
 //   candidate = inner.Plan(input)
 //   gate.Prepare(input); r = gate.Check(candidate)

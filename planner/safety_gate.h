@@ -1,5 +1,5 @@
 // The safety gate: accepts or rejects a candidate trajectory before the ego
-// follows it (issue 3, DESIGN.md "The loop").
+// follows it (issue 3, docs/architecture.md "The loop").
 //
 // What is checked. The candidate (6 waypoints at 0.5 s, ego frame at the
 // decision) is sampled every 0.1 s (tau = 0.1 .. 3.0 s after the decision;

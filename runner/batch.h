@@ -1,4 +1,4 @@
-// Batch runs of a suite over worker processes (DESIGN.md "Process model and
+// Batch runs of a suite over worker processes (docs/architecture.md "Process model and
 // scale"), sharding, resume, and merging shard results.
 //
 // RunBatch starts N workers (`<worker_exe> worker ...`, runner/worker.h) with

@@ -1,5 +1,5 @@
 // What the loop computes from the simulator at each decision when a world
-// model, ground-truth occupancy or a video is involved (DESIGN.md "The loop"):
+// model, ground-truth occupancy or a video is involved (docs/architecture.md "The loop"):
 //   DecisionSensors     render scene (render/scene.h) kept in step with the
 //                       WorldState, the six views (render/rasteriser.h), the
 //                       voxelised ground truth with mask_camera
@@ -103,7 +103,7 @@ class ObservationHistory {
 };
 
 /// Online occupancy scoring of one episode (metrics/occupancy.h).
-///   current:  prediction grid t vs GT at t over mask_camera (METRICS.md 3D).
+///   current:  prediction grid t vs GT at t over mask_camera (docs/metrics.md 3D).
 ///   forecast: the prediction made at keyframe n, grid +h s resampled into the
 ///             ego frame of keyframe n + 2h (ResampleGridToPose), vs the GT
 ///             voxelised there, full grid; a sample counts once all three

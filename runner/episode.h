@@ -1,4 +1,4 @@
-// One closed-loop episode (DESIGN.md "The loop"): a scenario with a seed,
+// One closed-loop episode (docs/architecture.md "The loop"): a scenario with a seed,
 // driven by the expert (SUMO) or by a Planner through the tracker.
 //
 //   every 0.1 s step:   Tracker::Step -> TrafficSim::StepWithEgo -> ClosedLoopRecorder::AddStep

@@ -1,4 +1,4 @@
-// report.html of a batch (DESIGN.md "Outputs"): one static page, no scripts,
+// report.html of a batch (docs/architecture.md "Outputs"): one static page, no scripts,
 // no timestamps (the same results give the same bytes): the batch's suite,
 // planner, perception and model; the suite metrics (mean and 95 % CI, n); one
 // row per run (status, error, key metrics, occupancy scores) with a link to

@@ -1,6 +1,6 @@
 // What one scenario run leaves on disk, and how it is read back.
 //
-// Layout of a run folder (DESIGN.md "Outputs"):
+// Layout of a run folder (docs/architecture.md "Outputs"):
 //   <out>/run.yaml                          effective configuration (RunConfig)
 //   <out>/scenarios/<name>-s<seed>/result.json   EpisodeResult (deterministic bytes)
 //                                  timing.json   wall-clock figures (not deterministic)

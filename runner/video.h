@@ -1,4 +1,4 @@
-// video.mp4 of one run (DESIGN.md "Outputs"): one frame per decision (2 fps,
+// video.mp4 of one run (docs/architecture.md "Outputs"): one frame per decision (2 fps,
 // real time), the six camera views as a mosaic (front-left, front, front-right
 // over back-left, back, back-right) above two bird's-eye views of occupancy:
 // what the gate was given (the model's prediction or the oracle's grid at t)

@@ -2,9 +2,10 @@
 # The test suite under a sanitizer:
 #   scripts/sanitize.sh address   AddressSanitizer + UndefinedBehaviorSanitizer,
 #                                 every test (build-asan/)
-#   scripts/sanitize.sh thread    ThreadSanitizer, the tests that run threads:
-#                                 open-loop scoring with -j, the voxeliser, the
-#                                 trainer's data loader (build-tsan/)
+#   scripts/sanitize.sh thread    ThreadSanitizer, the tests of the code that
+#                                 runs threads: open-loop scoring with -j
+#                                 (runner/openloop/evaluate.cc) and the
+#                                 voxeliser (render/voxeliser.cc) (build-tsan/)
 # Any report fails the test that raised it (halt_on_error). Suppressions for
 # libraries occloop does not build (libtorch, OSMesa/llvmpipe) live in
 # tests/sanitizers/.
@@ -20,16 +21,18 @@ case "$KIND" in
     export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0"
     export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$PWD/tests/sanitizers/ubsan.supp"
     SELECT=()
+    TARGETS=()
     ;;
   thread)
     B=build-tsan
     FLAGS="-fsanitize=thread -fno-omit-frame-pointer"
     export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/sanitizers/tsan.supp"
-    SELECT=(-R "OpenLoop|Voxeliser|Rasteriser|SampleSource|Threads|RayIoU")
+    SELECT=(-R "OpenLoop|Voxeliser")
+    TARGETS=(--target occloop render_test openloop_test)
     ;;
   *) echo "sanitize: expected address or thread, got '$KIND'" >&2; exit 2 ;;
 esac
 cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$FLAGS" \
   -DCMAKE_EXE_LINKER_FLAGS="$FLAGS" -DCMAKE_SHARED_LINKER_FLAGS="$FLAGS" >/dev/null
-cmake --build "$B" -j "$JOBS"
+cmake --build "$B" -j "$JOBS" "${TARGETS[@]}"
 ctest --test-dir "$B" --output-on-failure -j "$JOBS" -LE fuzz "${SELECT[@]}"

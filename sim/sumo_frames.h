@@ -1,6 +1,6 @@
 // Conversions between SUMO's vehicle reference (front-bumper centre, angle in
 // degrees clockwise from north) and occloop's frames (box centre / rear axle,
-// yaw counter-clockwise from east). DESIGN.md: converted once, here.
+// yaw counter-clockwise from east). docs/architecture.md: converted once, here.
 #pragma once
 
 #include "core/box.h"

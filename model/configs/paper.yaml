@@ -1,4 +1,4 @@
-# PreWorld at the paper's sizes (MODEL.md): 6 x 512 x 1408 images, ResNet-50
+# PreWorld at the paper's sizes (docs/model.md): 6 x 512 x 1408 images, ResNet-50
 # backbone to stride 16, 88 depth bins, a 200 x 200 x 16 x 32 volume. Built
 # for GPU training; on CPU it constructs, counts parameters and runs one
 # forward pass (bench_model).

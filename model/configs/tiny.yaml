@@ -1,4 +1,4 @@
-# PreWorld "tiny": unit tests; trains in seconds on 2 CPU cores (MODEL.md).
+# PreWorld "tiny": unit tests; trains in seconds on 2 CPU cores (docs/model.md).
 name: tiny
 image_width: 176
 image_height: 64

@@ -2,7 +2,7 @@
 // per keyframe of the selected scenes, in tree scene order then time order),
 // with what each metric needs: the model's Observation and the ground truth.
 //
-// Frames and conventions (DESIGN.md): a keyframe's ego pose X_WE is the
+// Frames and conventions (docs/architecture.md): a keyframe's ego pose X_WE is the
 // ego_pose of its LIDAR_TOP keyframe sample_data (what Occ3D and ST-P3 use),
 // or CAM_FRONT's when the tree has no lidar (an `occloop gen` export), or the
 // first keyframe channel in name order. Everything below is in the ego frame E
@@ -10,7 +10,7 @@
 //
 // - Occupancy ground truth: OCC/<scene name>/<sample token>/labels.npz at
 //   keyframes t, t+2, t+4, t+6 (t, t+1 s, t+2 s, t+3 s).
-// - Planning ground truth (METRICS.md, Table 3): the ego positions at keyframes
+// - Planning ground truth (docs/metrics.md, Table 3): the ego positions at keyframes
 //   t+1..t+6, and the agent boxes of every instance annotated at t, followed
 //   through sample_annotation.next to the keyframes t..t+6 (absent where the
 //   chain has no annotation for that keyframe).

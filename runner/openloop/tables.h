@@ -1,4 +1,4 @@
-// Per-sample scores and the paper's tables (METRICS.md):
+// Per-sample scores and the paper's tables (docs/metrics.md):
 //   Table 1  occupancy at t over mask_camera: per-class IoU (0..16), mIoU, IoU;
 //   RayIoU   @1/@2/@4 m and their mean (SparseOcc), no mask;
 //   Table 2  4D forecasting at 1/2/3 s and Avg, full grid, one confusion per

@@ -1,4 +1,4 @@
-// Closed-loop metrics on hand-built episodes (METRICS.md, "Closed loop").
+// Closed-loop metrics on hand-built episodes (docs/metrics.md, "Closed loop").
 #include "metrics/closed_loop.h"
 
 #include <gtest/gtest.h>

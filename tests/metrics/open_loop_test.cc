@@ -1,4 +1,4 @@
-// Open-loop L2 and collision in both conventions (METRICS.md, "Open-loop planning").
+// Open-loop L2 and collision in both conventions (docs/metrics.md, "Open-loop planning").
 #include "metrics/open_loop.h"
 
 #include <gtest/gtest.h>

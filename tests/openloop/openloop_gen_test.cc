@@ -106,7 +106,7 @@ TEST(OpenLoopGen, OracleIsPerfectAndCopyPasteIsWorseAtEveryHorizon) {
   for (const char* h : {"1s", "2s", "3s", "avg"}) {
     EXPECT_DOUBLE_EQ(plan["l2_stp3_m_" + std::string(h)].get<double>(), 0.0) << h;
     EXPECT_DOUBLE_EQ(plan["l2_at_m_" + std::string(h)].get<double>(), 0.0) << h;
-    // The ground truth's own collisions are left out (METRICS.md): its rate is 0.
+    // The ground truth's own collisions are left out (docs/metrics.md): its rate is 0.
     EXPECT_DOUBLE_EQ(plan["collision_stp3_pct_" + std::string(h)].get<double>(), 0.0) << h;
     EXPECT_DOUBLE_EQ(plan["collision_exact_pct_" + std::string(h)].get<double>(), 0.0) << h;
   }
