@@ -5,7 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <string>
+#include <system_error>
 
 namespace occloop {
 
@@ -27,7 +29,13 @@ T JsonGet(const nlohmann::json& j, const std::string& key, const std::string& fi
 
 /// mkdir -p. @throws std::runtime_error on failure.
 void MakeDirs(const std::string& path);
+/// Never throw: a path the system cannot even look up (too long, a loop of
+/// links, no permission) is not there.
 bool FileExists(const std::string& path);
+inline bool IsRegularFile(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
 
 }  // namespace occloop
 

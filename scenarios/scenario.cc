@@ -18,6 +18,7 @@
 #include "core/cache_entry.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/io.h"
 #include "core/log.h"
 #include "core/yaml_util.h"
 
@@ -117,7 +118,7 @@ std::string ReadText(const std::string& path) {
 
 std::string RequireFile(YamlMap& m, const std::string& key, const std::string& rel) {
   const std::string p = Resolve(m.file(), rel);
-  if (!fs::is_regular_file(p)) m.Fail(key, "file '" + rel + "' not found (resolved to '" + p + "')");
+  if (!IsRegularFile(p)) m.Fail(key, "file '" + rel + "' not found (resolved to '" + p + "')");
   return p;
 }
 
@@ -183,14 +184,14 @@ NetworkSpec ParseNetwork(YamlMap m) {
       n.file = Resolve(p, net);
       for (const auto& r : SplitList(AttrValue(cfg, "route-files"))) n.cfg_routes.push_back(Resolve(p, r));
       for (const auto& a : SplitList(AttrValue(cfg, "additional-files"))) n.cfg_additionals.push_back(Resolve(p, a));
-      for (const auto& f : n.cfg_routes) if (!fs::is_regular_file(f)) m.Fail("file", "'" + rel + "' names a missing route file '" + f + "'");
-      for (const auto& f : n.cfg_additionals) if (!fs::is_regular_file(f)) m.Fail("file", "'" + rel + "' names a missing additional file '" + f + "'");
+      for (const auto& f : n.cfg_routes) if (!IsRegularFile(f)) m.Fail("file", "'" + rel + "' names a missing route file '" + f + "'");
+      for (const auto& f : n.cfg_additionals) if (!IsRegularFile(f)) m.Fail("file", "'" + rel + "' names a missing additional file '" + f + "'");
     } else if (p.size() > 8 && p.substr(p.size() - 8) == ".net.xml") {
       n.file = p;
     } else {
       m.Fail("file", "expected a .net.xml or .sumocfg file, got '" + rel + "'");
     }
-    if (!fs::is_regular_file(n.file)) m.Fail("file", "network file '" + n.file + "' not found");
+    if (!IsRegularFile(n.file)) m.Fail("file", "network file '" + n.file + "' not found");
   } else if (has_gen) {
     YamlMap g = m.Map("generate");
     n.kind = g.Required<std::string>("kind");
@@ -502,7 +503,7 @@ void RunTool(const std::string& scenario_file, const std::string& what, const st
 /// only when it ends with its closing tag.
 void RequireWholeXml(const std::string& scenario_file, const std::string& what, const std::string& path,
                      const std::string& root_tag) {
-  std::string text = fs::is_regular_file(path) ? ReadText(path) : "";
+  std::string text = IsRegularFile(path) ? ReadText(path) : "";
   while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
   const std::string closing = "</" + root_tag + ">";
   const bool closed = text.size() >= closing.size() && text.compare(text.size() - closing.size(), closing.size(), closing) == 0;
@@ -563,7 +564,7 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   fs::create_directories(dir);
   const std::string out = dir + "/" + n.kind + "-" + Hex64(Fnv1a64(n.key_text)) + ".net.xml";
   if (FileChecksumMatches(out)) return out;
-  if (fs::is_regular_file(out)) Log().warn("{}: the cached network {} is damaged; generating it again", p.spec.file, out);
+  if (IsRegularFile(out)) Log().warn("{}: the cached network {} is damaged; generating it again", p.spec.file, out);
   const std::string tmp = out + UniqueSuffix() + ".net.xml";
   std::ostringstream cmd;
   std::string tool;
@@ -739,7 +740,7 @@ std::vector<std::string> EgoRoute(const Parsed& p, const std::string& net, const
 // ---------------------------------------------------------------------------
 
 ScenarioSpec LoadScenario(const std::string& path) {
-  if (!fs::is_regular_file(path)) throw InputError(path, "", "scenario file not found");
+  if (!IsRegularFile(path)) throw InputError(path, "", "scenario file not found");
   return ParseScenario(ReadText(path), path).spec;
 }
 
@@ -770,7 +771,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
     std::error_code ec;
     fs::remove_all(dir, ec);
   }
-  if (!fs::is_regular_file(ego_file)) {
+  if (!IsRegularFile(ego_file)) {
     const std::string tmp = dir + UniqueSuffix();
     fs::create_directories(tmp);
     std::ofstream(tmp + "/types.add.xml") << kTypesXml;
@@ -877,7 +878,7 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
             tmp + "/duarouter.log", NetInputs(p.net));
     RequireWholeXml(spec.file, "duarouter (random demand)", tmp + "/random.rou.xml", "routes");
     for (const char* f : {"/random.rou.xml", "/random.rou.alt.xml", "/vtypes.out.xml"}) {
-      if (fs::is_regular_file(tmp + f)) StripGeneratorComment(tmp + f);
+      if (IsRegularFile(tmp + f)) StripGeneratorComment(tmp + f);
     }
     // Named vehicles and persons, with their routes as given.
     std::vector<Item> named;
@@ -943,7 +944,7 @@ Suite LoadSuite(const std::string& path) {
   for (YamlMap e : m.MapList("scenarios")) {
     const std::string rel = e.Required<std::string>("file");
     const std::string f = Resolve(path, rel);
-    if (!fs::is_regular_file(f)) e.Fail("file", "scenario file '" + rel + "' not found (resolved to '" + f + "')");
+    if (!IsRegularFile(f)) e.Fail("file", "scenario file '" + rel + "' not found (resolved to '" + f + "')");
     const ScenarioSpec spec = LoadScenario(f);
     std::vector<uint64_t> seeds;
     if (e.Has("seeds")) {

@@ -108,6 +108,21 @@ TEST(ScenarioValidation, EndlessOrHugeValuesAreLoadTimeErrors) {
   EXPECT_EQ(ErrorOf(WriteScenario("fine.yaml", kGood)), "");
 }
 
+// Found by fuzz_suite: a name longer than the system's limit made the file
+// lookup throw std::filesystem_error instead of naming the key.
+TEST(ScenarioValidation, AFileNameTooLongForTheSystemIsNotFound) {
+  const std::string name(300, 'x');
+  std::string m;
+  try {
+    LoadSuite(WriteScenario("long_name_suite.yaml", "name: s\nscenarios:\n  - {file: " + name + ".yaml}\n"));
+  } catch (const InputError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("scenarios[0].file"), std::string::npos) << m;
+  EXPECT_NE(m.find("not found"), std::string::npos) << m;
+  EXPECT_NE(ErrorOf("/tmp/" + name + ".yaml").find("not found"), std::string::npos);
+}
+
 TEST(ScenarioValidation, SuiteWithBadScenarioFailsAndRunIdsAreNamed) {
   const std::string good = WriteScenario("good.yaml", kGood);
   const std::string suite = WriteScenario("suite.yaml", "name: s\nscenarios:\n  - {file: good.yaml, seeds: [3, 1]}\n");
