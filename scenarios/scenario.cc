@@ -564,7 +564,10 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   fs::create_directories(dir);
   const std::string out = dir + "/" + n.kind + "-" + Hex64(Fnv1a64(n.key_text)) + ".net.xml";
   if (FileChecksumMatches(out)) return out;
-  if (IsRegularFile(out)) Log().warn("{}: the cached network {} is damaged; generating it again", p.spec.file, out);
+  if (IsRegularFile(out)) {
+    Log().warn("{}: the cached network {} {}; generating it again", p.spec.file, out,
+               FileExists(out + ".fnv1a") ? "is damaged (its checksum does not match)" : "has no checksum (an older occloop wrote it)");
+  }
   const std::string tmp = out + UniqueSuffix() + ".net.xml";
   std::ostringstream cmd;
   std::string tool;
@@ -767,7 +770,8 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
   if (fs::is_directory(dir) && !FolderManifestMatches(dir)) {
-    Log().warn("{}: the cached demand {} is damaged; generating it again", spec.file, dir);
+    Log().warn("{}: the cached demand {} {}; generating it again", spec.file, dir,
+               FileExists(dir + "/MANIFEST.fnv1a") ? "is damaged (its manifest does not match)" : "has no manifest (an older occloop wrote it)");
     std::error_code ec;
     fs::remove_all(dir, ec);
   }
