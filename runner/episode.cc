@@ -289,8 +289,11 @@ ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setu
       Log().warn("ignoring a malformed expert log cache entry, recomputing it: {}", e.what());
     }
   } else if (FileExists(path)) {
-    Log().warn("{}: the cached expert log {} {}; recomputing it", spec.file, path,
-               FileExists(path + ".fnv1a") ? "is damaged (its checksum does not match)" : "has no checksum (an older occloop wrote it)");
+    if (FileExists(path + ".fnv1a")) {
+      Log().warn("{}: the cached expert log {} is damaged (its checksum does not match); recomputing it", spec.file, path);
+    } else {
+      Log().info("{}: the cached expert log {} has no checksum (an older occloop wrote it); recomputing it", spec.file, path);
+    }
   }
   const Clock::time_point t0 = Clock::now();
   SimSetup expert_setup = planner_setup;

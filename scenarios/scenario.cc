@@ -564,9 +564,12 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   fs::create_directories(dir);
   const std::string out = dir + "/" + n.kind + "-" + Hex64(Fnv1a64(n.key_text)) + ".net.xml";
   if (FileChecksumMatches(out)) return out;
-  if (IsRegularFile(out)) {
-    Log().warn("{}: the cached network {} {}; generating it again", p.spec.file, out,
-               FileExists(out + ".fnv1a") ? "is damaged (its checksum does not match)" : "has no checksum (an older occloop wrote it)");
+  // A damaged entry is worth a warning; one without a checksum was written
+  // by an older occloop and is simply made again.
+  if (IsRegularFile(out) && FileExists(out + ".fnv1a")) {
+    Log().warn("{}: the cached network {} is damaged (its checksum does not match); generating it again", p.spec.file, out);
+  } else if (IsRegularFile(out)) {
+    Log().info("{}: the cached network {} has no checksum (an older occloop wrote it); generating it again", p.spec.file, out);
   }
   const std::string tmp = out + UniqueSuffix() + ".net.xml";
   std::ostringstream cmd;
@@ -770,8 +773,11 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
   if (fs::is_directory(dir) && !FolderManifestMatches(dir)) {
-    Log().warn("{}: the cached demand {} {}; generating it again", spec.file, dir,
-               FileExists(dir + "/MANIFEST.fnv1a") ? "is damaged (its manifest does not match)" : "has no manifest (an older occloop wrote it)");
+    if (FileExists(dir + "/MANIFEST.fnv1a")) {
+      Log().warn("{}: the cached demand {} is damaged (its manifest does not match); generating it again", spec.file, dir);
+    } else {
+      Log().info("{}: the cached demand {} has no manifest (an older occloop wrote it); generating it again", spec.file, dir);
+    }
     std::error_code ec;
     fs::remove_all(dir, ec);
   }
