@@ -280,7 +280,8 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
 ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setup, uint64_t seed,
                           const std::string& cache_dir, EpisodeTiming* timing) {
   const std::string path = ExpertLogCachePath(cache_dir, spec, seed);
-  if (FileChecksumMatches(path)) {
+  const CacheEntryState cached = CheckCachedFile(path);
+  if (cached == CacheEntryState::kValid) {
     try {
       ExpertLog log = ExpertLog::FromJson(ReadJsonFile(path), path);
       timing->expert_log_cached = true;
@@ -288,12 +289,8 @@ ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setu
     } catch (const InputError& e) {
       Log().warn("ignoring a malformed expert log cache entry, recomputing it: {}", e.what());
     }
-  } else if (FileExists(path)) {
-    if (FileExists(path + ".fnv1a")) {
-      Log().warn("{}: the cached expert log {} is damaged (its checksum does not match); recomputing it", spec.file, path);
-    } else {
-      Log().info("{}: the cached expert log {} has no checksum (an older occloop wrote it); recomputing it", spec.file, path);
-    }
+  } else {
+    ReportRemadeCacheEntry(cached, spec.file, "expert log", path);
   }
   const Clock::time_point t0 = Clock::now();
   SimSetup expert_setup = planner_setup;
@@ -301,10 +298,7 @@ ExpertLog ObtainExpertLog(const ScenarioSpec& spec, const SimSetup& planner_setu
   LoopSetup expert_loop;
   expert_loop.planner = kExpertPlanner;
   LoopOutput expert = RunLoop(expert_setup, expert_loop, nullptr);
-  const std::string text = expert.ego_log.ToJson().dump(2) + "\n";
-  // Checksum first: a reader that finds the log finds its checksum.
-  WriteFileAtomic(path + ".fnv1a", Hex64(Fnv1a64(text)) + "\n");
-  WriteFileAtomic(path, text);
+  WriteFileWithChecksum(path, expert.ego_log.ToJson().dump(2) + "\n");
   timing->expert_wall_s = SecondsSince(t0);
   return expert.ego_log;
 }

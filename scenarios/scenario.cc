@@ -563,14 +563,9 @@ std::string GenerateNet(const Parsed& p, const std::string& cache_dir) {
   const std::string dir = cache_dir + "/nets";
   fs::create_directories(dir);
   const std::string out = dir + "/" + n.kind + "-" + Hex64(Fnv1a64(n.key_text)) + ".net.xml";
-  if (FileChecksumMatches(out)) return out;
-  // A damaged entry is worth a warning; one without a checksum was written
-  // by an older occloop and is simply made again.
-  if (IsRegularFile(out) && FileExists(out + ".fnv1a")) {
-    Log().warn("{}: the cached network {} is damaged (its checksum does not match); generating it again", p.spec.file, out);
-  } else if (IsRegularFile(out)) {
-    Log().info("{}: the cached network {} has no checksum (an older occloop wrote it); generating it again", p.spec.file, out);
-  }
+  const CacheEntryState cached = CheckCachedFile(out);
+  if (cached == CacheEntryState::kValid) return out;
+  ReportRemadeCacheEntry(cached, p.spec.file, "network", out);
   const std::string tmp = out + UniqueSuffix() + ".net.xml";
   std::ostringstream cmd;
   std::string tool;
@@ -772,12 +767,9 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex64(Fnv1a64(key));
   const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
                     explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
-  if (fs::is_directory(dir) && !FolderManifestMatches(dir)) {
-    if (FileExists(dir + "/MANIFEST.fnv1a")) {
-      Log().warn("{}: the cached demand {} is damaged (its manifest does not match); generating it again", spec.file, dir);
-    } else {
-      Log().info("{}: the cached demand {} has no manifest (an older occloop wrote it); generating it again", spec.file, dir);
-    }
+  const CacheEntryState cached = CheckCachedFolder(dir);
+  if (cached != CacheEntryState::kValid) {
+    ReportRemadeCacheEntry(cached, spec.file, "demand", dir);
     std::error_code ec;
     fs::remove_all(dir, ec);
   }
