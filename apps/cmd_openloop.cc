@@ -16,6 +16,7 @@
 #include <iostream>
 
 #include "apps/command_registry.h"
+#include "model/registry.h"
 #include "core/log.h"
 #include "runner/openloop/evaluate.h"
 
@@ -51,8 +52,8 @@ const CommandRegistrar kRegistrar("openloop", [](CLI::App& app, int* exit_code) 
   cmd->add_option("--occ", o->occ_dir, "Occ3D gts folder (<scene>/<token>/labels.npz); default DATAROOT/gts");
   cmd->add_option("--split", o->split, "train, val, test, mini_train, mini_val, all, or a file of scene names")
       ->capture_default_str();
-  cmd->add_option("--model", *model, "preworld:CKPT, torchscript:PATH, copy-paste:<spec>, oracle, oracle:NXxNYxNZ (the ceiling of a grid), "
-                  "preworld-untrained:CONFIG")
+  cmd->add_option("--model", *model,
+                  std::string(model::kModelSpecHelp) + ", oracle (the ground truth), oracle:NXxNYxNZ (the ceiling of a grid)")
       ->required();
   cmd->add_option("-j,--jobs", o->jobs, "worker threads (each loads the model)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--limit", o->limit, "evaluate only the first N samples (0 = all)")->check(CLI::NonNegativeNumber);

@@ -2,6 +2,7 @@
 // (runner/worker.h has the protocol). Not meant to be run by hand.
 #include "apps/command_registry.h"
 #include "core/log.h"
+#include "model/registry.h"
 #include "render/rasteriser.h"
 #include "runner/worker.h"
 
@@ -17,7 +18,7 @@ const CommandRegistrar kRegistrar("worker", [](CLI::App& app, int* exit_code) {
   cmd->add_option("--cache", options->cache_dir, "Cache folder")->required();
   auto render_size = std::make_shared<std::string>();
   cmd->add_option("--perception", options->loop.perception, "Perception name");
-  cmd->add_option("--model", options->loop.model_spec, "World model spec (loaded once)");
+  cmd->add_option("--model", options->loop.model_spec, std::string("World model (loaded once): ") + model::kModelSpecHelp);
   cmd->add_option("--render-size", *render_size, "WxH");
   cmd->add_option("--model-threads", options->loop.model_threads, "Torch threads");
   cmd->add_flag("--video", options->loop.video, "video.mp4 per run");

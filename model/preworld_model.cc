@@ -15,7 +15,7 @@
 #include "core/log.h"
 #include "core/time_base.h"
 #include "model/preworld_internal.h"
-#include "model/threads.h"
+#include "model/torch_backend.h"
 
 namespace occloop::model {
 
@@ -434,7 +434,7 @@ class PreWorldModel final : public WorldModel {
 
   Status Predict(const Observation& obs, Prediction* out) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (threads_ > 0) SetIntraOpThreads(threads_);
+    if (threads_ > 0) impl::SetIntraOpThreads(threads_);
     try {
       return PredictWithNet(*net_, source_, obs, out, &cache_);
     } catch (const c10::Error& e) {
@@ -455,7 +455,7 @@ class PreWorldModel final : public WorldModel {
 
 }  // namespace
 
-std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source) {
+std::unique_ptr<WorldModel> impl::LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source) {
   CheckpointMeta meta = ReadCheckpointMeta(ckpt_path);
   PreWorldNet net(meta.config);
   LoadCheckpointWeights(ckpt_path, *net, nullptr);
@@ -464,7 +464,7 @@ std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int 
                                          threads > 0 ? threads : meta.config.train.threads);
 }
 
-std::unique_ptr<WorldModel> MakeUntrainedPreWorldModel(const PreWorldConfig& config, OccupancySource source) {
+std::unique_ptr<WorldModel> impl::MakeUntrainedPreWorldModel(const PreWorldConfig& config, OccupancySource source) {
   torch::manual_seed(config.train.seed);
   PreWorldNet net(config);
   net->eval();
@@ -472,7 +472,7 @@ std::unique_ptr<WorldModel> MakeUntrainedPreWorldModel(const PreWorldConfig& con
                                          config.train.threads);
 }
 
-int64_t PreWorldParameterCount(const PreWorldConfig& config) {
+int64_t impl::PreWorldParameterCount(const PreWorldConfig& config) {
   PreWorldNet net(config);
   return CountParameters(*net);
 }
@@ -586,7 +586,7 @@ class TorchScriptModel final : public WorldModel {
 
 }  // namespace
 
-std::unique_ptr<WorldModel> LoadTorchScriptModel(const std::string& path) {
+std::unique_ptr<WorldModel> impl::LoadTorchScriptModel(const std::string& path) {
   if (!FileExists(path)) throw InputError(path, "", "TorchScript file not found");
   torch::jit::Module m;
   try {

@@ -1,4 +1,4 @@
-#include "model/threads.h"
+#include "model/torch_backend.h"
 
 #include <dlfcn.h>
 #include <torch/torch.h>
@@ -23,13 +23,13 @@ GetThreadsFn OpenBlasGet() {
 }
 }  // namespace
 
-void SetIntraOpThreads(int threads) {
+void impl::SetIntraOpThreads(int threads) {
   if (threads < 1) throw std::invalid_argument("SetIntraOpThreads: threads must be >= 1, got " + std::to_string(threads));
   if (torch::get_num_threads() != threads) torch::set_num_threads(threads);
-  if (SetThreadsFn set = OpenBlasSet(); set != nullptr && BlasThreads() != threads) set(threads);
+  if (SetThreadsFn set = OpenBlasSet(); set != nullptr && impl::BlasThreads() != threads) set(threads);
 }
 
-int BlasThreads() {
+int impl::BlasThreads() {
   GetThreadsFn get = OpenBlasGet();
   return get != nullptr ? get() : -1;
 }

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -13,89 +14,12 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "core/log.h"
+#include "metrics/occupancy.h"
 #include "model/losses.h"
 #include "model/preworld_internal.h"
-#include "model/threads.h"
+#include "model/torch_backend.h"
 
 namespace occloop::model {
-
-Observation ObservationFromSample(const TrainingSample& s) {
-  Observation obs;
-  obs.rig = s.rig;
-  auto add = [&](const TrainingFrame& f) {
-    ObservationFrame of;
-    for (const auto& v : f.views) of.images.push_back(v.image);
-    of.X_WE = f.X_WE;
-    obs.frames.push_back(std::move(of));
-  };
-  add(s.current);
-  for (const auto& h : s.history) add(h);
-  obs.ego_state = s.ego_state;
-  obs.command = s.command;
-  return obs;
-}
-
-TrainStage ParseTrainStage(const std::string& name) {
-  if (name == "pretrain") return TrainStage::kPretrain;
-  if (name == "finetune") return TrainStage::kFinetune;
-  throw InputError("--stage", name, "expected pretrain or finetune");
-}
-
-const char* TrainStageName(TrainStage stage) { return stage == TrainStage::kPretrain ? "pretrain" : "finetune"; }
-
-int ForecastStepsForEpoch(TrainStage stage, int epoch) {
-  if (epoch < 1) throw std::invalid_argument("ForecastStepsForEpoch: epochs are 1-based, got " + std::to_string(epoch));
-  const int e = epoch - 1;  // mmcv's runner.epoch, from 0
-  if (stage == TrainStage::kPretrain) return e <= 2 ? 2 : std::min(e - 1, 6);
-  return e <= 4 ? 2 : std::min((e - 3) / 2 + 1, 6);
-}
-
-int CurriculumSteps(const std::string& curriculum, TrainStage stage, int epoch, int total_epochs) {
-  if (curriculum == "authors") return ForecastStepsForEpoch(stage, epoch);
-  if (curriculum != "stretched") throw std::invalid_argument("CurriculumSteps: unknown curriculum '" + curriculum + "'");
-  if (epoch < 1 || epoch > total_epochs) {
-    throw std::invalid_argument("CurriculumSteps: epoch " + std::to_string(epoch) + " outside 1.." +
-                                std::to_string(total_epochs));
-  }
-  const int authors_epochs = stage == TrainStage::kPretrain ? 9 : 18;
-  if (total_epochs == 1) return ForecastStepsForEpoch(stage, 1);
-  const double e = static_cast<double>(epoch - 1) * (authors_epochs - 1) / (total_epochs - 1);
-  return ForecastStepsForEpoch(stage, static_cast<int>(std::lround(e)) + 1);
-}
-
-void MiouAccumulator::Add(const OccupancyGrid& pred, const OccupancyGrid& gt, const std::vector<uint8_t>& mask) {
-  if (pred.labels.size() != gt.labels.size() || (!mask.empty() && mask.size() != gt.labels.size())) {
-    throw std::invalid_argument("MiouAccumulator::Add: sizes differ (pred " + std::to_string(pred.labels.size()) +
-                                ", gt " + std::to_string(gt.labels.size()) + ", mask " + std::to_string(mask.size()) +
-                                ")");
-  }
-  for (size_t v = 0; v < gt.labels.size(); ++v) {
-    if (!mask.empty() && !mask[v]) continue;
-    const int p = pred.labels[v], g = gt.labels[v];
-    if (p >= kNumOcc3dClasses || g >= kNumOcc3dClasses) continue;
-    if (p == g) {
-      inter_[p] += 1;
-      uni_[p] += 1;
-    } else {
-      uni_[p] += 1;
-      uni_[g] += 1;
-    }
-  }
-}
-
-double MiouAccumulator::Iou(int c) const { return uni_[c] > 0 ? inter_[c] / uni_[c] : 0.0; }
-
-double MiouAccumulator::Miou() const {
-  double sum = 0;
-  int n = 0;
-  for (int c = 0; c < kNumOccupiedClasses; ++c) {
-    if (uni_[c] > 0) {
-      sum += Iou(c);
-      ++n;
-    }
-  }
-  return n ? sum / n : 0.0;
-}
 
 torch::Tensor LssDepthBins(const TrainingFrame& frame, const CameraRig& rig, int64_t feat_h, int64_t feat_w,
                            const ViewTransformerConfig& view) {
@@ -271,12 +195,12 @@ std::string FormatDuration(double s) {
 
 }  // namespace
 
-TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const SampleSource& train,
+TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, const SampleSource& train,
                   const SampleSource* validation) {
   config.Validate();
   if (train.size() == 0) throw std::invalid_argument("Train: the training source has no samples");
   if (opt.out_path.empty()) throw std::invalid_argument("Train: out_path is empty");
-  SetIntraOpThreads(opt.threads > 0 ? opt.threads : config.train.threads);
+  impl::SetIntraOpThreads(opt.threads > 0 ? opt.threads : config.train.threads);
   torch::manual_seed(config.train.seed);
   PreWorldNet net(config);
   torch::optim::AdamW optimizer(net->parameters(),
@@ -535,31 +459,38 @@ TrainResult Train(const PreWorldConfig& config, const TrainOptions& opt, const S
     SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, epoch, 0, {}}, *net, &optimizer);
     last_save = std::chrono::steady_clock::now();
     if (validation && validation->size() > 0) {
-      MiouAccumulator cur, fut;
+      OccupancyConfusion current;
+      ForecastAccumulator forecast;
       const OccupancySource src =
           opt.stage == TrainStage::kFinetune ? OccupancySource::kHead : OccupancySource::kSelfSupervised;
-      bool any_future = false;
       for (size_t i = 0; i < validation->size(); ++i) {
         TrainingSample s = validation->Get(i);
         if (!s.current.has_occupancy) continue;
         Prediction p;
         Status st = PredictWithNet(*net, src, ObservationFromSample(s), &p);
         if (!st.ok()) throw InputError(s.token, "sample", st.message());
-        cur.Add(p.occupancy.grids[0], s.current.occupancy, s.current.camera_mask);
-        for (int h = 1; h <= 3; ++h) {
-          const size_t fi = static_cast<size_t>(2 * h - 1);
-          if (fi < s.future.size() && s.future[fi].has_occupancy) {
-            fut.Add(p.occupancy.grids[h], s.future[fi].occupancy, s.future[fi].camera_mask);
-            any_future = true;
-          }
+        const std::vector<uint8_t>& mask = s.current.camera_mask;
+        current.Add(p.occupancy.grids[0].labels, s.current.occupancy.labels, mask.empty() ? nullptr : &mask);
+        std::array<const std::vector<uint8_t>*, ForecastAccumulator::kHorizons> pred{}, gt{};
+        bool all_future = true;
+        for (int h = 1; h <= ForecastAccumulator::kHorizons; ++h) {
+          const size_t fi = static_cast<size_t>(2 * h - 1);  // keyframes at 0.5 s: t + h s
+          all_future = all_future && fi < s.future.size() && s.future[fi].has_occupancy;
+          if (!all_future) break;
+          pred[h - 1] = &p.occupancy.grids[h].labels;
+          gt[h - 1] = &s.future[fi].occupancy.labels;
         }
+        if (all_future) forecast.Add(pred, gt);
       }
-      stats.val_miou = cur.Miou();
-      stats.val_forecast_miou = any_future ? fut.Miou() : -1.0;
+      if (current.samples() > 0) stats.val_miou = current.MeanIoU();
+      if (forecast.horizon(0).samples() > 0) stats.val_forecast_miou = forecast.AvgMeanIoU();
       net->train();
     }
-    Log().info("[{}] epoch {}/{} done: loss {:.4f}, {:.2f} samples/s, val mIoU {:.4f}, forecast mIoU {:.4f}", stage,
-               epoch, total_epochs, stats.loss, stats.samples_per_s, stats.val_miou, stats.val_forecast_miou);
+    auto score = [](const std::optional<double>& v) { return v ? fmt::format("{:.4f}", *v) : std::string("-"); };
+    Log().info("[{}] epoch {}/{} done: loss {:.4f}, {:.2f} samples/s{}", stage, epoch, total_epochs, stats.loss,
+               stats.samples_per_s,
+               validation ? ", val mIoU " + score(stats.val_miou) + ", forecast mIoU " + score(stats.val_forecast_miou)
+                          : std::string(" (no validation set)"));
     if (opt.on_epoch) opt.on_epoch(stats);
     result.epochs.push_back(stats);
   }

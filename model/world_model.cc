@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "core/time_base.h"
-#include "model/preworld_model.h"
 
 namespace occloop::model {
 
@@ -112,20 +111,6 @@ class CopyPasteModel final : public WorldModel {
 std::unique_ptr<WorldModel> MakeCopyPasteModel(std::unique_ptr<WorldModel> inner) {
   if (!inner) throw std::invalid_argument("MakeCopyPasteModel: null inner model");
   return std::make_unique<CopyPasteModel>(std::move(inner));
-}
-
-std::unique_ptr<WorldModel> MakeWorldModel(const std::string& spec) {
-  const auto colon = spec.find(':');
-  if (colon == std::string::npos) {
-    throw InputError("--model", spec, "expected preworld:CKPT, torchscript:PATH or copy-paste:<model>");
-  }
-  const std::string kind = spec.substr(0, colon);
-  const std::string arg = spec.substr(colon + 1);
-  if (arg.empty()) throw InputError("--model", spec, "missing the part after '" + kind + ":'");
-  if (kind == "preworld") return LoadPreWorldModel(arg);
-  if (kind == "torchscript") return LoadTorchScriptModel(arg);
-  if (kind == "copy-paste") return MakeCopyPasteModel(MakeWorldModel(arg));
-  throw InputError("--model", spec, "unknown model kind '" + kind + "' (expected preworld, torchscript or copy-paste)");
 }
 
 }  // namespace occloop::model

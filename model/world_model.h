@@ -102,14 +102,6 @@ class WorldModel {
 /// poses and ego state, `min_history` history frames.
 Status ValidateObservation(const Observation& obs, int min_history);
 
-/// Builds a model from a spec:
-///   "preworld:CKPT"       a checkpoint written by `occloop train`
-///   "torchscript:PATH"    an external TorchScript module (model/README.md)
-///   "copy-paste:<inner>"  runs <inner> and copies its current occupancy to
-///                         every future horizon (trajectory from <inner>)
-/// @throws InputError for an unknown kind or a file that cannot be loaded.
-std::unique_ptr<WorldModel> MakeWorldModel(const std::string& spec);
-
 /// Wraps any model: its current occupancy copied to t+1, t+2, t+3 s (the
 /// static-world baseline: every copy keeps the current grid's labels and
 /// X_WE, only t_s changes); the trajectory is the inner model's.

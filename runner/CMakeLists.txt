@@ -17,8 +17,7 @@ add_library(occloop_runner
   worker.cc
   progress.cc
   loop_options.cc
-  checkpoint_file.cc
-  model_runtime.cc
+  model_fault.cc
   model_planner.cc
   decision_sensors.cc
   video.cc

@@ -25,8 +25,10 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "core/log.h"
+#include "core/time_base.h"
+#include "model/torch_backend.h"
 #include "runner/episode.h"
-#include "runner/model_runtime.h"
+#include "runner/model_fault.h"
 #include "runner/report.h"
 #include "runner/results.h"
 #include "runner/summary.h"
@@ -48,7 +50,6 @@ using Clock = std::chrono::steady_clock;
 /// Extra time a worker may take before it starts its first run (start-up).
 constexpr double kWorkerStartupGrace_s = 120.0;
 
-double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string SelfExe() {
   std::error_code ec;
@@ -137,9 +138,9 @@ void CloseCloexecDescriptors() {
 
 /// Starts a worker: `args` exec'd, or, with `in_process`, the forked child
 /// serving ServeWorker(*in_process) itself (no exec: it starts in
-/// milliseconds instead of loading the binary's libraries again, ~0.6 s with
-/// libtorch's static initialisers; used when the batch has no model, so the
-/// parent has run no torch or OpenMP code the child could inherit half-done).
+/// milliseconds instead of loading the binary's ~280 libraries again, 0.4 s;
+/// used when the parent has not loaded the torch plugin, so it has run no
+/// torch or OpenMP code the child could inherit half-done).
 Worker SpawnWorker(const std::vector<std::string>& args, const std::string& log_path,
                    const WorkerOptions* in_process = nullptr) {
   int to_pipe[2], from_pipe[2];
@@ -262,14 +263,7 @@ BatchReport RunBatch(const BatchOptions& options) {
   LoopOptions loop = options.loop;
   loop.planner = options.planner;
   loop.Resolve();
-  if (loop.needs_sensors() && loop.render_width == 0) {
-    if (loop.uses_model()) {
-      ModelInputSize(loop.model_spec, &loop.render_width, &loop.render_height);
-    } else {
-      loop.render_width = kDefaultRenderWidth;
-      loop.render_height = kDefaultRenderHeight;
-    }
-  }
+  loop.ResolveRenderSize();
   const Suite suite = LoadSuite(options.suite_file);
   const std::string cache_dir = options.cache_dir.empty() ? DefaultCacheDir(options.out_dir) : options.cache_dir;
   const std::string worker_exe = options.worker_exe.empty() ? SelfExe() : options.worker_exe;
@@ -351,9 +345,11 @@ BatchReport RunBatch(const BatchOptions& options) {
     worker_args.push_back(std::to_string(loop.render_width) + "x" + std::to_string(loop.render_height));
   }
   if (loop.video) worker_args.push_back("--video");
-  // Without a model the workers are forked and serve in process (start-up in
-  // milliseconds); with one they exec the binary afresh (see SpawnWorker).
-  const bool serve_in_process = !loop.uses_model() && options.worker_exe.empty();
+  // The workers are forked and serve in process (start-up in milliseconds;
+  // a model batch's workers each load the torch plugin themselves), unless
+  // this process has loaded torch (a program that trained or ran a model
+  // before calling RunBatch): then they exec the binary afresh (SpawnWorker).
+  const bool serve_in_process = options.worker_exe.empty() && !model::TorchBackendLoaded();
   WorkerOptions in_process;
   in_process.suite_file = options.suite_file;
   in_process.planner = options.planner;

@@ -24,7 +24,8 @@
 #include "runner/decision_sensors.h"
 #include "runner/gate_record.h"
 #include "runner/model_planner.h"
-#include "runner/model_runtime.h"
+#include "model/registry.h"
+#include "runner/model_fault.h"
 #include "runner/video.h"
 #include "sim/traffic_sim.h"
 
@@ -40,7 +41,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 nlohmann::json PoseJson(const Pose2& X) { return {{"x", X.x}, {"y", X.y}, {"yaw", X.yaw}}; }
 
@@ -380,14 +380,7 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
                                                : ls.loop.perception;
     id.model = ls.loop.model_spec;
     ls.loop.Resolve();
-    if (ls.loop.needs_sensors() && ls.loop.render_width == 0) {
-      if (ls.loop.uses_model()) {
-        ModelInputSize(ls.loop.model_spec, &ls.loop.render_width, &ls.loop.render_height);
-      } else {
-        ls.loop.render_width = kDefaultRenderWidth;
-        ls.loop.render_height = kDefaultRenderHeight;
-      }
-    }
+    ls.loop.ResolveRenderSize();
     if (ls.loop.video) ls.video_path = (fs::path(options.run_dir) / "video.mp4").string();
     const ScenarioSpec spec = LoadScenario(id.scenario_file);
     SimSetup setup = MaterialiseScenario(spec, id.seed, options.cache_dir);
@@ -398,7 +391,7 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     ls.model = options.model;
     if (ls.loop.uses_model() && ls.model == nullptr) {
       const Clock::time_point tl = Clock::now();
-      own_model = LoadModelForRun(ls.loop.model_spec, ls.loop.model_threads);
+      own_model = model::LoadModel(ls.loop.model_spec, ls.loop.model_threads);
       timing.model_load_ms = 1e3 * SecondsSince(tl);
       ls.model = own_model.get();
     }

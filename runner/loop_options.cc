@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "core/error.h"
+#include "model/registry.h"
 #include "runner/episode.h"
 
 namespace occloop {
@@ -34,6 +36,19 @@ void LoopOptions::Resolve() {
     throw std::invalid_argument("--render-size must be WxH with both positive, got " + std::to_string(render_width) +
                                 "x" + std::to_string(render_height));
   }
+}
+
+void LoopOptions::ResolveRenderSize() {
+  if (!needs_sensors() || render_width != 0) return;
+  if (!uses_model()) {
+    render_width = kDefaultRenderWidth;
+    render_height = kDefaultRenderHeight;
+    return;
+  }
+  const std::optional<model::ImageSize> size = model::ModelInputSize(model_spec);
+  if (!size) throw InputError("--model", model_spec, "a TorchScript module takes any image size: give --render-size WxH");
+  render_width = size->width;
+  render_height = size->height;
 }
 
 }  // namespace occloop

@@ -36,7 +36,7 @@ inline constexpr const char* kModelPerception = "model";
 struct LoopOptions {
   std::string planner = "expert";
   std::string perception;        ///< "" = the default (see above); Resolve() fills it
-  std::string model_spec;        ///< runner/model_runtime.h LoadModelForRun spec; "" = no model
+  std::string model_spec;        ///< model/registry.h spec; "" = no model
   int render_width = 0;          ///< camera images per view; 0 = the model's input size
   int render_height = 0;
   int model_threads = 1;         ///< torch intra-op threads (fixed: results must not depend on -j)
@@ -53,6 +53,11 @@ struct LoopOptions {
   ///   with --model or a non-oracle perception, model_threads < 1, a
   ///   negative or half-given render size.
   void Resolve();
+  /// Fills a render size of 0 when sensors are needed: the model's input size
+  /// (model/registry.h ModelInputSize), else kDefaultRenderWidth x Height.
+  /// @throws InputError for a model whose input size cannot be read, or a
+  ///   TorchScript module (any size: --render-size must be given).
+  void ResolveRenderSize();
 };
 
 /// "oracle", "oracle-occupancy", "model".

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -11,8 +12,10 @@
 #include <stdexcept>
 
 #include "core/log.h"
+#include "core/time_base.h"
+#include "model/registry.h"
 #include "runner/episode.h"
-#include "runner/model_runtime.h"
+#include "runner/model_fault.h"
 #include "runner/results.h"
 #include "scenarios/scenario.h"
 
@@ -62,8 +65,10 @@ int ServeWorker(const WorkerOptions& options, int in_fd, int out_fd) {
   const Suite suite = LoadSuite(options.suite_file);
   std::unique_ptr<model::WorldModel> model;
   if (loop.uses_model()) {
-    model = LoadModelForRun(loop.model_spec, loop.model_threads);
-    Log().info("worker {}: loaded {} ({} history frames)", ::getpid(), model->Name(), model->HistoryFrames());
+    const auto t0 = std::chrono::steady_clock::now();
+    model = model::LoadModel(loop.model_spec, loop.model_threads);
+    Log().info("worker {}: loaded {} ({} history frames) in {:.0f} ms", ::getpid(), model->Name(),
+               model->HistoryFrames(), 1e3 * SecondsSince(t0));
   }
   const char* crash_run = std::getenv(kCrashTestHookEnv);
   const char* hang_run = std::getenv(kHangTestHookEnv);

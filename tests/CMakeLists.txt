@@ -17,6 +17,8 @@ function(occloop_add_test)
   cmake_parse_arguments(T "" "NAME;TIMEOUT;COST" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE occloop_test_main ${T_LIBS} occloop_warnings)
+  # The torch plugin is loaded at run time (model/torch_backend.h): build it first.
+  add_dependencies(${T_NAME} occloop_torch)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()

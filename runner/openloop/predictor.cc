@@ -9,7 +9,7 @@
 #include "core/io.h"
 #include "core/npz.h"
 #include "model/config.h"
-#include "model/preworld_model.h"
+#include "model/registry.h"
 
 namespace occloop::openloop {
 
@@ -108,14 +108,6 @@ class DumpPredictor final : public SamplePredictor {
   std::string dir_;
 };
 
-std::unique_ptr<model::WorldModel> LoadModel(const std::string& spec) {
-  const std::string untrained = "preworld-untrained:";
-  if (spec.compare(0, untrained.size(), untrained) == 0) {
-    return model::MakeUntrainedPreWorldModel(model::LoadPreWorldConfig(spec.substr(untrained.size())));
-  }
-  return model::MakeWorldModel(spec);
-}
-
 }  // namespace
 
 PredictorFactory MakePredictorFactory(const std::string& spec) {
@@ -130,14 +122,14 @@ PredictorFactory MakePredictorFactory(const std::string& spec) {
     std::unique_ptr<model::WorldModel> model;
   };
   auto pre = std::make_shared<Preloaded>();
-  pre->model = LoadModel(spec);
+  pre->model = model::LoadModel(spec);
   return [pre, spec]() -> std::unique_ptr<SamplePredictor> {
     std::unique_ptr<model::WorldModel> m;
     {
       std::lock_guard<std::mutex> lock(pre->mu);
       m = std::move(pre->model);
     }
-    if (!m) m = LoadModel(spec);
+    if (!m) m = model::LoadModel(spec);
     return std::make_unique<ModelPredictor>(std::move(m));
   };
 }

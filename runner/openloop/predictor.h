@@ -17,11 +17,9 @@
 //                               are) and upsampled back: the ceiling of any
 //                               model predicting on that grid (100x100x16 for
 //                               `small`).
-//   "preworld-untrained:CONFIG" a freshly initialised PreWorld built from a
-//                               config YAML (model/configs/*.yaml): for speed
-//                               measurements without a checkpoint.
-//   anything else               model::MakeWorldModel(spec): "preworld:CKPT",
-//                               "torchscript:PATH", "copy-paste:<inner>".
+//   anything else               a model spec (model/registry.h): "preworld:CKPT",
+//                               "preworld-untrained:CONFIG", "torchscript:PATH",
+//                               "copy-paste:<inner>".
 // and, for `occloop score`, MakeDumpPredictorFactory(DIR), which reads the
 // prediction folder format below.
 //

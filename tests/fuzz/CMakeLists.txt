@@ -31,7 +31,7 @@ add_library(fuzz_parsers STATIC
   ${ROOT}/datasets/nuscenes.cc
   ${ROOT}/metrics/regression.cc
   ${ROOT}/runner/openloop/prediction.cc
-  ${ROOT}/runner/checkpoint_file.cc)
+  ${ROOT}/model/checkpoint_file.cc)
 target_include_directories(fuzz_parsers PUBLIC ${ROOT})
 target_compile_definitions(fuzz_parsers PUBLIC OCCLOOP_SOURCE_DIR="${ROOT}" OCCLOOP_VERSION="fuzz")
 target_compile_options(fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link)

@@ -17,6 +17,7 @@
 #include "model/losses.h"
 #include "model/preworld_internal.h"
 #include "model/preworld_net.h"
+#include "model/registry.h"
 #include "model/threads.h"
 #include "model/trainer.h"
 #include "tests/model/synthetic_scene.h"
@@ -805,7 +806,7 @@ def forward(self, images: Tensor, intrinsics: Tensor, cam_to_ego: Tensor, ego_to
 
 TEST(TorchScriptTest, LoadsAnExternalModuleWithTheDocumentedContract) {
   const std::string path = WriteScriptModule();
-  auto m = MakeWorldModel("torchscript:" + path);
+  auto m = LoadModel("torchscript:" + path);
   EXPECT_EQ(m->HistoryFrames(), 1);
   Observation obs = TinyObservation();
   obs.ego_state[12] = 4.0f;
@@ -821,7 +822,7 @@ TEST(TorchScriptTest, LoadsAnExternalModuleWithTheDocumentedContract) {
   EXPECT_DOUBLE_EQ(p.trajectory.p_E[5].x(), 12.0);
 
   // copy-paste: the current grid at every horizon, the inner trajectory.
-  auto cp = MakeWorldModel("copy-paste:torchscript:" + path);
+  auto cp = LoadModel("copy-paste:torchscript:" + path);
   Prediction q;
   ASSERT_TRUE(cp->Predict(obs, &q).ok());
   ASSERT_EQ(q.occupancy.grids.size(), 4u);
@@ -831,8 +832,8 @@ TEST(TorchScriptTest, LoadsAnExternalModuleWithTheDocumentedContract) {
     EXPECT_DOUBLE_EQ(q.occupancy.grids[h].t_s, q.occupancy.grids[0].t_s + h);
   }
   EXPECT_DOUBLE_EQ(q.trajectory.p_E[5].x(), 12.0);
-  EXPECT_THROW(MakeWorldModel("torchscript:" + TempPath("nope")), InputError);
-  EXPECT_THROW(MakeWorldModel("bogus:x"), InputError);
+  EXPECT_THROW(LoadModel("torchscript:" + TempPath("nope")), InputError);
+  EXPECT_THROW(LoadModel("bogus:x"), InputError);
   std::remove(path.c_str());
 }
 

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "core/camera_rig.h"
+#include "metrics/occupancy.h"
 #include "model/config.h"
 #include "model/preworld_internal.h"
 #include "model/preworld_model.h"
@@ -51,16 +52,18 @@ std::string TempPath(const std::string& name) {
 // Occupancy mIoU of the model's current-frame prediction on the samples,
 // over the camera-visible voxels.
 double Miou(WorldModel& m, const std::vector<TrainingSample>& samples) {
-  MiouAccumulator acc;
+  OccupancyConfusion acc;
   for (const auto& s : samples) {
     Prediction p;
     Status st = m.Predict(ObservationFromSample(s), &p);
     EXPECT_TRUE(st.ok()) << st.ToString();
-    acc.Add(p.occupancy.grids[0], s.current.occupancy, s.current.camera_mask);
+    acc.Add(p.occupancy.grids[0].labels, s.current.occupancy.labels,
+            s.current.camera_mask.empty() ? nullptr : &s.current.camera_mask);
   }
-  std::printf("IoU car %.3f driveable %.3f manmade %.3f vegetation %.3f, mIoU %.3f\n", acc.Iou(4), acc.Iou(11),
-              acc.Iou(15), acc.Iou(16), acc.Miou());
-  return acc.Miou();
+  const auto iou = acc.ClassIoU();
+  std::printf("IoU car %.3f driveable %.3f manmade %.3f vegetation %.3f, mIoU %.3f\n", iou[4], iou[11], iou[15],
+              iou[16], acc.MeanIoU());
+  return acc.MeanIoU();
 }
 
 // What pre-training alone renders on the samples' current keyframes (eval

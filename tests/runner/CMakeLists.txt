@@ -21,7 +21,7 @@ set_tests_properties(runner_batch_test PROPERTIES TIMEOUT 400 ENVIRONMENT "SUMO_
 # Closed-loop runs with a world model (untrained tiny PreWorld from
 # model/configs/tiny.yaml) and with oracle-occupancy, through the built
 # `occloop` binary. Test hook used: OCCLOOP_TEST_MODEL_FAULT
-# (runner/model_runtime.h) makes the model fail at chosen decisions.
+# (runner/model_fault.h) makes the model fail at chosen decisions.
 find_package(OpenCV REQUIRED COMPONENTS core videoio)
 add_executable(runner_loop_test runner_loop_test.cc)
 target_link_libraries(runner_loop_test PRIVATE occloop_test_main occloop_core ${OpenCV_LIBS} occloop_warnings)

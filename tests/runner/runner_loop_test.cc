@@ -4,7 +4,7 @@
 //     weights from model/configs/tiny.yaml) records one model call per
 //     decision, scores its occupancy online and writes a readable video;
 //   - forced model failures (test hook OCCLOOP_TEST_MODEL_FAULT,
-//     runner/model_runtime.h) become rejected decisions with reason "nan",
+//     runner/model_fault.h) become rejected decisions with reason "nan",
 //     then fallback / emergency stop, never a crash;
 //   - oracle-occupancy + constant-velocity+gate does not hit the blocked lane
 //     that constant-velocity hits;

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <regex>
 
+#include <nlohmann/json.hpp>
+
 #include "core/io.h"
 #include "tests/test_util.h"
 #include "tests/train/gen_tree.h"
@@ -94,6 +96,23 @@ TEST_F(TrainCliTest, PretrainFinetuneResumeAndDeterminism) {
   EXPECT_NE(f.out.find("val mIoU"), std::string::npos) << f.out;
   EXPECT_NE(f.out.find("forecast mIoU"), std::string::npos) << f.out;
   ASSERT_TRUE(FileExists(fine));
+
+  // The validation scores are the open-loop tables' (one implementation,
+  // metrics/occupancy.h): Table 1's mIoU over mask_camera and Table 2's
+  // average forecast mIoU over the full grid, for the same checkpoint on the
+  // same scene, to the 4 decimals train prints.
+  const nlohmann::json scenes = nlohmann::json::parse(ReadFileToString(tree_->dir + "/" + tree_->version + "/scene.json"));
+  const std::string split = *dir_ + "/val_scene.txt";
+  WriteFileAtomic(split, scenes.at(0).at("name").get<std::string>() + "\n");
+  RunResult o = Occloop("openloop --dataroot " + tree_->dir + " --version " + tree_->version + " --split " + split +
+                        " --model preworld:" + fine + " --out " + *dir_ + "/openloop");
+  ASSERT_EQ(o.rc, 0) << o.out << o.err;
+  const nlohmann::json tables = nlohmann::json::parse(ReadFileToString(*dir_ + "/openloop/tables.json"));
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(f.out, m, std::regex("val mIoU ([0-9.]+), forecast mIoU ([0-9.]+)"))) << f.out;
+  EXPECT_NEAR(std::stod(m[1].str()), tables.at("table1_occupancy").at("miou_pct").get<double>() / 100.0, 0.5e-4);
+  EXPECT_NEAR(std::stod(m[2].str()), tables.at("table2_forecast").at(0).at("miou_avg_pct").get<double>() / 100.0,
+              0.5e-4);
 
   // Resume runs only the missing epoch.
   RunResult r = Occloop("train --config " + Tiny() + " --stage finetune" + data + " --out " + fine + " --epochs 2 --resume");

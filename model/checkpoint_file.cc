@@ -1,10 +1,10 @@
-#include "runner/checkpoint_file.h"
+#include "model/checkpoint_file.h"
 
 #include <algorithm>
 
 #include "core/error.h"
 
-namespace occloop {
+namespace occloop::model {
 namespace {
 
 /// One "key: <int>" line of the embedded config YAML.
@@ -40,4 +40,4 @@ CheckpointImageSize ReadCheckpointImageSize(const std::string& bytes, const std:
   return {EmbeddedConfigInt(bytes, "image_width", path), EmbeddedConfigInt(bytes, "image_height", path)};
 }
 
-}  // namespace occloop
+}  // namespace occloop::model

@@ -1,14 +1,4 @@
-// Loading the world model for a run and knowing its input size.
-//
-// Specs (--model):
-//   "preworld:CKPT"                a checkpoint written by `occloop train`
-//   "preworld-untrained:CONFIG"    freshly initialised PreWorld from a config
-//                                  YAML (model/configs/*.yaml), torch seed
-//                                  train.seed: deterministic weights, for
-//                                  tests and latency benchmarks
-//   "torchscript:PATH"             an external TorchScript module (model/README.md)
-//   "copy-paste:<spec>"            the copy-paste baseline around <spec>
-// A model is loaded once per worker process and used for every run it serves.
+// The model fault hook of the closed loop.
 //
 // Test hook (environment): OCCLOOP_TEST_MODEL_FAULT="<decision>:<kind>,..."
 // makes the model fail at those 0-based decision indices of every episode:
@@ -26,17 +16,6 @@
 namespace occloop {
 
 inline constexpr const char* kModelFaultTestHookEnv = "OCCLOOP_TEST_MODEL_FAULT";
-
-/// @param threads torch intra-op threads (> 0).
-/// @throws InputError for an unknown kind or a file that cannot be loaded.
-std::unique_ptr<model::WorldModel> LoadModelForRun(const std::string& spec, int threads);
-
-/// The per-camera image size the model takes: the config's image_width x
-/// image_height for preworld (read from the checkpoint's embedded config) and
-/// preworld-untrained, the inner model's for copy-paste.
-/// @throws InputError for torchscript (it takes any size: give --render-size)
-///   or a checkpoint without a readable embedded config.
-void ModelInputSize(const std::string& spec, int* width, int* height);
 
 /// A model wrapper that fails at chosen decision indices (the test hook);
 /// counts Predict calls from 0 and restarts at ResetEpisode().

@@ -7,7 +7,7 @@
 
 #include <string>
 
-namespace occloop {
+namespace occloop::model {
 
 struct CheckpointImageSize {
   int width = 0, height = 0;
@@ -19,4 +19,4 @@ struct CheckpointImageSize {
 ///   or embed no positive image_width / image_height.
 CheckpointImageSize ReadCheckpointImageSize(const std::string& bytes, const std::string& path);
 
-}  // namespace occloop
+}  // namespace occloop::model

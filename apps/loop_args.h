@@ -1,0 +1,26 @@
+// The closed-loop options `run` and `episode` share: --model, --perception,
+// --no-gate, --render-size, --model-threads, --video.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "runner/loop_options.h"
+
+namespace occloop::apps {
+
+struct LoopArgs {
+  LoopOptions loop;
+  bool no_gate = false;
+  std::string render_size;
+};
+
+void AddLoopOptions(CLI::App* cmd, LoopArgs* a);
+
+/// After parsing: the planner a --model implies (model+gate, or model with
+/// --no-gate) unless --planner was given, the render size, and
+/// LoopOptions::Resolve. @throws InputError for --no-gate with another planner.
+void FinishLoopArgs(LoopArgs* a, CLI::Option* planner_opt, std::string* planner);
+
+}  // namespace occloop::apps

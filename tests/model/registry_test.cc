@@ -1,0 +1,62 @@
+// The model-spec registry (model/registry.h), in a binary that links only the
+// torch-free liboccloop_model.so: parsing specs and reading a model's input
+// size never load the torch plugin; loading a model does.
+#include "model/registry.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "model/torch_backend.h"
+#include "tests/test_util.h"
+
+namespace occloop::model {
+namespace {
+
+using testing::SourceDir;
+
+std::string TinyConfig() { return SourceDir() + "/model/configs/tiny.yaml"; }
+
+TEST(ModelRegistry, ParsesEveryKindAndRejectsOthersNamingThem) {
+  EXPECT_EQ(ParseModelSpec("preworld:a.ckpt").kind, ModelKind::kPreWorld);
+  EXPECT_EQ(ParseModelSpec("preworld:a.ckpt").arg, "a.ckpt");
+  EXPECT_EQ(ParseModelSpec("preworld-untrained:c.yaml").kind, ModelKind::kPreWorldUntrained);
+  EXPECT_EQ(ParseModelSpec("torchscript:m.pt").kind, ModelKind::kTorchScript);
+  const ModelSpec cp = ParseModelSpec("copy-paste:preworld:a.ckpt");
+  EXPECT_EQ(cp.kind, ModelKind::kCopyPaste);
+  EXPECT_EQ(cp.arg, "preworld:a.ckpt");
+  for (const std::string bad : {"preworld", "preworld:", "bogus:x", "copy-paste:bogus:x", ""}) {
+    try {
+      ParseModelSpec(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "--model");
+      EXPECT_NE(std::string(e.what()).find("preworld:CKPT"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(TorchBackendLoaded());
+}
+
+TEST(ModelRegistry, InputSizeWithoutTorch) {
+  const std::optional<ImageSize> tiny = ModelInputSize("preworld-untrained:" + TinyConfig());
+  ASSERT_TRUE(tiny.has_value());
+  EXPECT_GT(tiny->width, 0);
+  EXPECT_GT(tiny->height, 0);
+  const std::optional<ImageSize> shipped =
+      ModelInputSize("copy-paste:preworld:" + SourceDir() + "/models/preworld-small/preworld-small.ckpt");
+  ASSERT_TRUE(shipped.has_value());
+  EXPECT_GT(shipped->width, 0);
+  EXPECT_FALSE(ModelInputSize("torchscript:any.pt").has_value());
+  EXPECT_THROW(ModelInputSize("preworld:" + SourceDir() + "/missing.ckpt"), InputError);
+  EXPECT_FALSE(TorchBackendLoaded());
+}
+
+TEST(ModelRegistry, LoadingAModelLoadsTheBackend) {
+  std::unique_ptr<WorldModel> m = LoadModel("copy-paste:preworld-untrained:" + TinyConfig(), 1);
+  ASSERT_NE(m, nullptr);
+  EXPECT_TRUE(TorchBackendLoaded());
+  EXPECT_GE(m->HistoryFrames(), 0);
+  EXPECT_THROW(LoadModel("preworld:" + SourceDir() + "/missing.ckpt"), InputError);
+}
+
+}  // namespace
+}  // namespace occloop::model
