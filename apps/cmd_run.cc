@@ -21,26 +21,6 @@
 namespace occloop::apps {
 namespace {
 
-std::string PlannerHelp() {
-  std::string names;
-  for (const std::string& n : RunnablePlanners()) names += (names.empty() ? "" : ", ") + n;
-  return "Who drives: " + names;
-}
-
-/// --planner must name a runnable planner (a usage error, exit 2).
-CLI::Validator PlannerCheck() {
-  return CLI::Validator(
-      [](std::string& name) -> std::string {
-        try {
-          ValidatePlannerName(name);
-          return "";
-        } catch (const std::invalid_argument& e) {
-          return e.what();
-        }
-      },
-      "PLANNER");
-}
-
 /// Prints progress to stderr: a redrawn bar on a terminal, one line per finished run otherwise.
 class ProgressPrinter {
  public:

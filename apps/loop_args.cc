@@ -7,6 +7,25 @@
 
 namespace occloop::apps {
 
+std::string PlannerHelp() {
+  std::string names;
+  for (const std::string& n : RunnablePlanners()) names += (names.empty() ? "" : ", ") + n;
+  return "Who drives: " + names;
+}
+
+CLI::Validator PlannerCheck() {
+  return CLI::Validator(
+      [](std::string& name) -> std::string {
+        try {
+          ValidatePlannerName(name);
+          return "";
+        } catch (const std::invalid_argument& e) {
+          return e.what();
+        }
+      },
+      "PLANNER");
+}
+
 void AddLoopOptions(CLI::App* cmd, LoopArgs* a) {
   cmd->add_option("--model", a->loop.model_spec,
                   std::string("World model: ") + model::kModelSpecHelp +

@@ -16,6 +16,11 @@ struct LoopArgs {
   std::string render_size;
 };
 
+/// "Who drives: expert, idm, ...": every runnable planner, for --planner's help.
+std::string PlannerHelp();
+/// --planner must name a runnable planner (a usage error, exit 2).
+CLI::Validator PlannerCheck();
+
 void AddLoopOptions(CLI::App* cmd, LoopArgs* a);
 
 /// After parsing: the planner a --model implies (model+gate, or model with

@@ -115,6 +115,13 @@ Eigen::Matrix3d RotationFromWxyz(const std::array<double, 4>& q) {
   return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
 }
 
+Isometry3 PoseFromTable(const std::array<double, 3>& translation, const std::array<double, 4>& rotation_wxyz) {
+  Isometry3 X = Isometry3::Identity();
+  X.linear() = RotationFromWxyz(rotation_wxyz);
+  X.translation() = Vec3(translation[0], translation[1], translation[2]);
+  return X;
+}
+
 NuScenesTables ReadNuScenes(const std::string& root, const std::string& version) {
   NuScenesTables t;
   t.log = ReadTable<NuLog>(root, version, "log", [](const TableReader& r, const json& j) {
@@ -334,6 +341,14 @@ std::vector<const NuSample*> NuScenesIndex::SceneSamples(const std::string& scen
     }
   }
   return out;
+}
+
+const NuSampleData* NuScenesIndex::ReferenceData(const std::string& sample_token) const {
+  const auto data = KeyframeData(sample_token);
+  for (const char* channel : {"LIDAR_TOP", "CAM_FRONT"}) {
+    if (auto it = data.find(channel); it != data.end()) return it->second;
+  }
+  return data.empty() ? nullptr : data.begin()->second;
 }
 
 std::map<std::string, const NuSampleData*> NuScenesIndex::KeyframeData(const std::string& sample_token) const {

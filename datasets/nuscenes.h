@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/geometry.h"
 #include "core/occupancy.h"
 
 namespace occloop {
@@ -102,6 +103,10 @@ class NuScenesIndex {
   std::vector<const NuSample*> SceneSamples(const std::string& scene_token) const;
   /// The keyframe sample_data of a sample, by channel ("CAM_FRONT" -> row).
   std::map<std::string, const NuSampleData*> KeyframeData(const std::string& sample_token) const;
+  /// The keyframe sample_data whose ego pose stands for the sample's (the
+  /// devkit's convention: LIDAR_TOP, else CAM_FRONT, else the first channel);
+  /// null when the sample has none.
+  const NuSampleData* ReferenceData(const std::string& sample_token) const;
   /// Annotations of a sample.
   std::vector<const NuSampleAnnotation*> Annotations(const std::string& sample_token) const;
 
@@ -117,6 +122,9 @@ std::string NuToken(uint64_t seed, const std::string& key);
 /// Quaternion (w, x, y, z) of a rotation and back.
 std::array<double, 4> QuaternionWxyz(const Eigen::Matrix3d& R);
 Eigen::Matrix3d RotationFromWxyz(const std::array<double, 4>& q);
+/// The SE(3) pose of a table row's translation and (w, x, y, z) rotation
+/// (ego_pose: ego in global; calibrated_sensor: sensor in ego).
+Isometry3 PoseFromTable(const std::array<double, 3>& translation, const std::array<double, 4>& rotation_wxyz);
 
 /// The arrays of an Occ3D labels.npz.
 struct Occ3dLabelArrays {

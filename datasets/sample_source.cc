@@ -22,20 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Isometry3 IsometryOf(const std::array<double, 3>& t, const std::array<double, 4>& q) {
-  Isometry3 X = Isometry3::Identity();
-  X.linear() = RotationFromWxyz(q);
-  X.translation() = Vec3(t[0], t[1], t[2]);
-  return X;
-}
-
-std::string Trim(const std::string& s) {
-  const size_t b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const size_t e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
 // "samples/CAM_X/<stem>.jpg" -> "<folder>/CAM_X/<stem>.png"; "" when the
 // filename is not under samples/.
 std::string LabelPath(const std::string& filename, const std::string& folder) {
@@ -72,25 +58,6 @@ model::EgoMotionSample MotionBetween(int64_t ta_us, const Isometry3& X_WA, int64
 
 }  // namespace
 
-std::vector<std::string> ReadSceneList(const std::string& path) {
-  if (!FileExists(path)) throw InputError(path, "split", "no such file");
-  std::istringstream in(ReadFileToString(path));
-  std::vector<std::string> names;
-  std::set<std::string> seen;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string name = Trim(line);
-    if (name.empty() || name[0] == '#') continue;
-    if (!seen.insert(name).second) {
-      throw InputError(path, "line " + std::to_string(line_no), "scene '" + name + "' is listed twice");
-    }
-    names.push_back(name);
-  }
-  if (names.empty()) throw InputError(path, "split", "lists no scene");
-  return names;
-}
 
 NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const NuScenesSampleOptions& options)
     : dataroot_(dataroot), version_(options.version), options_(options) {
@@ -146,27 +113,19 @@ NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const Nu
       kf.timestamp_us = smp->timestamp;
       kf.labels_path = dataroot + "/gts/" + s.name + "/" + smp->token + "/labels.npz";
       const auto data = index.KeyframeData(smp->token);
-      const NuSampleData* ref = nullptr;
-      for (const char* ch : {"LIDAR_TOP", "CAM_FRONT"}) {
-        auto it = data.find(ch);
-        if (it != data.end()) {
-          ref = it->second;
-          break;
-        }
-      }
-      if (!ref && !data.empty()) ref = data.begin()->second;
+      const NuSampleData* ref = index.ReferenceData(smp->token);
       std::string missing;  // skip reason
       std::string message;
       if (ref) {
         const NuEgoPose& ep = index.ego_pose(ref->ego_pose_token);
-        kf.X_WE = IsometryOf(ep.translation, ep.rotation);
+        kf.X_WE = PoseFromTable(ep.translation, ep.rotation);
       } else {
         missing = "camera missing";
         message = "sample " + smp->token + " has no keyframe sample_data";
       }
       auto lidar = data.find("LIDAR_TOP");
       kf.X_EL = lidar != data.end()
-                    ? IsometryOf(index.calibrated_sensor(lidar->second->calibrated_sensor_token).translation,
+                    ? PoseFromTable(index.calibrated_sensor(lidar->second->calibrated_sensor_token).translation,
                                  index.calibrated_sensor(lidar->second->calibrated_sensor_token).rotation)
                     : LidarTopInEgo();
       CameraRig rig;
@@ -193,7 +152,7 @@ NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const Nu
         cam.intrinsics.cy = cs.camera_intrinsic[1][2];
         cam.intrinsics.width = d.width;
         cam.intrinsics.height = d.height;
-        cam.X_EC = IsometryOf(cs.translation, cs.rotation);
+        cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
         rig.cameras.push_back(cam);
         CameraFile f;
         f.name = rc.name;

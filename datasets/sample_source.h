@@ -2,7 +2,7 @@
 // (model/trainer.h SampleSource).
 //
 // Layering: this file makes occloop_datasets depend on occloop_model's plain
-// C++ sample types (model/trainer.h has no torch); model/ never includes
+// C++ sample types (model/training_data.h has no torch); model/ never includes
 // datasets/, so there is no cycle, and the reader sits next to the table
 // reader it builds on, where both `occloop train` and tests can use it.
 //
@@ -47,7 +47,8 @@
 #include <string>
 #include <vector>
 
-#include "model/trainer.h"
+#include "datasets/splits.h"
+#include "model/training_data.h"
 
 namespace occloop {
 
@@ -63,10 +64,6 @@ struct NuScenesSampleOptions {
   int max_scenes = -1;     ///< keep the first N selected scenes (-1 = all)
 };
 
-/// Scene names of a split file: one per line; blank lines and '#' lines
-/// skipped; names trimmed.
-/// @throws InputError naming the file: missing, empty, or a duplicate (with its line).
-std::vector<std::string> ReadSceneList(const std::string& path);
 
 class NuScenesSampleSource final : public model::SampleSource {
  public:

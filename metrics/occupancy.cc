@@ -14,6 +14,7 @@ using metrics_json::Num;
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
 
 double NanMean(const double* v, int n) {
   double s = 0.0;
@@ -23,7 +24,6 @@ double NanMean(const double* v, int n) {
   }
   return k > 0 ? s / k : kNaN;
 }
-}  // namespace
 
 void OccupancyConfusion::Add(const uint8_t* pred, const uint8_t* gt, size_t n, const uint8_t* mask) {
   // Count into a local table first so a bad label leaves the matrix unchanged.

@@ -21,6 +21,9 @@
 
 namespace occloop {
 
+/// Mean of the non-NaN values of v[0..n); NaN when all are NaN (or n == 0).
+double NanMean(const double* v, int n);
+
 class OccupancyConfusion {
  public:
   /// Adds one sample: `pred`, `gt` (and `mask` when given) hold `n` voxels;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "metrics/json_number.h"
+#include "metrics/occupancy.h"
 
 namespace occloop {
 
@@ -15,15 +16,6 @@ using metrics_json::Num;
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMaxStep = 1000;  // SparseOcc's MAX_STEP
-
-double NanMean(const double* v, int n) {
-  double s = 0.0;
-  int k = 0;
-  for (int i = 0; i < n; ++i) {
-    if (!std::isnan(v[i])) { s += v[i]; ++k; }
-  }
-  return k > 0 ? s / k : kNaN;
-}
 
 /// One ray through the grid (voxel units), SparseOcc's traversal.
 RayHit March(const uint8_t* labels, int nx, int ny, int nz, float ox_f, float oy_f, float oz_f, float ex_f, float ey_f,

@@ -72,6 +72,10 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
 /// Nearest-neighbour upsampling of model-grid labels [X, Y, Z] to the Occ3D grid.
 std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSpec& model_grid);
 
+/// Per-class probabilities [18, X, Y, Z] on the model grid, nearest-upsampled
+/// to the Occ3D grid as Prediction::probabilities holds them (class-major).
+std::vector<float> UpsampleProbabilities(const torch::Tensor& probabilities, const OccGridSpec& model_grid);
+
 /// Occ3D labels -> model grid [X, Y, Z] int64: a block is occupied when any
 /// of its voxels is, with the most frequent occupied class (ties: lower id).
 torch::Tensor DownsampleLabels(const OccupancyGrid& occ, const OccGridSpec& model_grid);

@@ -81,6 +81,23 @@ std::vector<uint8_t> UpsampleLabels(const torch::Tensor& labels, const OccGridSp
   return UnpoolLabels(std::vector<uint8_t>(src, src + l.numel()), mg, Occ3dGrid());
 }
 
+std::vector<float> UpsampleProbabilities(const torch::Tensor& probabilities, const OccGridSpec& mg) {
+  const OccGridSpec& G = Occ3dGrid();
+  const int fx = G.nx / mg.nx, fy = G.ny / mg.ny, fz = G.nz / mg.nz;
+  std::vector<float> probs;
+  probs.reserve(static_cast<size_t>(kNumOcc3dClasses) * G.num_voxels());
+  const torch::Tensor p = probabilities.contiguous();
+  for (int c = 0; c < kNumOcc3dClasses; ++c) {
+    const torch::Tensor ch = p[c].contiguous();
+    const float* src = ch.data_ptr<float>();
+    for (int i = 0; i < G.nx; ++i)
+      for (int j = 0; j < G.ny; ++j)
+        for (int k = 0; k < G.nz; ++k)
+          probs.push_back(src[(static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz + k / fz]);
+  }
+  return probs;
+}
+
 torch::Tensor DownsampleLabels(const OccupancyGrid& occ, const OccGridSpec& mg) {
   std::vector<uint8_t> pooled;
   try {
@@ -247,22 +264,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
     g.X_WE = h == 0 ? X_WE0 : X_WE0 * WaypointPose(out->trajectory, static_cast<int>(2 * h - 1));
     out->occupancy.grids.push_back(std::move(g));
     if (obs.want_probabilities) {
-      std::vector<float> probs;
-      probs.reserve(static_cast<size_t>(kNumOcc3dClasses) * Occ3dGrid().num_voxels());
-      auto p = scores[h].contiguous();
-      for (int c = 0; c < kNumOcc3dClasses; ++c) {
-        // Nearest upsampling of each class channel, via the label path.
-        auto ch = p[c].contiguous();
-        const float* src = ch.data_ptr<float>();
-        const OccGridSpec& G = Occ3dGrid();
-        const OccGridSpec& mg = net.out_grid;
-        const int fx = G.nx / mg.nx, fy = G.ny / mg.ny, fz = G.nz / mg.nz;
-        for (int i = 0; i < G.nx; ++i)
-          for (int j = 0; j < G.ny; ++j)
-            for (int k = 0; k < G.nz; ++k)
-              probs.push_back(src[(static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz + k / fz]);
-      }
-      out->probabilities.push_back(std::move(probs));
+      out->probabilities.push_back(UpsampleProbabilities(scores[h], net.out_grid));
     }
   }
   out->latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -557,18 +559,7 @@ class TorchScriptModel final : public WorldModel {
       g.X_WE = h == 0 ? X_WE0 : X_WE0 * WaypointPose(out->trajectory, 2 * h - 1);
       out->occupancy.grids.push_back(std::move(g));
       if (obs.want_probabilities) {
-        auto p = torch::softmax(logits, 0);
-        std::vector<float> probs;
-        for (int c = 0; c < kNumOcc3dClasses; ++c) {
-          auto ch = p[c].contiguous();
-          const float* src = ch.data_ptr<float>();
-          const int fx = G.nx / mg.nx, fy = G.ny / mg.ny, fz = G.nz / mg.nz;
-          for (int i = 0; i < G.nx; ++i)
-            for (int j = 0; j < G.ny; ++j)
-              for (int k = 0; k < G.nz; ++k)
-                probs.push_back(src[(static_cast<size_t>(i / fx) * mg.ny + j / fy) * mg.nz + k / fz]);
-        }
-        out->probabilities.push_back(std::move(probs));
+        out->probabilities.push_back(UpsampleProbabilities(torch::softmax(logits, 0), mg));
       }
     }
     out->latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -35,10 +35,6 @@
 #include "runner/worker.h"
 #include "scenarios/scenario.h"
 
-#ifndef OCCLOOP_VERSION
-#define OCCLOOP_VERSION "unknown"
-#endif
-
 namespace occloop {
 
 namespace fs = std::filesystem;

@@ -29,10 +29,6 @@
 #include "runner/video.h"
 #include "sim/traffic_sim.h"
 
-#ifndef OCCLOOP_VERSION
-#define OCCLOOP_VERSION "unknown"
-#endif
-
 namespace occloop {
 
 namespace fs = std::filesystem;
@@ -40,7 +36,6 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
 
 nlohmann::json PoseJson(const Pose2& X) { return {{"x", X.x}, {"y", X.y}, {"yaw", X.yaw}}; }
 

@@ -17,13 +17,6 @@ namespace occloop::openloop {
 
 namespace {
 
-Isometry3 IsometryOf(const std::array<double, 3>& t, const std::array<double, 4>& q) {
-  Isometry3 X = Isometry3::Identity();
-  X.linear() = RotationFromWxyz(q);
-  X.translation() = Vec3(t[0], t[1], t[2]);
-  return X;
-}
-
 bool StartsWith(const std::string& s, const std::string& p) { return s.compare(0, p.size(), p) == 0; }
 
 /// Planar pose of an SE(3) pose (yaw of the rotated x axis).
@@ -74,24 +67,16 @@ OpenLoopDataset::OpenLoopDataset(const std::string& dataroot, const std::string&
       kf.token = smp->token;
       kf.timestamp_us = smp->timestamp;
       const auto data = index_->KeyframeData(smp->token);
-      const NuSampleData* ref = nullptr;
-      for (const char* ch : {"LIDAR_TOP", "CAM_FRONT"}) {
-        auto it = data.find(ch);
-        if (it != data.end()) {
-          ref = it->second;
-          break;
-        }
-      }
-      if (!ref && !data.empty()) ref = data.begin()->second;
+      const NuSampleData* ref = index_->ReferenceData(smp->token);
       if (ref) {
         const NuEgoPose& ep = index_->ego_pose(ref->ego_pose_token);
         kf.has_pose = true;
-        kf.X_WE = IsometryOf(ep.translation, ep.rotation);
+        kf.X_WE = PoseFromTable(ep.translation, ep.rotation);
       }
       auto lidar = data.find("LIDAR_TOP");
       if (lidar != data.end()) {
         const NuCalibratedSensor& cs = index_->calibrated_sensor(lidar->second->calibrated_sensor_token);
-        kf.X_EL = IsometryOf(cs.translation, cs.rotation);
+        kf.X_EL = PoseFromTable(cs.translation, cs.rotation);
       } else {
         kf.X_EL = LidarTopInEgo();
       }
@@ -204,7 +189,7 @@ SampleGroundTruth OpenLoopDataset::LoadGroundTruth(size_t i, std::optional<SkipR
       if (it == kf_tokens.end()) break;  // beyond t+6 (or another scene)
       Box b_W;
       b_W.center = Vec3(a->translation[0], a->translation[1], a->translation[2]);
-      b_W.yaw = Planar(IsometryOf(a->translation, a->rotation)).yaw;
+      b_W.yaw = Planar(PoseFromTable(a->translation, a->rotation)).yaw;
       b_W.width = a->size[0];
       b_W.length = a->size[1];
       b_W.height = a->size[2];
@@ -294,7 +279,7 @@ Status OpenLoopDataset::BuildObservation(size_t i, int history, model::Observati
     cam.intrinsics.cy = cs.camera_intrinsic[1][2];
     cam.intrinsics.width = d.width;
     cam.intrinsics.height = d.height;
-    cam.X_EC = IsometryOf(cs.translation, cs.rotation);
+    cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
     obs->rig.cameras.push_back(cam);
   }
   // Frames: t, then t-1 .. t-history (the oldest available repeated).

@@ -16,7 +16,7 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "runner/openloop/dataset.h"
-#include "runner/openloop/splits.h"
+#include "datasets/splits.h"
 #include "runner/openloop/tables.h"
 
 namespace occloop::openloop {

@@ -12,7 +12,7 @@
 #include "metrics/ray_iou.h"
 #include "runner/openloop/dataset.h"
 #include "runner/openloop/predictor.h"
-#include "runner/openloop/splits.h"
+#include "datasets/splits.h"
 #include "runner/openloop/tables.h"
 #include "tests/test_util.h"
 

@@ -1,4 +1,4 @@
-#include "runner/openloop/splits.h"
+#include "datasets/splits.h"
 
 #include <map>
 #include <set>
@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/io.h"
 
-namespace occloop::openloop {
+namespace occloop {
 
 const std::map<std::string, std::string>& OfficialSplitTexts();  // splits_data.cc (generated)
 
@@ -72,4 +72,11 @@ std::vector<std::string> ResolveSplit(const std::string& split, const std::strin
   return names;
 }
 
-}  // namespace occloop::openloop
+std::vector<std::string> ReadSceneList(const std::string& path) {
+  if (!FileExists(path)) throw InputError(path, "split", "no such file");
+  std::vector<std::string> names = ParseSceneList(ReadFileToString(path), path);
+  if (names.empty()) throw InputError(path, "split", "lists no scene");
+  return names;
+}
+
+}  // namespace occloop

@@ -1,6 +1,6 @@
-// Scene splits for open-loop evaluation.
+// nuScenes scene splits: for open-loop evaluation (--split) and training (--split).
 //
-// Official nuScenes splits (runner/openloop/splits/*.txt, verbatim from
+// Official nuScenes splits (datasets/splits/*.txt, verbatim from
 // nutonomy/nuscenes-devkit python-sdk/nuscenes/utils/splits.py, compiled into
 // the library): "train" (700 scenes) and "val" (150) for v1.0-trainval,
 // "test" (150) for v1.0-test, "mini_train" (8) and "mini_val" (2) for
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace occloop::openloop {
+namespace occloop {
 
 /// The scene names of an official split, or nullopt for an unknown name.
 std::optional<std::vector<std::string>> OfficialSplit(const std::string& name);
@@ -28,4 +28,9 @@ std::vector<std::string> ParseSceneList(const std::string& text, const std::stri
 /// @throws InputError for a version mismatch, a missing or empty file.
 std::vector<std::string> ResolveSplit(const std::string& split, const std::string& version);
 
-}  // namespace occloop::openloop
+/// Scene names of a split file: one per line; blank lines and '#' lines
+/// skipped; names trimmed.
+/// @throws InputError naming the file: missing, empty, or a duplicate (with its line).
+std::vector<std::string> ReadSceneList(const std::string& path);
+
+}  // namespace occloop
