@@ -40,9 +40,11 @@ set_target_properties(libsumo::libsumo PROPERTIES
   IMPORTED_LOCATION "${SUMOCPP_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${SUMO_INCLUDE_DIR}")
 
-# Warnings are errors in our own code only.
+# Warnings are errors in our own code only (OCCLOOP_WERROR=OFF to build with a
+# compiler that warns about something new).
+option(OCCLOOP_WERROR "Treat warnings in occloop's own code as errors" ON)
 add_library(occloop_warnings INTERFACE)
-target_compile_options(occloop_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+target_compile_options(occloop_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter $<$<BOOL:${OCCLOOP_WERROR}>:-Werror>)
 
 # Every folder includes as "folder/header.h" from the repository root.
 set(OCCLOOP_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
@@ -52,11 +54,10 @@ add_subdirectory(sim)
 add_subdirectory(scenarios)
 add_subdirectory(planner)
 add_subdirectory(metrics)
-foreach(dir render datasets model)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+add_subdirectory(render)
+add_subdirectory(model)
+add_subdirectory(datasets)
+add_subdirectory(openloop)
 add_subdirectory(runner)
 add_subdirectory(apps)
 

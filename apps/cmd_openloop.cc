@@ -1,5 +1,5 @@
 // `occloop openloop`: evaluates a world model on a nuScenes v1.0 tree with
-// Occ3D labels and prints the paper's tables (runner/openloop/evaluate.h):
+// Occ3D labels and prints the paper's tables (openloop/evaluate.h):
 //
 //   occloop openloop --dataroot /data/nuscenes --version v1.0-trainval
 //       --occ /data/nuscenes/gts --split val --model preworld:CKPT
@@ -18,7 +18,7 @@
 #include "apps/command_registry.h"
 #include "model/registry.h"
 #include "core/log.h"
-#include "runner/openloop/evaluate.h"
+#include "openloop/evaluate.h"
 
 namespace occloop::apps {
 namespace {

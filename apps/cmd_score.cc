@@ -19,7 +19,7 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "core/log.h"
-#include "runner/openloop/evaluate.h"
+#include "openloop/evaluate.h"
 
 namespace occloop::apps {
 namespace {

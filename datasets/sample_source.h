@@ -14,7 +14,7 @@
 //
 // One sample per keyframe of the selected scenes, in the tables' scene order
 // then time order (deterministic). Conventions, as the open-loop evaluator
-// (runner/openloop/dataset.h) uses them:
+// (openloop/dataset.h) uses them:
 // - A keyframe's ego pose X_WE is the ego_pose of its CAM_FRONT keyframe
 //   sample_data (LIDAR_TOP's when present).
 // - Cameras in NuScenesRig order; intrinsics from calibrated_sensor at the

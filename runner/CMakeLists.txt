@@ -1,13 +1,6 @@
 # occloop_runner: the episode loop (sim -> perception -> planner -> tracker ->
 # metrics), results on disk, batch scheduling over worker processes, sharding,
 # resume, merge and the suite summary.
-foreach(dep occloop_scenarios occloop_sim occloop_planner occloop_metrics occloop_render occloop_model)
-  if(NOT TARGET ${dep})
-    message(STATUS "runner: ${dep} is not built yet; occloop_runner skipped")
-    return()
-  endif()
-endforeach()
-
 add_library(occloop_runner
   episode.cc
   gate_record.cc
@@ -29,9 +22,3 @@ target_link_libraries(occloop_runner
   PRIVATE ${OpenCV_LIBS} occloop_warnings)
 target_include_directories(occloop_runner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(occloop_runner PRIVATE OCCLOOP_VERSION="${PROJECT_VERSION}")
-
-# Open-loop evaluation of a model on a nuScenes/Occ3D tree, and scoring of
-# prediction folders (occloop openloop / occloop score): runner/openloop/.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/openloop/CMakeLists.txt)
-  add_subdirectory(openloop)
-endif()

@@ -4,7 +4,7 @@
 #                                 every test (build-asan/)
 #   scripts/sanitize.sh thread    ThreadSanitizer, the tests of the code that
 #                                 runs threads: open-loop scoring with -j
-#                                 (runner/openloop/evaluate.cc) and the
+#                                 (openloop/evaluate.cc) and the
 #                                 voxeliser (render/voxeliser.cc) (build-tsan/)
 # Any report fails the test that raised it (halt_on_error). Suppressions for
 # libraries occloop does not build (libtorch, OSMesa/llvmpipe) live in

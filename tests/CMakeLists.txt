@@ -39,9 +39,7 @@ function(occloop_add_test)
 endfunction()
 
 foreach(dir core sim scenarios planner metrics render datasets model train runner openloop regression apps)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()
 
 # Fuzzing (tests/fuzz, a clang project of its own): ctest builds it under

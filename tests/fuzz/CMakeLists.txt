@@ -30,7 +30,7 @@ add_library(fuzz_parsers STATIC
   ${ROOT}/scenarios/scenario.cc
   ${ROOT}/datasets/nuscenes.cc
   ${ROOT}/metrics/regression.cc
-  ${ROOT}/runner/openloop/prediction.cc
+  ${ROOT}/openloop/prediction.cc
   ${ROOT}/model/checkpoint_file.cc)
 target_include_directories(fuzz_parsers PUBLIC ${ROOT})
 target_compile_definitions(fuzz_parsers PUBLIC OCCLOOP_SOURCE_DIR="${ROOT}" OCCLOOP_VERSION="fuzz")

@@ -3,7 +3,7 @@
 // SkipReasons.
 #include <filesystem>
 
-#include "runner/openloop/prediction.h"
+#include "openloop/prediction.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

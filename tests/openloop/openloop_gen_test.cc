@@ -12,8 +12,8 @@
 #include "core/io.h"
 #include "core/npz.h"
 #include "datasets/nuscenes.h"
-#include "runner/openloop/evaluate.h"
-#include "runner/openloop/predictor.h"
+#include "openloop/evaluate.h"
+#include "openloop/predictor.h"
 #include "tests/test_util.h"
 
 namespace occloop::openloop {

@@ -1,4 +1,4 @@
-// runner/openloop on small hand-computed inputs: splits, the hand-written mini
+// openloop/ on small hand-computed inputs: splits, the hand-written mini
 // nuScenes tree (tests/data/nuscenes_mini), scoring and the tables.
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 #include "core/npz.h"
 #include "datasets/nuscenes.h"
 #include "metrics/ray_iou.h"
-#include "runner/openloop/dataset.h"
-#include "runner/openloop/predictor.h"
+#include "openloop/dataset.h"
+#include "openloop/predictor.h"
 #include "datasets/splits.h"
-#include "runner/openloop/tables.h"
+#include "openloop/tables.h"
 #include "tests/test_util.h"
 
 namespace occloop::openloop {

@@ -1,9 +1,6 @@
 # The CI gate of issue 3: the smoke suite driven by `expert` and `idm` must not
 # collide more than the committed baselines (tests/data/baselines/smoke/),
 # through `occloop check`, and the check must catch a planner that does.
-if(NOT TARGET occloop)
-  return()
-endif()
 add_executable(regression_check_test regression_check_test.cc)
 target_link_libraries(regression_check_test PRIVATE occloop_test_main occloop_core occloop_warnings)
 target_compile_definitions(regression_check_test PRIVATE OCCLOOP_BIN="$<TARGET_FILE:occloop>")

@@ -1,7 +1,3 @@
-if(NOT TARGET occloop_runner)
-  return()
-endif()
-
 occloop_add_test(NAME runner_unit_test SOURCES runner_unit_test.cc LIBS occloop_runner TIMEOUT 60)
 
 # Runs the built `occloop` binary on scenarios/suites/smoke.yaml (batches,

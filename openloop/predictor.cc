@@ -1,4 +1,4 @@
-#include "runner/openloop/predictor.h"
+#include "openloop/predictor.h"
 
 #include <cmath>
 #include <mutex>

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "core/trajectory.h"
-#include "runner/openloop/dataset.h"
+#include "openloop/dataset.h"
 
 namespace occloop::openloop {
 

@@ -32,8 +32,8 @@
 #include "metrics/occupancy.h"
 #include "metrics/open_loop.h"
 #include "metrics/ray_iou.h"
-#include "runner/openloop/dataset.h"
-#include "runner/openloop/predictor.h"
+#include "openloop/dataset.h"
+#include "openloop/predictor.h"
 
 namespace occloop::openloop {
 

@@ -1,4 +1,4 @@
-#include "runner/openloop/tables.h"
+#include "openloop/tables.h"
 
 #include <cmath>
 #include <cstdio>

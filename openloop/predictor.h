@@ -23,7 +23,7 @@
 // and, for `occloop score`, MakeDumpPredictorFactory(DIR), which reads the
 // prediction folder format below.
 //
-// The prediction folder format: runner/openloop/prediction.h.
+// The prediction folder format: openloop/prediction.h.
 #pragma once
 
 #include <array>
@@ -34,8 +34,8 @@
 #include <vector>
 
 #include "core/trajectory.h"
-#include "runner/openloop/dataset.h"
-#include "runner/openloop/prediction.h"
+#include "openloop/dataset.h"
+#include "openloop/prediction.h"
 
 namespace occloop::openloop {
 

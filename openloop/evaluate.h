@@ -12,7 +12,7 @@
 //                  resume journal; a torn last line is dropped)
 //   tables.json    OpenLoopTables::ToJson, tables.md its Markdown
 // With `dump_dir`, every prediction is also written in the `occloop score`
-// folder format (runner/openloop/predictor.h).
+// folder format (openloop/predictor.h).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -21,7 +21,7 @@
 #include <map>
 #include <string>
 
-#include "runner/openloop/predictor.h"
+#include "openloop/predictor.h"
 
 namespace occloop::openloop {
 

@@ -1,4 +1,4 @@
-#include "runner/openloop/prediction.h"
+#include "openloop/prediction.h"
 
 #include <cmath>
 

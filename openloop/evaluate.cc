@@ -1,4 +1,4 @@
-#include "runner/openloop/evaluate.h"
+#include "openloop/evaluate.h"
 
 #include <unistd.h>
 
@@ -15,9 +15,9 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "core/log.h"
-#include "runner/openloop/dataset.h"
+#include "openloop/dataset.h"
 #include "datasets/splits.h"
-#include "runner/openloop/tables.h"
+#include "openloop/tables.h"
 
 namespace occloop::openloop {
 

@@ -1,4 +1,4 @@
-#include "runner/openloop/dataset.h"
+#include "openloop/dataset.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

@@ -1,11 +1,5 @@
 # occloop_openloop: open-loop evaluation of a world model on a nuScenes/Occ3D
 # tree (occloop openloop) and scoring of prediction folders (occloop score).
-foreach(dep occloop_datasets occloop_metrics occloop_model)
-  if(NOT TARGET ${dep})
-    message(STATUS "openloop: ${dep} is not built yet; occloop_openloop skipped")
-    return()
-  endif()
-endforeach()
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 
 add_library(occloop_openloop
