@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "metrics/json_number.h"
+#include "metrics/occupancy.h"
 
 namespace occloop::openloop {
 
@@ -17,17 +18,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kCells = kNumOcc3dClasses * kNumOcc3dClasses;
-
-double NanMean(const double* v, int n) {
-  double sum = 0;
-  int k = 0;
-  for (int i = 0; i < n; ++i) {
-    if (std::isnan(v[i])) continue;
-    sum += v[i];
-    ++k;
-  }
-  return k ? sum / k : kNaN;
-}
 
 json Pct(double fraction) { return Num(100.0 * fraction); }
 

@@ -32,7 +32,10 @@ case "$KIND" in
     ;;
   *) echo "sanitize: expected address or thread, got '$KIND'" >&2; exit 2 ;;
 esac
-cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$FLAGS" \
+# Warnings are not errors here: with instrumentation GCC 12 reports
+# maybe-uninitialized inside libstdc++ and c10 headers that the Release build
+# (where they are errors) does not.
+cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOCCLOOP_WERROR=OFF -DCMAKE_CXX_FLAGS="$FLAGS" \
   -DCMAKE_EXE_LINKER_FLAGS="$FLAGS" -DCMAKE_SHARED_LINKER_FLAGS="$FLAGS" >/dev/null
 cmake --build "$B" -j "$JOBS" "${TARGETS[@]}"
 ctest --test-dir "$B" --output-on-failure -j "$JOBS" -LE fuzz "${SELECT[@]}"
