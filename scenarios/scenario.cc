@@ -273,177 +273,196 @@ void DefaultPropSize(Occ3dClass c, double* l, double* w, double* h) {
   }
 }
 
+void ParseScenarioHeader(YamlMap& m, Parsed* p) {
+  p->spec.name = m.Required<std::string>("name");
+  if (p->spec.name.empty() || p->spec.name.find_first_of("/\\ \t") != std::string::npos) {
+    m.Fail("name", "expected a non-empty name without spaces or slashes, got '" + p->spec.name + "'");
+  }
+  p->spec.type = m.Required<std::string>("type");
+  p->spec.description = m.Optional<std::string>("description", "");
+  p->spec.seed = m.Optional<uint64_t>("seed", 0);
+  p->spec.duration_s = m.Optional<double>("duration_s", 30.0);
+  NeedPositive(m, "duration_s", p->spec.duration_s);
+  NeedAtMost(m, "duration_s", p->spec.duration_s, kMaxDuration_s);
+  p->agent_radius_m = m.Optional<double>("agent_radius_m", 100.0);
+  NeedPositive(m, "agent_radius_m", p->agent_radius_m);
+  NeedAtMost(m, "agent_radius_m", p->agent_radius_m, kMaxAgentRadius_m);
+}
+
+EgoSpec ParseEgo(YamlMap e) {
+  EgoSpec ego;
+  ego.route = e.List<std::string>("route");
+  ego.from = e.Optional<std::string>("from", "");
+  ego.to = e.Optional<std::string>("to", "");
+  if (ego.route.empty() == (ego.from.empty() || ego.to.empty())) {
+    e.Fail("route", "expected either 'route' (a list of edge ids) or both 'from' and 'to'");
+  }
+  ego.depart_s = e.Optional<double>("depart_s", 0.0);
+  NeedPositive(e, "depart_s", ego.depart_s, true);
+  NeedAtMost(e, "depart_s", ego.depart_s, kMaxDepart_s);
+  ego.depart_speed_mps = e.Optional<double>("depart_speed_mps", 0.0);
+  NeedPositive(e, "depart_speed_mps", ego.depart_speed_mps, true);
+  ego.depart_pos_m = e.Optional<double>("depart_pos_m", 0.0);
+  NeedPositive(e, "depart_pos_m", ego.depart_pos_m, true);
+  YAML::Node lane = e.Raw("lane");
+  if (lane.IsDefined() && !lane.IsNull()) {
+    if (!lane.IsScalar()) e.Fail("lane", "expected a lane index or 'best'/'free'/'random'");
+    ego.lane = lane.Scalar();
+    const bool digits = !ego.lane.empty() && std::all_of(ego.lane.begin(), ego.lane.end(), ::isdigit);
+    if (!digits && ego.lane != "best" && ego.lane != "free" && ego.lane != "random" && ego.lane != "first") {
+      e.Fail("lane", "expected a lane index or best/free/random/first, got '" + ego.lane + "'");
+    }
+  }
+  e.Finish();
+  return ego;
+}
+
+/// demand.class_mix as shares summing to 1 (passenger only when absent).
+std::map<std::string, double> ParseClassMix(YamlMap& d) {
+  std::map<std::string, double> mix;
+  auto cm = d.MaybeMap("class_mix");
+  if (!cm) {
+    mix["passenger"] = 1.0;
+    return mix;
+  }
+  double total = 0.0;
+  for (const auto& k : cm->Keys()) {
+    if (!kVehicleTypes.count(k)) cm->Fail(k, "unknown vehicle class (expected passenger, truck, trailer, bus, motorcycle, moped, bicycle, construction, delivery)");
+    const double s = cm->Required<double>(k);
+    NeedPositive(*cm, k, s, true);
+    mix[k] = s;
+    total += s;
+  }
+  if (!(total > 0)) d.Fail("class_mix", "expected shares summing to > 0");
+  for (auto& [k, s] : mix) s /= total;
+  cm->Finish();
+  return mix;
+}
+
+VehicleSpec ParseNamedVehicle(YamlMap& v) {
+  VehicleSpec s;
+  s.id = v.Required<std::string>("id");
+  if (s.id == "ego" || s.id == "lead" || s.id.rfind("occloop_", 0) == 0) v.Fail("id", "'" + s.id + "' is reserved");
+  s.type = v.Optional<std::string>("type", "passenger");
+  if (!kVehicleTypes.count(s.type)) v.Fail("type", "unknown vehicle class '" + s.type + "'");
+  s.route = v.List<std::string>("route");
+  s.from = v.Optional<std::string>("from", "");
+  s.to = v.Optional<std::string>("to", "");
+  if (s.route.empty() == (s.from.empty() || s.to.empty())) v.Fail("route", "expected either 'route' or both 'from' and 'to'");
+  s.depart_s = v.Optional<double>("depart_s", 0.0);
+  s.depart_pos_m = v.Optional<double>("depart_pos_m", 0.0);
+  s.depart_speed_mps = v.Optional<double>("depart_speed_mps", 0.0);
+  YAML::Node lane = v.Raw("lane");
+  if (lane.IsDefined() && !lane.IsNull()) s.depart_lane = lane.Scalar();
+  v.Finish();
+  return s;
+}
+
+PersonSpec ParseNamedPerson(YamlMap& v) {
+  PersonSpec s;
+  s.id = v.Required<std::string>("id");
+  s.edges = v.List<std::string>("edges");
+  s.from = v.Optional<std::string>("from", "");
+  s.to = v.Optional<std::string>("to", "");
+  if (s.edges.empty() == (s.from.empty() || s.to.empty())) v.Fail("edges", "expected either 'edges' or both 'from' and 'to'");
+  s.depart_s = v.Optional<double>("depart_s", 0.0);
+  s.depart_pos_m = v.Optional<double>("depart_pos_m", 0.0);
+  s.arrival_pos_m = v.Optional<double>("arrival_pos_m", -1.0);
+  v.Finish();
+  return s;
+}
+
+DemandSpec ParseDemand(YamlMap& d) {
+  DemandSpec demand;
+  for (const auto& r : d.List<std::string>("route_files")) demand.route_files.push_back(RequireFile(d, "route_files", r));
+  demand.vehicles_per_hour = d.Optional<double>("vehicles_per_hour", 0.0);
+  NeedPositive(d, "vehicles_per_hour", demand.vehicles_per_hour, true);
+  NeedAtMost(d, "vehicles_per_hour", demand.vehicles_per_hour, kMaxFlowPerHour);
+  demand.class_mix = ParseClassMix(d);
+  demand.near_ego = d.Optional<double>("near_ego", 0.5);
+  if (!(demand.near_ego >= 0 && demand.near_ego <= 1)) d.Fail("near_ego", "expected a share in [0, 1]");
+  demand.pedestrians_per_hour = d.Optional<double>("pedestrians_per_hour", 0.0);
+  NeedPositive(d, "pedestrians_per_hour", demand.pedestrians_per_hour, true);
+  NeedAtMost(d, "pedestrians_per_hour", demand.pedestrians_per_hour, kMaxFlowPerHour);
+  demand.pedestrian_edges = d.List<std::string>("pedestrian_edges");
+  demand.exclude_origins = d.List<std::string>("exclude_origins");
+  demand.begin_s = d.Optional<double>("begin_s", 0.0);
+  demand.end_s = d.Optional<double>("end_s", -1.0);
+  NeedAtMost(d, "begin_s", demand.begin_s, kMaxDepart_s + kMaxDuration_s);
+  NeedAtMost(d, "end_s", demand.end_s, kMaxDepart_s + kMaxDuration_s);
+  for (YamlMap v : d.MapList("vehicles")) demand.vehicles.push_back(ParseNamedVehicle(v));
+  for (YamlMap v : d.MapList("persons")) demand.persons.push_back(ParseNamedPerson(v));
+  d.Finish();
+  return demand;
+}
+
+SimEvent ParseEvent(YamlMap& e) {
+  SimEvent ev;
+  const std::string kind = e.Required<std::string>("kind");
+  if (kind == "brake_to") ev.kind = SimEvent::Kind::kBrakeTo;
+  else if (kind == "stop") ev.kind = SimEvent::Kind::kStop;
+  else if (kind == "lane_change") ev.kind = SimEvent::Kind::kLaneChange;
+  else if (kind == "speed_change") ev.kind = SimEvent::Kind::kSpeedChange;
+  else e.Fail("kind", "expected brake_to, stop, lane_change or speed_change, got '" + kind + "'");
+  ev.t_s = e.Required<double>("t_s");
+  NeedPositive(e, "t_s", ev.t_s, true);
+  NeedAtMost(e, "t_s", ev.t_s, kMaxDuration_s);
+  ev.vehicle_id = e.Optional<std::string>("vehicle", "lead");
+  ev.speed_mps = e.Optional<double>("speed_mps", 0.0);
+  NeedPositive(e, "speed_mps", ev.speed_mps, true);
+  ev.decel_mps2 = e.Optional<double>("decel_mps2", 4.5);
+  NeedPositive(e, "decel_mps2", ev.decel_mps2);
+  ev.lane_offset = e.Optional<int>("lane_offset", 0);
+  if (ev.kind == SimEvent::Kind::kLaneChange && ev.lane_offset == 0) e.Fail("lane_offset", "lane_change needs lane_offset +1 (left) or -1 (right)");
+  ev.duration_s = e.Optional<double>("duration_s", 3.0);
+  NeedPositive(e, "duration_s", ev.duration_s, true);
+  e.Finish();
+  return ev;
+}
+
+/// One entry of `props`; `prop_ids` holds the ids seen so far (a duplicate fails).
+PropSetup ParseProp(YamlMap& q, std::set<std::string>* prop_ids) {
+  PropSetup pr;
+  pr.id = q.Required<std::string>("id");
+  if (!prop_ids->insert(pr.id).second) q.Fail("id", "duplicate prop id '" + pr.id + "'");
+  pr.cls = PropClass(q, q.Required<std::string>("class"));
+  double l, w, h;
+  DefaultPropSize(pr.cls, &l, &w, &h);
+  pr.box_W.length = q.Optional<double>("length_m", l);
+  pr.box_W.width = q.Optional<double>("width_m", w);
+  pr.box_W.height = q.Optional<double>("height_m", h);
+  NeedPositive(q, "length_m", pr.box_W.length);
+  NeedPositive(q, "width_m", pr.box_W.width);
+  NeedPositive(q, "height_m", pr.box_W.height);
+  pr.lane_id = q.Optional<std::string>("lane", "");
+  pr.lane_pos_m = q.Optional<double>("pos_m", 0.0);
+  pr.lateral_m = q.Optional<double>("lateral_m", 0.0);
+  const double yaw_deg = q.Optional<double>("yaw_deg", 0.0);
+  pr.box_W.yaw = yaw_deg * kPi / 180.0;
+  if (pr.lane_id.empty()) {
+    const double x = q.Required<double>("x"), y = q.Required<double>("y");
+    pr.box_W.center = Vec3(x, y, 0.5 * pr.box_W.height);
+  } else if (q.Has("x") || q.Has("y")) {
+    q.Fail("x", "give either 'lane' (with pos_m, lateral_m) or 'x'/'y', not both");
+  }
+  pr.blocks_lane = q.Optional<bool>("blocks_lane", false);
+  q.Finish();
+  return pr;
+}
+
 Parsed ParseScenario(const std::string& text, const std::string& file) {
   YamlMap m = YamlMap::LoadString(text, file);
   Parsed p;
   p.spec.file = file;
   p.spec.yaml_text = text;
-  p.spec.name = m.Required<std::string>("name");
-  if (p.spec.name.empty() || p.spec.name.find_first_of("/\\ \t") != std::string::npos) {
-    m.Fail("name", "expected a non-empty name without spaces or slashes, got '" + p.spec.name + "'");
-  }
-  p.spec.type = m.Required<std::string>("type");
-  p.spec.description = m.Optional<std::string>("description", "");
-  p.spec.seed = m.Optional<uint64_t>("seed", 0);
-  p.spec.duration_s = m.Optional<double>("duration_s", 30.0);
-  NeedPositive(m, "duration_s", p.spec.duration_s);
-  NeedAtMost(m, "duration_s", p.spec.duration_s, kMaxDuration_s);
-  p.agent_radius_m = m.Optional<double>("agent_radius_m", 100.0);
-  NeedPositive(m, "agent_radius_m", p.agent_radius_m);
-  NeedAtMost(m, "agent_radius_m", p.agent_radius_m, kMaxAgentRadius_m);
+  ParseScenarioHeader(m, &p);
   p.net = ParseNetwork(m.Map("network"));
   for (const auto& a : m.List<std::string>("additional_files")) p.additional_files.push_back(RequireFile(m, "additional_files", a));
-
-  // ego
-  {
-    YamlMap e = m.Map("ego");
-    p.ego.route = e.List<std::string>("route");
-    p.ego.from = e.Optional<std::string>("from", "");
-    p.ego.to = e.Optional<std::string>("to", "");
-    if (p.ego.route.empty() == (p.ego.from.empty() || p.ego.to.empty())) {
-      e.Fail("route", "expected either 'route' (a list of edge ids) or both 'from' and 'to'");
-    }
-    p.ego.depart_s = e.Optional<double>("depart_s", 0.0);
-    NeedPositive(e, "depart_s", p.ego.depart_s, true);
-    NeedAtMost(e, "depart_s", p.ego.depart_s, kMaxDepart_s);
-    p.ego.depart_speed_mps = e.Optional<double>("depart_speed_mps", 0.0);
-    NeedPositive(e, "depart_speed_mps", p.ego.depart_speed_mps, true);
-    p.ego.depart_pos_m = e.Optional<double>("depart_pos_m", 0.0);
-    NeedPositive(e, "depart_pos_m", p.ego.depart_pos_m, true);
-    YAML::Node lane = e.Raw("lane");
-    if (lane.IsDefined() && !lane.IsNull()) {
-      if (!lane.IsScalar()) e.Fail("lane", "expected a lane index or 'best'/'free'/'random'");
-      p.ego.lane = lane.Scalar();
-      const bool digits = !p.ego.lane.empty() && std::all_of(p.ego.lane.begin(), p.ego.lane.end(), ::isdigit);
-      if (!digits && p.ego.lane != "best" && p.ego.lane != "free" && p.ego.lane != "random" && p.ego.lane != "first") {
-        e.Fail("lane", "expected a lane index or best/free/random/first, got '" + p.ego.lane + "'");
-      }
-    }
-    e.Finish();
-  }
-
-  // demand
-  if (auto dm = m.MaybeMap("demand")) {
-    YamlMap& d = *dm;
-    for (const auto& r : d.List<std::string>("route_files")) p.demand.route_files.push_back(RequireFile(d, "route_files", r));
-    p.demand.vehicles_per_hour = d.Optional<double>("vehicles_per_hour", 0.0);
-    NeedPositive(d, "vehicles_per_hour", p.demand.vehicles_per_hour, true);
-    NeedAtMost(d, "vehicles_per_hour", p.demand.vehicles_per_hour, kMaxFlowPerHour);
-    if (auto cm = d.MaybeMap("class_mix")) {
-      double total = 0.0;
-      for (const auto& k : cm->Keys()) {
-        if (!kVehicleTypes.count(k)) cm->Fail(k, "unknown vehicle class (expected passenger, truck, trailer, bus, motorcycle, moped, bicycle, construction, delivery)");
-        const double s = cm->Required<double>(k);
-        NeedPositive(*cm, k, s, true);
-        p.demand.class_mix[k] = s;
-        total += s;
-      }
-      if (!(total > 0)) d.Fail("class_mix", "expected shares summing to > 0");
-      for (auto& [k, s] : p.demand.class_mix) s /= total;
-      cm->Finish();
-    } else {
-      p.demand.class_mix["passenger"] = 1.0;
-    }
-    p.demand.near_ego = d.Optional<double>("near_ego", 0.5);
-    if (!(p.demand.near_ego >= 0 && p.demand.near_ego <= 1)) d.Fail("near_ego", "expected a share in [0, 1]");
-    p.demand.pedestrians_per_hour = d.Optional<double>("pedestrians_per_hour", 0.0);
-    NeedPositive(d, "pedestrians_per_hour", p.demand.pedestrians_per_hour, true);
-    NeedAtMost(d, "pedestrians_per_hour", p.demand.pedestrians_per_hour, kMaxFlowPerHour);
-    p.demand.pedestrian_edges = d.List<std::string>("pedestrian_edges");
-    p.demand.exclude_origins = d.List<std::string>("exclude_origins");
-    p.demand.begin_s = d.Optional<double>("begin_s", 0.0);
-    p.demand.end_s = d.Optional<double>("end_s", -1.0);
-    NeedAtMost(d, "begin_s", p.demand.begin_s, kMaxDepart_s + kMaxDuration_s);
-    NeedAtMost(d, "end_s", p.demand.end_s, kMaxDepart_s + kMaxDuration_s);
-    for (YamlMap v : d.MapList("vehicles")) {
-      VehicleSpec s;
-      s.id = v.Required<std::string>("id");
-      if (s.id == "ego" || s.id == "lead" || s.id.rfind("occloop_", 0) == 0) v.Fail("id", "'" + s.id + "' is reserved");
-      s.type = v.Optional<std::string>("type", "passenger");
-      if (!kVehicleTypes.count(s.type)) v.Fail("type", "unknown vehicle class '" + s.type + "'");
-      s.route = v.List<std::string>("route");
-      s.from = v.Optional<std::string>("from", "");
-      s.to = v.Optional<std::string>("to", "");
-      if (s.route.empty() == (s.from.empty() || s.to.empty())) v.Fail("route", "expected either 'route' or both 'from' and 'to'");
-      s.depart_s = v.Optional<double>("depart_s", 0.0);
-      s.depart_pos_m = v.Optional<double>("depart_pos_m", 0.0);
-      s.depart_speed_mps = v.Optional<double>("depart_speed_mps", 0.0);
-      YAML::Node lane = v.Raw("lane");
-      if (lane.IsDefined() && !lane.IsNull()) s.depart_lane = lane.Scalar();
-      v.Finish();
-      p.demand.vehicles.push_back(s);
-    }
-    for (YamlMap v : d.MapList("persons")) {
-      PersonSpec s;
-      s.id = v.Required<std::string>("id");
-      s.edges = v.List<std::string>("edges");
-      s.from = v.Optional<std::string>("from", "");
-      s.to = v.Optional<std::string>("to", "");
-      if (s.edges.empty() == (s.from.empty() || s.to.empty())) v.Fail("edges", "expected either 'edges' or both 'from' and 'to'");
-      s.depart_s = v.Optional<double>("depart_s", 0.0);
-      s.depart_pos_m = v.Optional<double>("depart_pos_m", 0.0);
-      s.arrival_pos_m = v.Optional<double>("arrival_pos_m", -1.0);
-      v.Finish();
-      p.demand.persons.push_back(s);
-    }
-    d.Finish();
-  }
-
-  // events
-  for (YamlMap e : m.MapList("events")) {
-    SimEvent ev;
-    const std::string kind = e.Required<std::string>("kind");
-    if (kind == "brake_to") ev.kind = SimEvent::Kind::kBrakeTo;
-    else if (kind == "stop") ev.kind = SimEvent::Kind::kStop;
-    else if (kind == "lane_change") ev.kind = SimEvent::Kind::kLaneChange;
-    else if (kind == "speed_change") ev.kind = SimEvent::Kind::kSpeedChange;
-    else e.Fail("kind", "expected brake_to, stop, lane_change or speed_change, got '" + kind + "'");
-    ev.t_s = e.Required<double>("t_s");
-    NeedPositive(e, "t_s", ev.t_s, true);
-    NeedAtMost(e, "t_s", ev.t_s, kMaxDuration_s);
-    ev.vehicle_id = e.Optional<std::string>("vehicle", "lead");
-    ev.speed_mps = e.Optional<double>("speed_mps", 0.0);
-    NeedPositive(e, "speed_mps", ev.speed_mps, true);
-    ev.decel_mps2 = e.Optional<double>("decel_mps2", 4.5);
-    NeedPositive(e, "decel_mps2", ev.decel_mps2);
-    ev.lane_offset = e.Optional<int>("lane_offset", 0);
-    if (ev.kind == SimEvent::Kind::kLaneChange && ev.lane_offset == 0) e.Fail("lane_offset", "lane_change needs lane_offset +1 (left) or -1 (right)");
-    ev.duration_s = e.Optional<double>("duration_s", 3.0);
-    NeedPositive(e, "duration_s", ev.duration_s, true);
-    e.Finish();
-    p.events.push_back(ev);
-  }
-
-  // props
+  p.ego = ParseEgo(m.Map("ego"));
+  if (auto dm = m.MaybeMap("demand")) p.demand = ParseDemand(*dm);
+  for (YamlMap e : m.MapList("events")) p.events.push_back(ParseEvent(e));
   std::set<std::string> prop_ids;
-  for (YamlMap q : m.MapList("props")) {
-    PropSetup pr;
-    pr.id = q.Required<std::string>("id");
-    if (!prop_ids.insert(pr.id).second) q.Fail("id", "duplicate prop id '" + pr.id + "'");
-    pr.cls = PropClass(q, q.Required<std::string>("class"));
-    double l, w, h;
-    DefaultPropSize(pr.cls, &l, &w, &h);
-    pr.box_W.length = q.Optional<double>("length_m", l);
-    pr.box_W.width = q.Optional<double>("width_m", w);
-    pr.box_W.height = q.Optional<double>("height_m", h);
-    NeedPositive(q, "length_m", pr.box_W.length);
-    NeedPositive(q, "width_m", pr.box_W.width);
-    NeedPositive(q, "height_m", pr.box_W.height);
-    pr.lane_id = q.Optional<std::string>("lane", "");
-    pr.lane_pos_m = q.Optional<double>("pos_m", 0.0);
-    pr.lateral_m = q.Optional<double>("lateral_m", 0.0);
-    const double yaw_deg = q.Optional<double>("yaw_deg", 0.0);
-    pr.box_W.yaw = yaw_deg * kPi / 180.0;
-    if (pr.lane_id.empty()) {
-      const double x = q.Required<double>("x"), y = q.Required<double>("y");
-      pr.box_W.center = Vec3(x, y, 0.5 * pr.box_W.height);
-    } else if (q.Has("x") || q.Has("y")) {
-      q.Fail("x", "give either 'lane' (with pos_m, lateral_m) or 'x'/'y', not both");
-    }
-    pr.blocks_lane = q.Optional<bool>("blocks_lane", false);
-    q.Finish();
-    p.props.push_back(pr);
-  }
+  for (YamlMap q : m.MapList("props")) p.props.push_back(ParseProp(q, &prop_ids));
   m.Finish();
   return p;
 }
@@ -462,7 +481,6 @@ std::string UniqueSuffix() {
   return ".tmp." + std::to_string(getpid()) + "." + std::to_string(counter++);
 }
 
-/// Runs a SUMO tool; @throws SimError with its output on failure.
 /// A file of the user's that a SUMO tool reads, and the scenario key naming it.
 struct UserInput {
   std::string path, key;
@@ -736,6 +754,261 @@ std::vector<std::string> EgoRoute(const Parsed& p, const std::string& net, const
   return SplitList(m[1].str());
 }
 
+/// A piece of route-file XML and the time it departs (the file lists them in time order).
+struct TimedXml {
+  double t;
+  std::string xml;
+};
+
+/// The order SUMO wants in a route file: by departure, ties kept as listed.
+void SortByDeparture(std::vector<TimedXml>* items) {
+  std::stable_sort(items->begin(), items->end(), [](const TimedXml& a, const TimedXml& b) { return a.t < b.t; });
+}
+
+std::string RoutesXml(const std::vector<TimedXml>& items) {
+  std::ostringstream out;
+  out << "<routes>\n";
+  for (const auto& it : items) out << it.xml;
+  out << "</routes>\n";
+  return out.str();
+}
+
+/// Where random vehicle trips start and end. Origins: vehicle edges from which
+/// some other edge is reachable (a dead end would waste the draw and lower the
+/// rate below vehicles_per_hour), or, for a trip travelling with the ego, the
+/// first half of the ego's route; none of the excluded origins.
+class TripEndpoints {
+ public:
+  TripEndpoints(const NetEdges& edges, const std::vector<std::string>& ego_route, const std::vector<std::string>& exclude_origins)
+      : edges_(edges), ego_route_(ego_route) {
+    const size_t n_near = std::max<size_t>(1, (ego_route.size() + 1) / 2);
+    const std::set<std::string> excluded(exclude_origins.begin(), exclude_origins.end());
+    for (size_t k = 0; k < n_near; ++k) {
+      if (!excluded.count(ego_route[k])) origins_near_.push_back(ego_route[k]);
+    }
+    beyond_ego_ = edges.Reachable(ego_route.back());
+    for (const auto& e : edges.vehicle_edges) reach_.emplace(e, edges.Reachable(e));
+    for (const auto& e : edges.vehicle_edges) if (!reach_[e].empty() && !excluded.count(e)) origins_any_.push_back(e);
+  }
+
+  const std::vector<std::string>& origins_near() const { return origins_near_; }
+  const std::vector<std::string>& origins_any() const { return origins_any_; }
+
+  /// The destinations of a trip from `from`: the edges reachable from it, or
+  /// for a trip `near` the ego those along the ego's way (later edges of its
+  /// route, then edges beyond its end) when there are any. Empty when nothing
+  /// is reachable. The reference stays valid for the object's lifetime.
+  const std::vector<std::string>& Destinations(const std::string& from, bool near) {
+    auto it = reach_.find(from);
+    if (it == reach_.end()) it = reach_.emplace(from, edges_.Reachable(from)).first;
+    if (it->second.empty() || !near) return it->second;
+    auto nd = near_dest_.find(from);
+    if (nd == near_dest_.end()) nd = near_dest_.emplace(from, AlongEgo(from, it->second)).first;
+    return nd->second.empty() ? it->second : nd->second;
+  }
+
+ private:
+  std::vector<std::string> AlongEgo(const std::string& from, const std::vector<std::string>& reach) const {
+    std::set<std::string> reachable(reach.begin(), reach.end());
+    std::vector<std::string> cand;
+    const size_t at = std::find(ego_route_.begin(), ego_route_.end(), from) - ego_route_.begin();
+    for (size_t k = at + 1; k < ego_route_.size(); ++k) {
+      if (reachable.count(ego_route_[k]) && std::find(cand.begin(), cand.end(), ego_route_[k]) == cand.end()) cand.push_back(ego_route_[k]);
+    }
+    for (const auto& e : beyond_ego_) {
+      if (reachable.count(e) && std::find(cand.begin(), cand.end(), e) == cand.end()) cand.push_back(e);
+    }
+    return cand;
+  }
+
+  const NetEdges& edges_;
+  const std::vector<std::string>& ego_route_;
+  std::vector<std::string> origins_near_, origins_any_, beyond_ego_;
+  std::map<std::string, std::vector<std::string>> reach_;
+  std::map<std::string, std::vector<std::string>> near_dest_;  // origin -> destinations along the ego's way
+};
+
+/// A class drawn from the mix (its shares sum to 1).
+std::string DrawClass(const std::vector<std::pair<std::string, double>>& mix, Rng& rng) {
+  double u = rng.Uniform();
+  std::string cls = mix.back().first;
+  for (const auto& [c, share] : mix) {
+    if (u < share) { cls = c; break; }
+    u -= share;
+  }
+  return cls;
+}
+
+/// Random vehicle trips until end_s: Poisson arrivals at vehicles_per_hour
+/// from begin_s; each picks a class from the mix, an origin and a destination
+/// reachable from it. With probability near_ego the trip travels with the ego:
+/// it starts on the first half of the ego's route and ends on a later edge of
+/// it or on an edge reachable from its last edge.
+std::vector<TimedXml> RandomVehicleTrips(const DemandSpec& d, const NetEdges& edges, const std::vector<std::string>& ego_route,
+                                         double end_s, Rng& rng) {
+  std::vector<TimedXml> items;
+  if (!(d.vehicles_per_hour > 0 && edges.vehicle_edges.size() >= 2)) return items;
+  const std::vector<std::pair<std::string, double>> mix(d.class_mix.begin(), d.class_mix.end());
+  TripEndpoints ends(edges, ego_route, d.exclude_origins);
+  const double rate = d.vehicles_per_hour / 3600.0;
+  double t = d.begin_s;
+  for (int i = 0;; ++i) {
+    t += -std::log(1.0 - rng.Uniform()) / rate;
+    if (t >= end_s) break;
+    const std::string cls = DrawClass(mix, rng);
+    const bool near = rng.Uniform() < d.near_ego && !ends.origins_near().empty();
+    if (!near && ends.origins_any().empty()) continue;
+    const std::string from = near ? ends.origins_near()[rng.Index(ends.origins_near().size())]
+                                  : ends.origins_any()[rng.Index(ends.origins_any().size())];
+    const std::vector<std::string>& dests = ends.Destinations(from, near);
+    if (dests.empty()) continue;
+    const std::string to = dests[rng.Index(dests.size())];
+    std::ostringstream x;
+    x << "  <trip id=\"v" << i << "_" << cls << "\" type=\"" << DemandTypeId(cls) << "\" depart=\"" << Fmt(t) << "\" from=\"" << from
+      << "\" to=\"" << to << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"base\"/>\n";
+    items.push_back({t, x.str()});
+  }
+  return items;
+}
+
+/// Random walkers until end_s: Poisson arrivals at pedestrians_per_hour from
+/// begin_s between two edges of pedestrian_edges (default: every edge that
+/// allows pedestrians).
+std::vector<TimedXml> RandomWalkers(const DemandSpec& d, const NetEdges& edges, double end_s, Rng& rng) {
+  std::vector<TimedXml> items;
+  if (!(d.pedestrians_per_hour > 0)) return items;
+  const std::vector<std::string> pool = d.pedestrian_edges.empty() ? edges.pedestrian_edges : d.pedestrian_edges;
+  if (pool.size() < 2) return items;
+  const double rate = d.pedestrians_per_hour / 3600.0;
+  double t = d.begin_s;
+  for (int i = 0;; ++i) {
+    t += -std::log(1.0 - rng.Uniform()) / rate;
+    if (t >= end_s) break;
+    const std::string from = pool[rng.Index(pool.size())];
+    std::string to = from;
+    for (int guard = 0; to == from && guard < 20; ++guard) to = pool[rng.Index(pool.size())];
+    std::ostringstream x;
+    x << "  <person id=\"p" << i << "\" type=\"occloop_pedestrian\" depart=\"" << Fmt(t) << "\" departPos=\"random\">\n"
+      << "    <walk from=\"" << from << "\" to=\"" << to << "\" arrivalPos=\"random\"/>\n  </person>\n";
+    items.push_back({t, x.str()});
+  }
+  return items;
+}
+
+/// The random demand in `work_dir`: random.trips.xml (SUMO inserts each trip
+/// at its time), routed by duarouter into random.rou.xml.
+void GenerateRandomDemand(const Parsed& p, uint64_t seed, const std::string& net_file, const std::vector<std::string>& ego_route,
+                          const std::string& work_dir) {
+  const DemandSpec& d = p.demand;
+  const double end_s = d.end_s > 0 ? d.end_s : p.ego.depart_s + p.spec.duration_s + 30.0;
+  const NetEdges edges = ReadNetEdges(net_file);
+  Rng rng(seed);
+  std::vector<TimedXml> items = RandomVehicleTrips(d, edges, ego_route, end_s, rng);
+  for (TimedXml& walker : RandomWalkers(d, edges, end_s, rng)) items.push_back(std::move(walker));
+  SortByDeparture(&items);
+  std::ofstream(work_dir + "/random.trips.xml") << RoutesXml(items);
+  RunTool(p.spec.file, "duarouter (random demand)",
+          "duarouter -n " + Quote(net_file) + " -a " + Quote(work_dir + "/types.add.xml") + " -r " +
+              Quote(work_dir + "/random.trips.xml") + " -o " + Quote(work_dir + "/random.rou.xml") + " --vtype-output " +
+              Quote(work_dir + "/vtypes.out.xml") + " --ignore-errors true --no-step-log true --no-warnings true --seed " +
+              std::to_string(seed % 2147483647ULL) + " --xml-validation never --write-license false",
+          work_dir + "/duarouter.log", NetInputs(p.net));
+  RequireWholeXml(p.spec.file, "duarouter (random demand)", work_dir + "/random.rou.xml", "routes");
+  for (const char* f : {"/random.rou.xml", "/random.rou.alt.xml", "/vtypes.out.xml"}) {
+    if (IsRegularFile(work_dir + f)) StripGeneratorComment(work_dir + f);
+  }
+}
+
+/// A named vehicle: a <vehicle> with its route, or a <trip> from -> to.
+std::string NamedVehicleXml(const VehicleSpec& v) {
+  std::ostringstream x;
+  x << "  <" << (v.route.empty() ? "trip" : "vehicle") << " id=\"" << XmlEscape(v.id) << "\" type=\"" << DemandTypeId(v.type)
+    << "\" depart=\"" << Fmt(v.depart_s) << "\" departPos=\"" << Fmt(v.depart_pos_m) << "\" departSpeed=\""
+    << Fmt(v.depart_speed_mps) << "\" departLane=\"" << XmlEscape(v.depart_lane) << "\"";
+  if (v.route.empty()) {
+    x << " from=\"" << XmlEscape(v.from) << "\" to=\"" << XmlEscape(v.to) << "\"/>\n";
+  } else {
+    x << ">\n    <route edges=\"" << XmlEscape(Join(v.route)) << "\"/>\n  </vehicle>\n";
+  }
+  return x.str();
+}
+
+/// A named person: one <walk> along its edges, or from -> to.
+std::string NamedPersonXml(const PersonSpec& q) {
+  std::ostringstream x;
+  x << "  <person id=\"" << XmlEscape(q.id) << "\" type=\"occloop_pedestrian\" depart=\"" << Fmt(q.depart_s)
+    << "\" departPos=\"" << Fmt(q.depart_pos_m) << "\">\n    <walk ";
+  if (q.edges.empty()) x << "from=\"" << XmlEscape(q.from) << "\" to=\"" << XmlEscape(q.to) << "\"";
+  else x << "edges=\"" << XmlEscape(Join(q.edges)) << "\"";
+  if (q.arrival_pos_m >= 0) x << " arrivalPos=\"" << Fmt(q.arrival_pos_m) << "\"";
+  x << "/>\n  </person>\n";
+  return x.str();
+}
+
+/// The named vehicles and persons, with their routes as given.
+std::string ExplicitRoutesXml(const DemandSpec& d) {
+  std::vector<TimedXml> named;
+  for (const auto& v : d.vehicles) named.push_back({v.depart_s, NamedVehicleXml(v)});
+  for (const auto& q : d.persons) named.push_back({q.depart_s, NamedPersonXml(q)});
+  SortByDeparture(&named);
+  return RoutesXml(named);
+}
+
+/// One seed's demand folder in the cache (see DemandFolder).
+struct DemandFiles {
+  std::string dir, types, random_rou, explicit_rou, ego_file;
+};
+
+/// Demand: keyed by everything that shapes it.
+DemandFiles DemandFolder(const Parsed& p, uint64_t seed, const std::string& net_file, const std::string& cache_dir) {
+  // The version prefix changes with the generator, so old caches are not reused.
+  const std::string key = "demand-v5|" + p.net.key_text + "|" + net_file + "|" + std::to_string(seed) + "|" + p.spec.yaml_text;
+  DemandFiles f;
+  f.dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex64(Fnv1a64(key));
+  f.types = f.dir + "/types.add.xml";
+  f.random_rou = f.dir + "/random.rou.xml";
+  f.explicit_rou = f.dir + "/explicit.rou.xml";
+  f.ego_file = f.dir + "/ego.txt";
+  return f;
+}
+
+/// Writes the demand folder (types, random and explicit routes, the ego's
+/// route, a manifest) through a temporary folder renamed into place.
+void GenerateDemand(const Parsed& p, uint64_t seed, const std::string& net_file, const std::string& dir) {
+  const std::string tmp = dir + UniqueSuffix();
+  fs::create_directories(tmp);
+  std::ofstream(tmp + "/types.add.xml") << kTypesXml;
+  const std::vector<std::string> ego_route = EgoRoute(p, net_file, tmp);
+  GenerateRandomDemand(p, seed, net_file, ego_route, tmp);
+  std::ofstream(tmp + "/explicit.rou.xml") << ExplicitRoutesXml(p.demand);
+  std::ofstream(tmp + "/ego.txt") << Join(ego_route) << "\n";
+  WriteFolderManifest(tmp);
+  std::error_code ec;
+  fs::rename(tmp, dir, ec);  // another process may have won the race: its copy is identical
+  if (ec) fs::remove_all(tmp, ec);
+}
+
+/// The demand folder for this seed, generated unless the cache holds a valid one.
+DemandFiles CachedDemand(const Parsed& p, uint64_t seed, const std::string& net_file, const std::string& cache_dir) {
+  const DemandFiles f = DemandFolder(p, seed, net_file, cache_dir);
+  const CacheEntryState cached = CheckCachedFolder(f.dir);
+  if (cached != CacheEntryState::kValid) {
+    ReportRemadeCacheEntry(cached, p.spec.file, "demand", f.dir);
+    std::error_code ec;
+    fs::remove_all(f.dir, ec);
+  }
+  if (!IsRegularFile(f.ego_file)) GenerateDemand(p, seed, net_file, f.dir);
+  return f;
+}
+
+/// The ego's route edges as ego.txt stores them (one line).
+std::vector<std::string> ReadEgoRouteFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return SplitList(line);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -761,172 +1034,11 @@ SimSetup MaterialiseScenario(const ScenarioSpec& spec, uint64_t seed, const std:
   for (const auto& a : p.additional_files) s.additional_files.push_back(a);
   for (const auto& r : p.demand.route_files) s.route_files.push_back(r);
 
-  // Demand: keyed by everything that shapes it.
-  // The version prefix changes with the generator, so old caches are not reused.
-  const std::string key = "demand-v5|" + p.net.key_text + "|" + s.net_file + "|" + std::to_string(seed) + "|" + spec.yaml_text;
-  const std::string dir = cache_dir + "/demand/" + p.spec.name + "-s" + std::to_string(seed) + "-" + Hex64(Fnv1a64(key));
-  const std::string types = dir + "/types.add.xml", random_rou = dir + "/random.rou.xml",
-                    explicit_rou = dir + "/explicit.rou.xml", ego_file = dir + "/ego.txt";
-  const CacheEntryState cached = CheckCachedFolder(dir);
-  if (cached != CacheEntryState::kValid) {
-    ReportRemadeCacheEntry(cached, spec.file, "demand", dir);
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-  if (!IsRegularFile(ego_file)) {
-    const std::string tmp = dir + UniqueSuffix();
-    fs::create_directories(tmp);
-    std::ofstream(tmp + "/types.add.xml") << kTypesXml;
-    const std::vector<std::string> ego_route = EgoRoute(p, s.net_file, tmp);
-    const DemandSpec& d = p.demand;
-    const double end_s = d.end_s > 0 ? d.end_s : p.ego.depart_s + p.spec.duration_s + 30.0;
-    const NetEdges edges = ReadNetEdges(s.net_file);
-    Rng rng(seed);
-    // Random flows (SUMO inserts each with a per-second probability, from its seed).
-    std::ostringstream trips;
-    trips << "<routes>\n";
-    struct Item { double t; std::string xml; };
-    std::vector<Item> items;
-    if (d.vehicles_per_hour > 0 && edges.vehicle_edges.size() >= 2) {
-      // Individual trips, Poisson arrivals at the requested rate; each picks a
-      // class from the mix, an origin and a destination reachable from it.
-      // With probability near_ego the trip travels with the ego: it starts
-      // on the first half of the ego's route and ends on a later edge of it
-      // or on an edge reachable from its last edge.
-      std::vector<std::pair<std::string, double>> mix(d.class_mix.begin(), d.class_mix.end());
-      const size_t n_near = std::max<size_t>(1, (ego_route.size() + 1) / 2);
-      const std::set<std::string> excluded(d.exclude_origins.begin(), d.exclude_origins.end());
-      std::vector<std::string> origins_near;
-      for (size_t k = 0; k < n_near; ++k) {
-        if (!excluded.count(ego_route[k])) origins_near.push_back(ego_route[k]);
-      }
-      std::map<std::string, std::vector<std::string>> reach;
-      std::map<std::string, std::vector<std::string>> near_dest;  // origin -> destinations along the ego's way
-      const std::vector<std::string> beyond_ego = edges.Reachable(ego_route.back());
-      // Origins: edges from which some other edge is reachable (a dead end
-      // would waste the draw and lower the rate below vehicles_per_hour).
-      for (const auto& e : edges.vehicle_edges) reach.emplace(e, edges.Reachable(e));
-      std::vector<std::string> origins_any;
-      for (const auto& e : edges.vehicle_edges) if (!reach[e].empty() && !excluded.count(e)) origins_any.push_back(e);
-      const double rate = d.vehicles_per_hour / 3600.0;
-      double t = d.begin_s;
-      for (int i = 0;; ++i) {
-        t += -std::log(1.0 - rng.Uniform()) / rate;
-        if (t >= end_s) break;
-        double u = rng.Uniform();
-        std::string cls = mix.back().first;
-        for (const auto& [c, share] : mix) {
-          if (u < share) { cls = c; break; }
-          u -= share;
-        }
-        const bool near = rng.Uniform() < d.near_ego && !origins_near.empty();
-        if (!near && origins_any.empty()) continue;
-        const std::string from = near ? origins_near[rng.Index(origins_near.size())]
-                                      : origins_any[rng.Index(origins_any.size())];
-        auto it = reach.find(from);
-        if (it == reach.end()) it = reach.emplace(from, edges.Reachable(from)).first;
-        if (it->second.empty()) continue;
-        const std::vector<std::string>* dests = &it->second;
-        if (near) {
-          auto nd = near_dest.find(from);
-          if (nd == near_dest.end()) {
-            std::set<std::string> reachable(it->second.begin(), it->second.end());
-            std::vector<std::string> cand;
-            const size_t at = std::find(ego_route.begin(), ego_route.end(), from) - ego_route.begin();
-            for (size_t k = at + 1; k < ego_route.size(); ++k) {
-              if (reachable.count(ego_route[k]) && std::find(cand.begin(), cand.end(), ego_route[k]) == cand.end()) cand.push_back(ego_route[k]);
-            }
-            for (const auto& e : beyond_ego) {
-              if (reachable.count(e) && std::find(cand.begin(), cand.end(), e) == cand.end()) cand.push_back(e);
-            }
-            nd = near_dest.emplace(from, cand).first;
-          }
-          if (!nd->second.empty()) dests = &nd->second;
-        }
-        const std::string to = (*dests)[rng.Index(dests->size())];
-        std::ostringstream x;
-        x << "  <trip id=\"v" << i << "_" << cls << "\" type=\"" << DemandTypeId(cls) << "\" depart=\"" << Fmt(t) << "\" from=\"" << from
-          << "\" to=\"" << to << "\" departLane=\"best\" departSpeed=\"max\" departPos=\"base\"/>\n";
-        items.push_back({t, x.str()});
-      }
-    }
-    if (d.pedestrians_per_hour > 0) {
-      std::vector<std::string> pool = d.pedestrian_edges.empty() ? edges.pedestrian_edges : d.pedestrian_edges;
-      if (pool.size() >= 2) {
-        const double rate = d.pedestrians_per_hour / 3600.0;
-        double t = d.begin_s;
-        for (int i = 0;; ++i) {
-          t += -std::log(1.0 - rng.Uniform()) / rate;
-          if (t >= end_s) break;
-          const std::string from = pool[rng.Index(pool.size())];
-          std::string to = from;
-          for (int guard = 0; to == from && guard < 20; ++guard) to = pool[rng.Index(pool.size())];
-          std::ostringstream x;
-          x << "  <person id=\"p" << i << "\" type=\"occloop_pedestrian\" depart=\"" << Fmt(t) << "\" departPos=\"random\">\n"
-            << "    <walk from=\"" << from << "\" to=\"" << to << "\" arrivalPos=\"random\"/>\n  </person>\n";
-          items.push_back({t, x.str()});
-        }
-      }
-    }
-    std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.t < b.t; });
-    for (const auto& it : items) trips << it.xml;
-    trips << "</routes>\n";
-    std::ofstream(tmp + "/random.trips.xml") << trips.str();
-    RunTool(spec.file, "duarouter (random demand)",
-            "duarouter -n " + Quote(s.net_file) + " -a " + Quote(tmp + "/types.add.xml") + " -r " +
-                Quote(tmp + "/random.trips.xml") + " -o " + Quote(tmp + "/random.rou.xml") + " --vtype-output " +
-                Quote(tmp + "/vtypes.out.xml") + " --ignore-errors true --no-step-log true --no-warnings true --seed " +
-                std::to_string(seed % 2147483647ULL) + " --xml-validation never --write-license false",
-            tmp + "/duarouter.log", NetInputs(p.net));
-    RequireWholeXml(spec.file, "duarouter (random demand)", tmp + "/random.rou.xml", "routes");
-    for (const char* f : {"/random.rou.xml", "/random.rou.alt.xml", "/vtypes.out.xml"}) {
-      if (IsRegularFile(tmp + f)) StripGeneratorComment(tmp + f);
-    }
-    // Named vehicles and persons, with their routes as given.
-    std::vector<Item> named;
-    for (const auto& v : d.vehicles) {
-      std::ostringstream x;
-      x << "  <" << (v.route.empty() ? "trip" : "vehicle") << " id=\"" << XmlEscape(v.id) << "\" type=\"" << DemandTypeId(v.type)
-        << "\" depart=\"" << Fmt(v.depart_s) << "\" departPos=\"" << Fmt(v.depart_pos_m) << "\" departSpeed=\""
-        << Fmt(v.depart_speed_mps) << "\" departLane=\"" << XmlEscape(v.depart_lane) << "\"";
-      if (v.route.empty()) {
-        x << " from=\"" << XmlEscape(v.from) << "\" to=\"" << XmlEscape(v.to) << "\"/>\n";
-      } else {
-        x << ">\n    <route edges=\"" << XmlEscape(Join(v.route)) << "\"/>\n  </vehicle>\n";
-      }
-      named.push_back({v.depart_s, x.str()});
-    }
-    for (const auto& q : d.persons) {
-      std::ostringstream x;
-      x << "  <person id=\"" << XmlEscape(q.id) << "\" type=\"occloop_pedestrian\" depart=\"" << Fmt(q.depart_s)
-        << "\" departPos=\"" << Fmt(q.depart_pos_m) << "\">\n    <walk ";
-      if (q.edges.empty()) x << "from=\"" << XmlEscape(q.from) << "\" to=\"" << XmlEscape(q.to) << "\"";
-      else x << "edges=\"" << XmlEscape(Join(q.edges)) << "\"";
-      if (q.arrival_pos_m >= 0) x << " arrivalPos=\"" << Fmt(q.arrival_pos_m) << "\"";
-      x << "/>\n  </person>\n";
-      named.push_back({q.depart_s, x.str()});
-    }
-    std::stable_sort(named.begin(), named.end(), [](const Item& a, const Item& b) { return a.t < b.t; });
-    std::ostringstream ex;
-    ex << "<routes>\n";
-    for (const auto& it : named) ex << it.xml;
-    ex << "</routes>\n";
-    std::ofstream(tmp + "/explicit.rou.xml") << ex.str();
-    std::ofstream(tmp + "/ego.txt") << Join(ego_route) << "\n";
-    WriteFolderManifest(tmp);
-    std::error_code ec;
-    fs::rename(tmp, dir, ec);  // another process may have won the race: its copy is identical
-    if (ec) fs::remove_all(tmp, ec);
-  }
-  s.additional_files.insert(s.additional_files.begin(), types);
-  s.route_files.push_back(random_rou);
-  s.route_files.push_back(explicit_rou);
-  {
-    std::ifstream in(ego_file);
-    std::string line;
-    std::getline(in, line);
-    s.ego.route_edges = SplitList(line);
-  }
+  const DemandFiles demand = CachedDemand(p, seed, s.net_file, cache_dir);
+  s.additional_files.insert(s.additional_files.begin(), demand.types);
+  s.route_files.push_back(demand.random_rou);
+  s.route_files.push_back(demand.explicit_rou);
+  s.ego.route_edges = ReadEgoRouteFile(demand.ego_file);
   s.ego.depart_s = p.ego.depart_s;
   s.ego.depart_speed_mps = p.ego.depart_speed_mps;
   s.ego.depart_pos_m = p.ego.depart_pos_m;
