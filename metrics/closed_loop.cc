@@ -183,6 +183,257 @@ double MaxAbs(const std::vector<double>& v) {
   return m;
 }
 
+// --- The pieces of ClosedLoopRecorder::Finish (definitions in closed_loop.h) ---
+
+/// The ego at one step, as the collision, classification and TTC tests see it.
+struct EgoAtStep {
+  Box box;                    ///< footprint of EgoBox
+  Vec2 heading;               ///< unit vector of the yaw, world frame
+  Vec2 p_rear;                ///< rear axle, world frame
+  Vec2 v_W;                   ///< velocity, world frame
+  double abs_speed_mps = 0.0;
+};
+
+EgoAtStep EgoAt(const EgoState& ego) {
+  EgoAtStep e;
+  e.box = Footprint(EgoBox(ego.X_WE));
+  e.heading = Heading(ego.X_WE.yaw);
+  e.p_rear = ego.X_WE.translation();
+  e.v_W = EgoVelocity(ego);
+  e.abs_speed_mps = std::abs(ego.speed_mps);
+  return e;
+}
+
+/// CollisionEvent::kind, in the order closed_loop.h lists the kinds.
+std::string CollisionKind(const EgoAtStep& ego, const std::array<Vec2, 4>& ego_corners, const Party& p) {
+  const Vec2 c(p.box.center.x(), p.box.center.y());
+  if (ego.abs_speed_mps < kStoppedSpeed_mps) return "stopped_ego";
+  if (p.is_static || p.v_W.norm() < kStoppedSpeed_mps) return "stopped_other";
+  if ((c - ego.p_rear).dot(ego.heading) < 0.0) return "rear";
+  if (SegmentTouchesBox(ego_corners[0], ego_corners[3], p.box)) return "front";
+  return "lateral";
+}
+
+/// The event of a first contact with `p` at step `w`, classified and attributed.
+CollisionEvent FirstContact(const WorldState& w, const EgoAtStep& ego, const Party& p, const StaticMap& map) {
+  CollisionEvent e;
+  e.t_s = w.t_s;
+  e.other_id = p.id;
+  e.other_class = std::string(Occ3dClassName(p.cls));
+  e.is_static = p.is_static;
+  e.ego_speed_mps = w.ego.speed_mps;
+  const std::array<Vec2, 4> ego_corners = ego.box.Corners2();
+  e.ego_within_lane = EgoWithinItsLane(ego_corners, w.ego_lane_id, map);
+  e.kind = CollisionKind(ego, ego_corners, p);
+  e.at_fault = e.kind == "stopped_other" || e.kind == "front" || (e.kind == "lateral" && !e.ego_within_lane);
+  return e;
+}
+
+void CountAtFault(const Party& p, ClosedLoopMetrics* m) {
+  ++m->at_fault_collisions;
+  if (p.is_static) {
+    ++m->at_fault_static_collisions;
+  } else if (p.cls == Occ3dClass::kPedestrian) {
+    ++m->at_fault_pedestrian_collisions;
+  } else {
+    ++m->at_fault_vehicle_collisions;
+  }
+}
+
+/// Collisions (each contact episode once) and min TTC at step `w`.
+/// `in_contact` holds the keys of the parties in contact at the previous step
+/// on entry, and those of this step on return.
+void ScanParties(const WorldState& w, const StaticMap& map, std::set<std::string>* in_contact, ClosedLoopMetrics* m) {
+  const EgoAtStep ego = EgoAt(w.ego);
+  const std::vector<Party> parties = PartiesAt(w, map);
+  std::set<std::string> now;
+  for (const Party& p : parties) {
+    if (!FootprintsCollide(ego.box, p.box)) {
+      // Not in contact: a TTC candidate when ahead of the rear axle and the ego moves.
+      if (ego.abs_speed_mps >= kStoppedSpeed_mps) {
+        const Vec2 c(p.box.center.x(), p.box.center.y());
+        if ((c - ego.p_rear).dot(ego.heading) > 0.0) {
+          m->min_ttc_s = std::min(m->min_ttc_s, TimeToCollision(ego.box, ego.v_W, p.box, p.v_W, m->min_ttc_s));
+        }
+      }
+      continue;
+    }
+    now.insert(p.key);
+    if (in_contact->count(p.key)) continue;  // same episode
+    CollisionEvent e = FirstContact(w, ego, p, map);
+    if (e.at_fault) CountAtFault(p, m);
+    m->collisions.push_back(std::move(e));
+  }
+  *in_contact = std::move(now);
+}
+
+/// Off-road steps and episodes (runs of off-road steps longer than kOffroadMinDuration_s).
+class OffroadCounter {
+ public:
+  void Add(bool off) {
+    if (!off) {
+      run_ = 0;
+      run_counted_ = false;
+      return;
+    }
+    ++run_;
+    ++steps_;
+    if (run_ > min_steps_ && !run_counted_) {
+      ++episodes_;
+      run_counted_ = true;
+    }
+  }
+  int steps() const { return steps_; }
+  int episodes() const { return episodes_; }
+
+ private:
+  int min_steps_ = static_cast<int>(std::lround(kOffroadMinDuration_s / kSimStep_s));
+  int run_ = 0, steps_ = 0, episodes_ = 0;
+  bool run_counted_ = false;
+};
+
+/// Any ego box corner off the drivable area.
+bool EgoOffroad(const EgoState& ego, const StaticMap& map) {
+  bool off = false;
+  for (const Vec2& corner : EgoBox(ego.X_WE).Corners2()) off = off || !map.IsDrivable(corner);
+  return off;
+}
+
+bool HasDrivableArea(const StaticMap& map) {
+  bool has_drivable = false;
+  for (const auto& a : map.areas()) {
+    if (a.kind == MapAreaKind::kLane || a.kind == MapAreaKind::kJunction) has_drivable = true;
+  }
+  return has_drivable;
+}
+
+/// A red-light violation at step k: a rising edge of ego_in_junction where the
+/// latest step at most 1 s before it that lists a signal within
+/// kRedLightDistance_m had its nearest such signal red.
+bool RedLightViolationAt(const std::vector<WorldState>& steps, size_t k) {
+  const WorldState& w = steps[k];
+  if (k == 0 || !w.ego_in_junction || steps[k - 1].ego_in_junction) return false;
+  for (size_t j = k; j-- > 0;) {
+    if (w.t_s - steps[j].t_s > 1.0 + 1e-9) break;
+    const SignalState* nearest = nullptr;
+    for (const SignalState& sig : steps[j].signals) {
+      if (sig.distance_m <= kRedLightDistance_m && (!nearest || sig.distance_m < nearest->distance_m)) {
+        nearest = &sig;
+      }
+    }
+    if (nearest) return nearest->IsRed();
+  }
+  return false;
+}
+
+/// Where the ego's rear axle was on the route (monotone tracking), first and last step.
+struct RouteTrack {
+  double s_first_m = 0.0;
+  double s_last_m = 0.0;
+  bool arrived = false;  ///< WorldState::ego_arrived at any step
+};
+
+/// The per-step scan: distance driven, collisions, min TTC, off-road and red
+/// lights into `m`; the route arc lengths as the result.
+RouteTrack ScanSteps(const std::vector<WorldState>& steps, const StaticMap& map, ClosedLoopMetrics* m) {
+  const bool has_drivable = HasDrivableArea(map);
+  const Polyline2& route = map.route_W();
+  RouteTrack track;
+  std::set<std::string> in_contact;
+  OffroadCounter offroad;
+  for (size_t k = 0; k < steps.size(); ++k) {
+    const WorldState& w = steps[k];
+    const Vec2 p_rear = w.ego.X_WE.translation();
+    track.arrived = track.arrived || w.ego_arrived;
+    if (k > 0) m->distance_driven_m += (p_rear - steps[k - 1].ego.X_WE.translation()).norm();
+    if (!route.empty()) {
+      track.s_last_m = RouteArcLength(route, p_rear, k == 0 ? -1.0 : track.s_last_m);
+      if (k == 0) track.s_first_m = track.s_last_m;
+    }
+    ScanParties(w, map, &in_contact, m);
+    if (has_drivable) offroad.Add(EgoOffroad(w.ego, map));
+    if (RedLightViolationAt(steps, k)) ++m->red_light_violations;
+  }
+  m->offroad_events = offroad.episodes();
+  m->offroad = m->offroad_events > 0;
+  m->offroad_time_s = offroad.steps() * kSimStep_s;
+  return track;
+}
+
+void SetRouteCompletion(const Polyline2& route, const RouteTrack& track, ClosedLoopMetrics* m) {
+  if (!route.empty()) {
+    m->progress_m = track.s_last_m - track.s_first_m;
+    const double remaining = m->route_length_m - track.s_first_m;
+    m->route_completion = remaining > 1e-9 ? std::clamp(m->progress_m / remaining, 0.0, 1.0) : 1.0;
+  }
+  if (track.arrived) m->route_completion = 1.0;
+}
+
+void SetCollisionRate(ClosedLoopMetrics* m) {
+  if (m->distance_driven_m > 1e-9) {
+    m->at_fault_collisions_per_100km = m->at_fault_collisions / (m->distance_driven_m / 1e5);
+  } else {
+    m->at_fault_collisions_per_100km = m->at_fault_collisions == 0 ? 0.0 : std::nan("");
+  }
+}
+
+void SetComfort(const std::vector<WorldState>& steps, ClosedLoopMetrics* m) {
+  std::vector<double> accel, yaw;
+  accel.reserve(steps.size());
+  yaw.reserve(steps.size());
+  for (const auto& w : steps) {
+    accel.push_back(w.ego.accel_mps2);
+    yaw.push_back(w.ego.X_WE.yaw);
+  }
+  const std::vector<double> a_s = SavitzkyGolay(accel, kAccelWindow, 2, 0, kSimStep_s);
+  const std::vector<double> jerk = SavitzkyGolay(a_s, kDerivWindow, 2, 1, kSimStep_s);
+  const std::vector<double> yaw_rate = SavitzkyGolay(Unwrap(yaw), kDerivWindow, 2, 1, kSimStep_s);
+  m->max_abs_accel_mps2 = MaxAbs(a_s);
+  m->max_abs_jerk_mps3 = MaxAbs(jerk);
+  m->max_abs_yaw_rate_rps = MaxAbs(yaw_rate);
+  m->comfortable = m->max_abs_accel_mps2 <= kComfortMaxAbsAccel_mps2 && m->max_abs_jerk_mps3 <= kComfortMaxAbsJerk_mps3 &&
+                   m->max_abs_yaw_rate_rps <= kComfortMaxAbsYawRate_rps;
+}
+
+/// progress_ratio, ADE and FDE against the expert's log.
+void SetExpertComparison(const std::vector<WorldState>& steps, const Polyline2& route, const ExpertLog& expert,
+                         ClosedLoopMetrics* m) {
+  double expert_progress = expert.route_progress_m;
+  if (expert_progress <= 0.0 && !expert.X_WE.empty()) expert_progress = RouteProgress(route, expert.X_WE);
+  if (expert_progress > 1e-9) m->progress_ratio = m->progress_m / expert_progress;
+  double sum = 0.0, last = 0.0;
+  int matched = 0;
+  for (const auto& w : steps) {
+    const long idx = TimeToStep(w.t_s);
+    if (idx < 0 || idx >= static_cast<long>(expert.X_WE.size())) continue;
+    last = (w.ego.X_WE.translation() - expert.X_WE[idx].translation()).norm();
+    sum += last;
+    ++matched;
+  }
+  if (matched > 0) {
+    m->ade_m = sum / matched;
+    m->fde_m = last;
+  }
+}
+
+void SetGateStatistics(const std::vector<DecisionRecord>& decisions, ClosedLoopMetrics* m) {
+  m->decisions = static_cast<int>(decisions.size());
+  for (const auto& d : decisions) {
+    if (!d.gate_accepted) {
+      ++m->gate_rejections;
+      ++m->gate_rejection_reasons[d.reject_reason];
+      if (IsFallbackSuccessName(d.fallback_status)) ++m->fallback_successes;
+    }
+    if (d.emergency_stop) ++m->emergency_stops;
+  }
+}
+
+double DrivingScore(const ClosedLoopMetrics& m) {
+  return m.route_completion * std::pow(kPenaltyPedestrian, m.at_fault_pedestrian_collisions) *
+         std::pow(kPenaltyVehicle, m.at_fault_vehicle_collisions) * std::pow(kPenaltyStatic, m.at_fault_static_collisions) *
+         std::pow(kPenaltyRedLight, m.red_light_violations) * std::pow(kPenaltyOffroad, m.offroad_events);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -394,195 +645,13 @@ ClosedLoopMetrics ClosedLoopRecorder::Finish(const ExpertLog* expert) const {
     return m;
   }
   m.duration_s = steps_.back().t_s - steps_.front().t_s;
-
-  bool has_drivable = false;
-  for (const auto& a : map_.areas()) {
-    if (a.kind == MapAreaKind::kLane || a.kind == MapAreaKind::kJunction) has_drivable = true;
-  }
-  const int offroad_min_steps = static_cast<int>(std::lround(kOffroadMinDuration_s / kSimStep_s));
-
-  std::set<std::string> in_contact_prev;
-  int offroad_run = 0, offroad_steps = 0;
-  bool offroad_run_counted = false;
-  bool arrived = false;
-  const Polyline2& route = map_.route_W();
-  double s_first = 0.0, s = 0.0;
-
-  for (size_t k = 0; k < steps_.size(); ++k) {
-    const WorldState& w = steps_[k];
-    const EgoState& ego = w.ego;
-    const Box ego_box = Footprint(EgoBox(ego.X_WE));
-    const Vec2 heading = Heading(ego.X_WE.yaw);
-    const Vec2 p_rear = ego.X_WE.translation();
-    const Vec2 v_ego = EgoVelocity(ego);
-    const double ego_speed = std::abs(ego.speed_mps);
-    arrived = arrived || w.ego_arrived;
-
-    // Distance driven and progress.
-    if (k > 0) m.distance_driven_m += (p_rear - steps_[k - 1].ego.X_WE.translation()).norm();
-    if (!route.empty()) {
-      s = RouteArcLength(route, p_rear, k == 0 ? -1.0 : s);
-      if (k == 0) s_first = s;
-    }
-
-    // Collisions (each episode once) and TTC.
-    const std::vector<Party> parties = PartiesAt(w, map_);
-    std::set<std::string> in_contact;
-    for (const Party& p : parties) {
-      if (!FootprintsCollide(ego_box, p.box)) {
-        // Not in contact: a TTC candidate when ahead of the rear axle and the ego moves.
-        if (ego_speed >= kStoppedSpeed_mps) {
-          const Vec2 c(p.box.center.x(), p.box.center.y());
-          if ((c - p_rear).dot(heading) > 0.0) {
-            m.min_ttc_s = std::min(m.min_ttc_s, TimeToCollision(ego_box, v_ego, p.box, p.v_W, m.min_ttc_s));
-          }
-        }
-        continue;
-      }
-      in_contact.insert(p.key);
-      if (in_contact_prev.count(p.key)) continue;  // same episode
-      CollisionEvent e;
-      e.t_s = w.t_s;
-      e.other_id = p.id;
-      e.other_class = std::string(Occ3dClassName(p.cls));
-      e.is_static = p.is_static;
-      e.ego_speed_mps = ego.speed_mps;
-      const std::array<Vec2, 4> ego_corners = ego_box.Corners2();
-      e.ego_within_lane = EgoWithinItsLane(ego_corners, w.ego_lane_id, map_);
-      const Vec2 c(p.box.center.x(), p.box.center.y());
-      if (ego_speed < kStoppedSpeed_mps) {
-        e.kind = "stopped_ego";
-      } else if (p.is_static || p.v_W.norm() < kStoppedSpeed_mps) {
-        e.kind = "stopped_other";
-      } else if ((c - p_rear).dot(heading) < 0.0) {
-        e.kind = "rear";
-      } else if (SegmentTouchesBox(ego_corners[0], ego_corners[3], p.box)) {
-        e.kind = "front";
-      } else {
-        e.kind = "lateral";
-      }
-      e.at_fault = e.kind == "stopped_other" || e.kind == "front" || (e.kind == "lateral" && !e.ego_within_lane);
-      if (e.at_fault) {
-        ++m.at_fault_collisions;
-        if (p.is_static) {
-          ++m.at_fault_static_collisions;
-        } else if (p.cls == Occ3dClass::kPedestrian) {
-          ++m.at_fault_pedestrian_collisions;
-        } else {
-          ++m.at_fault_vehicle_collisions;
-        }
-      }
-      m.collisions.push_back(std::move(e));
-    }
-    in_contact_prev = std::move(in_contact);
-
-    // Off-road.
-    if (has_drivable) {
-      bool off = false;
-      for (const Vec2& corner : EgoBox(ego.X_WE).Corners2()) off = off || !map_.IsDrivable(corner);
-      if (off) {
-        ++offroad_run;
-        ++offroad_steps;
-        if (offroad_run > offroad_min_steps && !offroad_run_counted) {
-          ++m.offroad_events;
-          offroad_run_counted = true;
-        }
-      } else {
-        offroad_run = 0;
-        offroad_run_counted = false;
-      }
-    }
-
-    // Red light: rising edge of ego_in_junction.
-    if (k > 0 && w.ego_in_junction && !steps_[k - 1].ego_in_junction) {
-      for (size_t j = k; j-- > 0;) {
-        if (w.t_s - steps_[j].t_s > 1.0 + 1e-9) break;
-        const SignalState* nearest = nullptr;
-        for (const SignalState& sig : steps_[j].signals) {
-          if (sig.distance_m <= kRedLightDistance_m && (!nearest || sig.distance_m < nearest->distance_m)) {
-            nearest = &sig;
-          }
-        }
-        if (nearest) {
-          if (nearest->IsRed()) ++m.red_light_violations;
-          break;
-        }
-      }
-    }
-  }
-  m.offroad = m.offroad_events > 0;
-  m.offroad_time_s = offroad_steps * kSimStep_s;
-
-  // Progress and route completion.
-  if (!route.empty()) {
-    m.progress_m = s - s_first;
-    const double remaining = m.route_length_m - s_first;
-    m.route_completion = remaining > 1e-9 ? std::clamp(m.progress_m / remaining, 0.0, 1.0) : 1.0;
-  }
-  if (arrived) m.route_completion = 1.0;
-
-  // Collisions per 100 km.
-  if (m.distance_driven_m > 1e-9) {
-    m.at_fault_collisions_per_100km = m.at_fault_collisions / (m.distance_driven_m / 1e5);
-  } else {
-    m.at_fault_collisions_per_100km = m.at_fault_collisions == 0 ? 0.0 : std::nan("");
-  }
-
-  // Comfort.
-  {
-    std::vector<double> accel, yaw;
-    accel.reserve(steps_.size());
-    yaw.reserve(steps_.size());
-    for (const auto& w : steps_) {
-      accel.push_back(w.ego.accel_mps2);
-      yaw.push_back(w.ego.X_WE.yaw);
-    }
-    const std::vector<double> a_s = SavitzkyGolay(accel, kAccelWindow, 2, 0, kSimStep_s);
-    const std::vector<double> jerk = SavitzkyGolay(a_s, kDerivWindow, 2, 1, kSimStep_s);
-    const std::vector<double> yaw_rate = SavitzkyGolay(Unwrap(yaw), kDerivWindow, 2, 1, kSimStep_s);
-    m.max_abs_accel_mps2 = MaxAbs(a_s);
-    m.max_abs_jerk_mps3 = MaxAbs(jerk);
-    m.max_abs_yaw_rate_rps = MaxAbs(yaw_rate);
-    m.comfortable = m.max_abs_accel_mps2 <= kComfortMaxAbsAccel_mps2 && m.max_abs_jerk_mps3 <= kComfortMaxAbsJerk_mps3 &&
-                    m.max_abs_yaw_rate_rps <= kComfortMaxAbsYawRate_rps;
-  }
-
-  // Against the expert.
-  if (expert) {
-    double expert_progress = expert->route_progress_m;
-    if (expert_progress <= 0.0 && !expert->X_WE.empty()) expert_progress = RouteProgress(route, expert->X_WE);
-    if (expert_progress > 1e-9) m.progress_ratio = m.progress_m / expert_progress;
-    double sum = 0.0, last = 0.0;
-    int matched = 0;
-    for (const auto& w : steps_) {
-      const long idx = TimeToStep(w.t_s);
-      if (idx < 0 || idx >= static_cast<long>(expert->X_WE.size())) continue;
-      last = (w.ego.X_WE.translation() - expert->X_WE[idx].translation()).norm();
-      sum += last;
-      ++matched;
-    }
-    if (matched > 0) {
-      m.ade_m = sum / matched;
-      m.fde_m = last;
-    }
-  }
-
-  // Safety gate.
-  m.decisions = static_cast<int>(decisions_.size());
-  for (const auto& d : decisions_) {
-    if (!d.gate_accepted) {
-      ++m.gate_rejections;
-      ++m.gate_rejection_reasons[d.reject_reason];
-      if (IsFallbackSuccessName(d.fallback_status)) ++m.fallback_successes;
-    }
-    if (d.emergency_stop) ++m.emergency_stops;
-  }
-
-  // Driving score.
-  m.driving_score = m.route_completion * std::pow(kPenaltyPedestrian, m.at_fault_pedestrian_collisions) *
-                    std::pow(kPenaltyVehicle, m.at_fault_vehicle_collisions) *
-                    std::pow(kPenaltyStatic, m.at_fault_static_collisions) *
-                    std::pow(kPenaltyRedLight, m.red_light_violations) * std::pow(kPenaltyOffroad, m.offroad_events);
+  const RouteTrack track = ScanSteps(steps_, map_, &m);
+  SetRouteCompletion(map_.route_W(), track, &m);
+  SetCollisionRate(&m);
+  SetComfort(steps_, &m);
+  if (expert) SetExpertComparison(steps_, map_.route_W(), *expert, &m);
+  SetGateStatistics(decisions_, &m);
+  m.driving_score = DrivingScore(m);
   return m;
 }
 
