@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 
@@ -15,6 +17,110 @@ uint8_t LabelAt(const OccupancyGrid& g, double x, double y, double z) {
   int i, j, k;
   if (!g.spec.VoxelOf(x, y, z, &i, &j, &k)) return 255;
   return g.at(i, j, k);
+}
+
+// The textbook Amanatides-Woo traversal (one branch per step, ties to x then
+// y), written independently of render/voxeliser.cc's branch-free loop: the
+// masks of the two must be equal voxel for voxel.
+void ReferenceRay(const OccupancyGrid& grid, const Vec3& o, const Vec3& d, bool need_return, std::vector<uint8_t>* mask) {
+  const OccGridSpec& g = grid.spec;
+  int i = static_cast<int>(std::floor(o.x())), j = static_cast<int>(std::floor(o.y())), k = static_cast<int>(std::floor(o.z()));
+  if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) return;
+  const int si = d.x() > 0 ? 1 : -1, sj = d.y() > 0 ? 1 : -1, sk = d.z() > 0 ? 1 : -1;
+  const double inf = 1e300;
+  const double tdx = d.x() != 0 ? std::abs(1.0 / d.x()) : inf, tdy = d.y() != 0 ? std::abs(1.0 / d.y()) : inf,
+               tdz = d.z() != 0 ? std::abs(1.0 / d.z()) : inf;
+  double tx = d.x() != 0 ? (si > 0 ? (i + 1 - o.x()) : (o.x() - i)) * tdx : inf;
+  double ty = d.y() != 0 ? (sj > 0 ? (j + 1 - o.y()) : (o.y() - j)) * tdy : inf;
+  double tz = d.z() != 0 ? (sk > 0 ? (k + 1 - o.z()) : (o.z() - k)) * tdz : inf;
+  std::vector<size_t> path;
+  while (true) {
+    path.push_back(g.Index(i, j, k));
+    if (grid.at(i, j, k) != kFreeLabel) break;
+    if (tx <= ty && tx <= tz) {
+      i += si;
+      tx += tdx;
+      if (i < 0 || i >= g.nx) break;
+    } else if (ty <= tz) {
+      j += sj;
+      ty += tdy;
+      if (j < 0 || j >= g.ny) break;
+    } else {
+      k += sk;
+      tz += tdz;
+      if (k >= g.nz && need_return) return;  // into the sky: no echo
+      if (k < 0 || k >= g.nz) break;
+    }
+  }
+  for (size_t v : path) (*mask)[v] = 1;
+}
+
+std::vector<uint8_t> ReferenceCameraMask(const OccupancyGrid& grid, const CameraRig& rig) {
+  const OccGridSpec& g = grid.spec;
+  std::vector<uint8_t> mask(g.num_voxels(), 0);
+  const double vs = g.voxel_size_m;
+  for (const CameraSpec& c : rig.cameras) {
+    const PinholeIntrinsics& K = c.intrinsics;
+    const Vec3 p_EC = c.X_EC.translation();
+    const Vec3 o((p_EC.x() - g.x_min_m) / vs, (p_EC.y() - g.y_min_m) / vs, (p_EC.z() - g.z_min_m) / vs);
+    for (int i = 0; i < g.nx; ++i) {
+      for (int j = 0; j < g.ny; ++j) {
+        for (int k = 0; k < g.nz; ++k) {
+          if (grid.at(i, j, k) == kFreeLabel) continue;
+          double x, y, z;
+          g.VoxelCenter(i, j, k, &x, &y, &z);
+          const Vec3 d_E = Vec3(x, y, z) - p_EC;
+          const Vec3 d_C = c.X_EC.linear().transpose() * d_E;
+          if (d_C.z() <= 1e-6) continue;
+          const double u = K.fx * d_C.x() / d_C.z() + K.cx, v = K.fy * d_C.y() / d_C.z() + K.cy;
+          if (u < -0.5 || v < -0.5 || u >= K.width - 0.5 || v >= K.height - 0.5) continue;
+          ReferenceRay(grid, o, d_E / vs, false, &mask);
+        }
+      }
+    }
+  }
+  return mask;
+}
+
+std::vector<uint8_t> ReferenceLidarMask(const OccupancyGrid& grid, const VoxeliserConfig& cfg) {
+  const OccGridSpec& g = grid.spec;
+  std::vector<uint8_t> mask(g.num_voxels(), 0);
+  const Vec3 p = LidarTopInEgo().translation();
+  const Vec3 o((p.x() - g.x_min_m) / g.voxel_size_m, (p.y() - g.y_min_m) / g.voxel_size_m, (p.z() - g.z_min_m) / g.voxel_size_m);
+  for (int a = 0; a < cfg.lidar_azimuth_steps; ++a) {
+    const double az = 2.0 * kPi * a / cfg.lidar_azimuth_steps;
+    for (int b = 0; b < cfg.lidar_beams; ++b) {
+      const double el = (cfg.lidar_elevation_min_deg +
+                         (cfg.lidar_elevation_max_deg - cfg.lidar_elevation_min_deg) * b / std::max(1, cfg.lidar_beams - 1)) *
+                        kPi / 180.0;
+      const Vec3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      ReferenceRay(grid, o, LidarTopInEgo().linear() * d, true, &mask);
+    }
+  }
+  return mask;
+}
+
+// Two poses (one on voxel boundaries, one turned and off-grid), one and two
+// threads: the masks equal the textbook traversal's exactly.
+TEST(Voxeliser, MasksEqualTheTextbookTraversal) {
+  const StaticMap map = testing::TestStreet(/*wall_x=*/20.2);
+  RenderScene scene(map, SceneConfig{});
+  for (const Pose2& X_WE : {Pose2(testing::kEgoX, testing::kEgoY, 0.0), Pose2(testing::kEgoX + 0.137, testing::kEgoY - 0.291, 0.61)}) {
+    WorldState s = testing::TestState();
+    s.ego.X_WE = X_WE;
+    scene.Update(s);
+    for (int threads : {1, 2}) {
+      VoxeliserConfig cfg;
+      cfg.threads = threads;
+      const Occ3dLabels labels = Voxeliser(cfg).Compute(scene, NuScenesRig());
+      const std::vector<uint8_t> cam = ReferenceCameraMask(labels.semantics, NuScenesRig());
+      const std::vector<uint8_t> lid = ReferenceLidarMask(labels.semantics, cfg);
+      EXPECT_GT(std::count(cam.begin(), cam.end(), 1), 10000);
+      EXPECT_GT(std::count(lid.begin(), lid.end(), 1), 10000);
+      EXPECT_TRUE(labels.mask_camera == cam) << "yaw " << X_WE.yaw << ", " << threads << " threads";
+      EXPECT_TRUE(labels.mask_lidar == lid) << "yaw " << X_WE.yaw << ", " << threads << " threads";
+    }
+  }
 }
 
 TEST(Voxeliser, GroundLayerAndSolids) {
