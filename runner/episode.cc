@@ -75,39 +75,244 @@ nlohmann::json StatusJson(const Status& st) {
   return std::string(StatusCodeName(st.code())) + ": " + OneLine(st.message());
 }
 
+/// What one decision's planning step produced: the record for the recorder
+/// and steps.jsonl, and what the gate (if any) decided.
+struct PlanOutcome {
+  DecisionRecord record;
+  runner_internal::GateOutcome gate;
+};
+
+/// The decisions of a planner run (expert runs have none): sensors, the model
+/// and its observation history, perception, planner and gate, video. One
+/// Decide call per 0.5 s decision; timings and step lines go to a LoopOutput.
+class Decider {
+ public:
+  /// `planner` is the run's planner (Reset already), `model_planner` its model
+  /// stage when it has one. `map` is borrowed and must outlive the Decider.
+  /// @throws std::logic_error when the options use a model but ls.model is null.
+  Decider(const StaticMap& map, const LoopSetup& ls, std::unique_ptr<Planner> planner,
+          ModelTrajectoryPlanner* model_planner, LoopOutput* out);
+
+  /// One decision at `state` (`route_s_m`: the ego's arc length on the route,
+  /// negative when unknown): the chosen trajectory goes to `tracker`, the
+  /// record to `recorder`, a line to out->step_lines.
+  void Decide(const WorldState& state, double route_s_m, Tracker* tracker, ClosedLoopRecorder* recorder, LoopOutput* out);
+
+  /// At the end of the episode: closes the video (if any), counting its frames in `out`.
+  void CloseVideo(LoopOutput* out);
+
+ private:
+  void Sense(const WorldState& state, LoopOutput* out);
+  /// Runs the model once; returns the "model" object of the step line.
+  nlohmann::json Predict(const WorldState& state, double route_s_m, LoopOutput* out);
+  Perceived Perceive(const WorldState& state, LoopOutput* out);
+  PlanOutcome Plan(const WorldState& state, double route_s_m, const Perceived& perceived, const Tracker& tracker,
+                   LoopOutput* out);
+  nlohmann::json StepLine(const WorldState& state, const PlanOutcome& plan, const nlohmann::json& model_line) const;
+  void AddVideoFrame(const WorldState& state, const Perceived& perceived, const PlanOutcome& plan);
+
+  const StaticMap& map_;
+  const LoopOptions& lo_;
+  std::unique_ptr<Planner> planner_;
+  ModelTrajectoryPlanner* model_planner_ = nullptr;
+  model::WorldModel* model_ = nullptr;
+  bool render_on_ = false;
+  OraclePerception oracle_;
+  std::unique_ptr<DecisionSensors> sensors_;
+  std::unique_ptr<ObservationHistory> history_;
+  std::unique_ptr<EpisodeVideo> video_;
+  std::optional<OccupancyForecast> last_model_occupancy_;
+};
+
+Decider::Decider(const StaticMap& map, const LoopSetup& ls, std::unique_ptr<Planner> planner,
+                 ModelTrajectoryPlanner* model_planner, LoopOutput* out)
+    : map_(map), lo_(ls.loop), planner_(std::move(planner)), model_planner_(model_planner), model_(ls.model) {
+  // Sensors, model history and video (only when something needs them).
+  const bool sensors_on = lo_.needs_sensors();
+  if (lo_.uses_model() && model_ == nullptr) throw std::logic_error("RunLoop: --model given but no model loaded");
+  render_on_ = sensors_on && (model_ != nullptr || lo_.video);
+  const CameraRig rig = sensors_on ? NuScenesRig().Scaled(lo_.render_width, lo_.render_height) : CameraRig{};
+  if (sensors_on) sensors_ = std::make_unique<DecisionSensors>(map_, rig, lo_.model_threads);
+  if (model_ != nullptr) history_ = std::make_unique<ObservationHistory>(rig, model_->HistoryFrames());
+  if (sensors_on && !ls.video_path.empty()) {
+    video_ = std::make_unique<EpisodeVideo>(ls.video_path, lo_.render_width, lo_.render_height);
+  }
+  out->scored = model_ != nullptr;
+}
+
+void Decider::Decide(const WorldState& state, double route_s_m, Tracker* tracker, ClosedLoopRecorder* recorder,
+                     LoopOutput* out) {
+  // 1. Sensors: the scene at this state, views, ground truth.
+  Sense(state, out);
+  // 2. The model, once per decision.
+  nlohmann::json model_line;
+  if (model_ != nullptr) model_line = Predict(state, route_s_m, out);
+  // 3. Perception, 4. plan (and gate).
+  const Clock::time_point t0 = Clock::now();
+  const Perceived perceived = Perceive(state, out);
+  PlanOutcome plan = Plan(state, route_s_m, perceived, *tracker, out);
+  DecisionRecord& record = plan.record;
+  record.planning_time_ms = 1e3 * SecondsSince(t0);
+  tracker->SetTrajectory(record.chosen, state.ego.X_WE, state.t_s);
+  recorder->AddDecision(record);
+  nlohmann::json line = StepLine(state, plan, model_line);
+  // 5. Video frame.
+  if (video_) AddVideoFrame(state, perceived, plan);
+  out->step_lines.push_back(std::move(line));
+  ++out->decisions;
+  out->planning_ms_sum += record.planning_time_ms;
+  out->planning_ms_max = std::max(out->planning_ms_max, record.planning_time_ms);
+}
+
+void Decider::CloseVideo(LoopOutput* out) {
+  if (!video_) return;
+  out->video_frames = video_->frames();
+  video_->Close();
+}
+
+void Decider::Sense(const WorldState& state, LoopOutput* out) {
+  if (!sensors_) return;
+  sensors_->Update(state);
+  if (render_on_) {
+    sensors_->Render();
+    out->render.Add(sensors_->last_render_ms());
+  }
+  sensors_->ComputeGroundTruth();
+}
+
+nlohmann::json Decider::Predict(const WorldState& state, double route_s_m, LoopOutput* out) {
+  std::optional<model::Prediction> prediction;
+  history_->Push(state, sensors_->views());
+  const model::RouteCommand command = RouteCommandAt(map_, state.ego, route_s_m);
+  model::Prediction p;
+  const Clock::time_point tm = Clock::now();
+  Status st;
+  try {
+    st = model_->Predict(history_->Build(command), &p);
+  } catch (const std::exception& e) {
+    // A model is supposed to return a Status; anything it throws is still its failure, not ours.
+    st = Status(StatusCode::kInternal, std::string("model threw: ") + e.what());
+  }
+  const double model_ms = 1e3 * SecondsSince(tm);
+  out->model.Add(model_ms);
+  if (st.ok()) {
+    prediction = std::move(p);
+    last_model_occupancy_ = prediction->occupancy;
+  } else {
+    ++out->model_failures;
+    Log().warn("model failed at t = {} s: {}", state.t_s, st.ToString());
+  }
+  const Clock::time_point ts = Clock::now();
+  out->scorer.Add(sensors_->labels(), prediction ? &*prediction : nullptr);
+  out->score.Add(1e3 * SecondsSince(ts));
+  if (model_planner_ != nullptr) {
+    if (prediction) {
+      model_planner_->SetNext(prediction->trajectory);
+    } else {
+      model_planner_->SetFailed();
+    }
+  }
+  return {{"status", StatusJson(st)}, {"command", static_cast<int>(command)}, {"latency_ms", model_ms}};
+}
+
+Perceived Decider::Perceive(const WorldState& state, LoopOutput* out) {
+  Perceived perceived;
+  perceived.t_s = state.t_s;
+  if (lo_.perception == kOracleOccupancyPerception) {
+    perceived.occupancy = sensors_->OracleForecast();
+    out->voxelise.Add(sensors_->last_voxelise_ms());
+    return perceived;
+  }
+  if (sensors_) out->voxelise.Add(sensors_->last_voxelise_ms());
+  if (lo_.perception == kModelPerception) {
+    if (last_model_occupancy_) perceived.occupancy = *last_model_occupancy_;
+  } else {
+    perceived = oracle_.Perceive(state, map_);
+  }
+  return perceived;
+}
+
+PlanOutcome Decider::Plan(const WorldState& state, double route_s_m, const Perceived& perceived, const Tracker& tracker,
+                          LoopOutput* out) {
+  PlannerInput input;
+  input.t_s = state.t_s;
+  input.ego = state.ego;
+  input.perceived = &perceived;
+  input.map = &map_;
+  input.signals = state.signals;
+  if (route_s_m >= 0) input.route_progress_m = route_s_m;
+  PlanOutcome plan;
+  DecisionRecord& record = plan.record;
+  record.t_s = state.t_s;
+  record.candidate = planner_->Plan(input);
+  record.chosen = record.candidate;
+  plan.gate = runner_internal::ReadGateOutcome(*planner_);
+  const runner_internal::GateOutcome& gate = plan.gate;
+  if (gate.gated) {
+    // The gate already chose (candidate, fallback or emergency stop).
+    record.candidate = gate.candidate;
+    record.chosen = gate.chosen;
+    record.gate_accepted = gate.accepted;
+    record.reject_reason = gate.reason;
+    record.fallback_status = gate.fallback_status;
+    record.emergency_stop = gate.emergency_stop;
+    out->gate.Add(gate.gate_ms);
+    if (!gate.fallback_status.empty()) out->fallback.Add(gate.fallback_ms);
+  } else if (!record.candidate.AllFinite()) {
+    // An expected outcome (a model's NaN), not a crash: stop the ego.
+    record.gate_accepted = false;
+    record.reject_reason = "nan";
+    record.emergency_stop = true;
+    record.chosen = EmergencyStopTrajectory(state.ego.speed_mps, tracker.limits().max_decel_mps2);
+  }
+  return plan;
+}
+
+nlohmann::json Decider::StepLine(const WorldState& state, const PlanOutcome& plan, const nlohmann::json& model_line) const {
+  const runner_internal::GateOutcome& gate = plan.gate;
+  nlohmann::json line = {{"t_s", state.t_s}, {"ego", EgoJson(state.ego)}, {"decision", plan.record.ToJson()}};
+  if (gate.gated) {
+    line["gate"] = {{"source", gate.source},
+                    {"first_failure_s", gate.first_failure_s},
+                    {"fallback_detail", gate.fallback_detail},
+                    {"gate_ms", gate.gate_ms},
+                    {"fallback_ms", gate.fallback_ms}};
+  }
+  if (!model_line.is_null()) line["model"] = model_line;
+  if (sensors_) {
+    line["sensors"] = {{"render_ms", render_on_ ? sensors_->last_render_ms() : 0.0},
+                       {"voxelise_ms", sensors_->last_voxelise_ms()}};
+  }
+  return line;
+}
+
+void Decider::AddVideoFrame(const WorldState& state, const Perceived& perceived, const PlanOutcome& plan) {
+  const DecisionRecord& record = plan.record;
+  const OccupancyGrid* shown =
+      perceived.occupancy && !perceived.occupancy->grids.empty() ? &perceived.occupancy->grids[0] : nullptr;
+  std::string caption = plan.gate.gated ? plan.gate.source : (record.emergency_stop ? "emergency_stop" : "candidate");
+  if (!record.reject_reason.empty()) caption += " (" + record.reject_reason + ")";
+  video_->AddFrame(sensors_->views(), shown, sensors_->labels().semantics, state.t_s, caption);
+}
+
 /// The loop itself. `expert` is the reference log for a planner run; null in
 /// an expert run (whose own log is its reference).
 LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* expert) {
   const bool expert_mode = setup.expert_drives_ego;
-  const LoopOptions& lo = ls.loop;
   std::unique_ptr<Planner> planner;
   ModelTrajectoryPlanner* model_planner = nullptr;
   if (!expert_mode) {
     planner = MakeRunnerPlanner(ls.planner, &model_planner);
     planner->Reset();
   }
-  OraclePerception oracle;
   Tracker tracker;
 
   std::unique_ptr<TrafficSim> sim = TrafficSim::Start(setup);
   const StaticMap& map = sim->static_map();
   ClosedLoopRecorder recorder(map);
   LoopOutput out;
-
-  // Sensors, model history and video (only when something needs them).
-  const bool sensors_on = !expert_mode && lo.needs_sensors();
-  model::WorldModel* const model = expert_mode ? nullptr : ls.model;
-  if (!expert_mode && lo.uses_model() && model == nullptr) throw std::logic_error("RunLoop: --model given but no model loaded");
-  const bool render_on = sensors_on && (model != nullptr || lo.video);
-  const CameraRig rig = sensors_on ? NuScenesRig().Scaled(lo.render_width, lo.render_height) : CameraRig{};
-  std::unique_ptr<DecisionSensors> sensors;
-  std::unique_ptr<ObservationHistory> history;
-  std::unique_ptr<EpisodeVideo> video;
-  if (sensors_on) sensors = std::make_unique<DecisionSensors>(map, rig, lo.model_threads);
-  if (model != nullptr) history = std::make_unique<ObservationHistory>(rig, model->HistoryFrames());
-  if (sensors_on && !ls.video_path.empty()) video = std::make_unique<EpisodeVideo>(ls.video_path, lo.render_width, lo.render_height);
-  out.scored = model != nullptr;
-  std::optional<OccupancyForecast> last_model_occupancy;
+  std::unique_ptr<Decider> decider;
+  if (!expert_mode) decider = std::make_unique<Decider>(map, ls, std::move(planner), model_planner, &out);
 
   const WorldState* state = &sim->state();
   recorder.AddStep(*state);
@@ -127,125 +332,7 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
     } else {
       if (decision_step) {
         if (!map.route_W().empty()) route_s_m = map.route_W().Project(state->ego.X_WE.translation(), route_s_m).s_m;
-        nlohmann::json model_line;
-        // 1. Sensors: the scene at this state, views, ground truth.
-        if (sensors) {
-          sensors->Update(*state);
-          if (render_on) {
-            sensors->Render();
-            out.render.Add(sensors->last_render_ms());
-          }
-          sensors->ComputeGroundTruth();
-        }
-        // 2. The model, once per decision.
-        std::optional<model::Prediction> prediction;
-        if (model != nullptr) {
-          history->Push(*state, sensors->views());
-          const model::RouteCommand command = RouteCommandAt(map, state->ego, route_s_m);
-          model::Prediction p;
-          const Clock::time_point tm = Clock::now();
-          Status st;
-          try {
-            st = model->Predict(history->Build(command), &p);
-          } catch (const std::exception& e) {
-            // A model is supposed to return a Status; anything it throws is still its failure, not ours.
-            st = Status(StatusCode::kInternal, std::string("model threw: ") + e.what());
-          }
-          const double model_ms = 1e3 * SecondsSince(tm);
-          out.model.Add(model_ms);
-          if (st.ok()) {
-            prediction = std::move(p);
-            last_model_occupancy = prediction->occupancy;
-          } else {
-            ++out.model_failures;
-            Log().warn("model failed at t = {} s: {}", state->t_s, st.ToString());
-          }
-          const Clock::time_point ts = Clock::now();
-          out.scorer.Add(sensors->labels(), prediction ? &*prediction : nullptr);
-          out.score.Add(1e3 * SecondsSince(ts));
-          model_line = {{"status", StatusJson(st)}, {"command", static_cast<int>(command)}, {"latency_ms", model_ms}};
-          if (model_planner != nullptr) {
-            if (prediction) {
-              model_planner->SetNext(prediction->trajectory);
-            } else {
-              model_planner->SetFailed();
-            }
-          }
-        }
-        // 3. Perception.
-        const Clock::time_point t0 = Clock::now();
-        Perceived perceived;
-        perceived.t_s = state->t_s;
-        if (lo.perception == kOracleOccupancyPerception) {
-          perceived.occupancy = sensors->OracleForecast();
-          out.voxelise.Add(sensors->last_voxelise_ms());
-        } else {
-          if (sensors) out.voxelise.Add(sensors->last_voxelise_ms());
-          if (lo.perception == kModelPerception) {
-            if (last_model_occupancy) perceived.occupancy = *last_model_occupancy;
-          } else {
-            perceived = oracle.Perceive(*state, map);
-          }
-        }
-        // 4. Plan (and gate).
-        PlannerInput input;
-        input.t_s = state->t_s;
-        input.ego = state->ego;
-        input.perceived = &perceived;
-        input.map = &map;
-        input.signals = state->signals;
-        if (route_s_m >= 0) input.route_progress_m = route_s_m;
-        DecisionRecord record;
-        record.t_s = state->t_s;
-        record.candidate = planner->Plan(input);
-        record.chosen = record.candidate;
-        const runner_internal::GateOutcome gate = runner_internal::ReadGateOutcome(*planner);
-        if (gate.gated) {
-          // The gate already chose (candidate, fallback or emergency stop).
-          record.candidate = gate.candidate;
-          record.chosen = gate.chosen;
-          record.gate_accepted = gate.accepted;
-          record.reject_reason = gate.reason;
-          record.fallback_status = gate.fallback_status;
-          record.emergency_stop = gate.emergency_stop;
-          out.gate.Add(gate.gate_ms);
-          if (!gate.fallback_status.empty()) out.fallback.Add(gate.fallback_ms);
-        } else if (!record.candidate.AllFinite()) {
-          // An expected outcome (a model's NaN), not a crash: stop the ego.
-          record.gate_accepted = false;
-          record.reject_reason = "nan";
-          record.emergency_stop = true;
-          record.chosen = EmergencyStopTrajectory(state->ego.speed_mps, tracker.limits().max_decel_mps2);
-        }
-        record.planning_time_ms = 1e3 * SecondsSince(t0);
-        tracker.SetTrajectory(record.chosen, state->ego.X_WE, state->t_s);
-        recorder.AddDecision(record);
-        nlohmann::json line = {{"t_s", state->t_s}, {"ego", EgoJson(state->ego)}, {"decision", record.ToJson()}};
-        if (gate.gated) {
-          line["gate"] = {{"source", gate.source},
-                          {"first_failure_s", gate.first_failure_s},
-                          {"fallback_detail", gate.fallback_detail},
-                          {"gate_ms", gate.gate_ms},
-                          {"fallback_ms", gate.fallback_ms}};
-        }
-        if (!model_line.is_null()) line["model"] = model_line;
-        if (sensors) {
-          line["sensors"] = {{"render_ms", render_on ? sensors->last_render_ms() : 0.0},
-                             {"voxelise_ms", sensors->last_voxelise_ms()}};
-        }
-        // 5. Video frame.
-        if (video) {
-          const OccupancyGrid* shown = perceived.occupancy && !perceived.occupancy->grids.empty()
-                                           ? &perceived.occupancy->grids[0]
-                                           : nullptr;
-          std::string caption = gate.gated ? gate.source : (record.emergency_stop ? "emergency_stop" : "candidate");
-          if (!record.reject_reason.empty()) caption += " (" + record.reject_reason + ")";
-          video->AddFrame(sensors->views(), shown, sensors->labels().semantics, state->t_s, caption);
-        }
-        out.step_lines.push_back(std::move(line));
-        ++out.decisions;
-        out.planning_ms_sum += record.planning_time_ms;
-        out.planning_ms_max = std::max(out.planning_ms_max, record.planning_time_ms);
+        decider->Decide(*state, route_s_m, &tracker, &recorder, &out);
       }
       const Clock::time_point tsim = Clock::now();
       const TrackerOutput command = tracker.Step(state->ego, state->t_s);
@@ -257,10 +344,7 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
   }
   out.steps = step;
   out.simulated_s = state->t_s;
-  if (video) {
-    out.video_frames = video->frames();
-    video->Close();
-  }
+  if (decider) decider->CloseVideo(&out);
   // Through JSON (which rounds to 1e-6) so that a log used in process and one
   // read back from the expert cache are the same numbers.
   out.ego_log = ExpertLog::FromJson(recorder.EgoLog().ToJson(), "<ego log of " + setup.scenario_file + ">");
