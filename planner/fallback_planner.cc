@@ -232,6 +232,210 @@ class TimedDubinsMotionValidator final : public ob::MotionValidator {
   ValidAt valid_at_;
 };
 
+/// Ends the RRT search (see "budget" in the header): the iteration cap first,
+/// which makes the end deterministic, then the clock, counted from this
+/// object's construction at the start of Plan, as a safety net.
+class SearchBudget {
+ public:
+  SearchBudget(long max_iterations, double budget_ms)
+      : t_start_(std::chrono::steady_clock::now()), cap_(max_iterations), budget_ms_(budget_ms) {}
+
+  double ElapsedMs() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start_).count();
+  }
+  /// OMPL's termination condition, asked before each iteration: true ends the
+  /// search; false counts one more iteration.
+  bool Exhausted() {
+    if (cap_ > 0 && iterations_ >= cap_) {
+      cap_reached_ = true;
+      return true;
+    }
+    if (ElapsedMs() >= budget_ms_) {
+      clock_expired_ = true;
+      return true;
+    }
+    ++iterations_;
+    return false;
+  }
+  long iterations() const { return iterations_; }
+  bool cap_reached() const { return cap_reached_; }
+  bool clock_expired() const { return clock_expired_; }
+  double budget_ms() const { return budget_ms_; }
+
+ private:
+  std::chrono::steady_clock::time_point t_start_;
+  long cap_;
+  double budget_ms_;
+  long iterations_ = 0;
+  bool cap_reached_ = false, clock_expired_ = false;
+};
+
+/// Every return of Plan goes through here: the detail names the iteration
+/// count (and the clock, when the safety net fired), and the planning time is
+/// taken.
+FallbackResult& Finish(FallbackResult* result, const SearchBudget& budget, FallbackStatus status, const std::string& detail) {
+  result->status = status;
+  result->iterations = budget.iterations();
+  result->budget_exceeded = budget.clock_expired();
+  std::ostringstream os;
+  os << detail << " (" << budget.iterations() << " iterations";
+  if (budget.clock_expired()) os << "; budget_exceeded: wall-clock budget " << budget.budget_ms() << " ms ran out first";
+  os << ")";
+  result->detail = os.str();
+  result->planning_time_ms = budget.ElapsedMs();
+  return *result;
+}
+
+/// The planning region along the route, in the ego frame at the decision
+/// (X_EW: world to that frame), for planning at v_plan.
+Region PlanningRegion(const FallbackConfig& c, const PlannerInput& input, const Pose2& X_EW, double v_plan) {
+  std::vector<Vec2> route_pts;
+  route_pts.reserve(input.map->route_W().points().size());
+  for (const Vec2& p : input.map->route_W().points()) route_pts.push_back(X_EW * p);
+  Region region{Polyline2(std::move(route_pts))};
+  region.s_ego = route::Project(region.route_E, Vec2::Zero(), input.route_progress_m).s_m;
+  region.s_goal = region.s_ego + std::max(c.goal_min_progress_m, v_plan * kHorizon_s);
+  region.s_lo = region.s_ego - c.behind_m;
+  region.s_hi = region.s_goal + c.ahead_m;
+  region.lateral_m = c.sample_lateral_m;
+  region.heading_rad = c.sample_heading_rad;
+  return region;
+}
+
+/// Bounds of the search: the sampled band (every metre of [s_lo, s_hi],
+/// +-lateral_m) plus the start at the origin, with a 2 m margin.
+ob::RealVectorBounds SearchBounds(const Region& region, double lateral_m) {
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  for (double s = region.s_lo; s <= region.s_hi + 1e-9; s += 1.0) {
+    const double h = region.route_E.HeadingAt(std::clamp(s, 0.0, region.route_E.length_m()));
+    const Vec2 n(-std::sin(h), std::cos(h));
+    for (double side : {-1.0, 1.0}) {
+      const Vec2 p = route::PointAt(region.route_E, s) + side * lateral_m * n;
+      x0 = std::min(x0, p.x()); x1 = std::max(x1, p.x());
+      y0 = std::min(y0, p.y()); y1 = std::max(y1, p.y());
+    }
+  }
+  const double margin = 2.0;
+  ob::RealVectorBounds bounds(2);
+  bounds.setLow(0, x0 - margin); bounds.setHigh(0, x1 + margin);
+  bounds.setLow(1, y0 - margin); bounds.setHigh(1, y1 + margin);
+  return bounds;
+}
+
+/// The Dubins space of turning radius radius_m over the region's bounds,
+/// sampled by a RouteSampler seeded with `seed`. `region` must outlive it.
+std::shared_ptr<ob::DubinsStateSpace> MakeDubinsSpace(const Region& region, const FallbackConfig& c, double radius_m) {
+  auto space = std::make_shared<ob::DubinsStateSpace>(radius_m);
+  space->setBounds(SearchBounds(region, c.sample_lateral_m));
+  const uint32_t seed = c.seed;
+  const Region* r = &region;
+  space->setStateSamplerAllocator([r, seed](const ob::StateSpace* s) -> ob::StateSamplerPtr {
+    return std::make_shared<RouteSampler>(s, r, seed);
+  });
+  return space;
+}
+
+/// A state's validity at arc length arc_m from the start, reached at
+/// arc_m / v_plan: inside the bounds and free under the gate's CheckPose with
+/// the ego box grown by clearance_m.
+struct TimedValidity {
+  const SafetyGate* gate;
+  const ob::SpaceInformation* si;
+  Pose2 X_WE;
+  double v_plan_mps, clearance_m;
+
+  bool operator()(const ob::State* state, double arc_m) const {
+    if (!si->satisfiesBounds(state)) return false;
+    const auto* st = state->as<SE2State>();
+    return gate->CheckPose(X_WE * Pose2(st->getX(), st->getY(), st->getYaw()), arc_m / v_plan_mps, nullptr, clearance_m) ==
+           PoseVerdict::kFree;
+  }
+};
+
+/// Installs the state and motion validity of the search (a state's arc length
+/// is its Dubins distance from `start`) and sets `si` up.
+void SetUpValidity(const ob::SpaceInformationPtr& si, const ob::DubinsStateSpace* space, const ob::State* start,
+                   double radius_m, double resolution_m, const TimedValidity& valid_at) {
+  si->setStateValidityChecker(
+      [valid_at, space, start](const ob::State* state) { return valid_at(state, space->distance(start, state)); });
+  si->setStateValidityCheckingResolution(resolution_m / space->getMaximumExtent());
+  si->setMotionValidator(std::make_shared<TimedDubinsMotionValidator>(si, space, radius_m, start, resolution_m, valid_at));
+  si->setup();
+}
+
+/// Geometric RRT (range range_m, no goal bias, DubinsPrunedNearest) on `pdef`
+/// until it finds the goal or `budget` is exhausted.
+ob::PlannerStatus SolveRrt(const ob::SpaceInformationPtr& si, const ob::ProblemDefinitionPtr& pdef, double range_m,
+                           SearchBudget* budget) {
+  auto rrt = std::make_shared<og::RRT>(si);
+  rrt->setRange(range_m);
+  rrt->setGoalBias(0.0);
+  rrt->setNearestNeighbors<DubinsPrunedNearest>();
+  rrt->setProblemDefinition(pdef);
+  rrt->setup();
+  const ob::PlannerTerminationCondition ptc([budget] { return budget->Exhausted(); });
+  return rrt->solve(ptc);
+}
+
+/// Greedy deterministic shortcut: from each kept state jump to the furthest
+/// state reachable by one valid Dubins motion.
+std::vector<const ob::State*> ShortcutPath(og::PathGeometric& path, const ob::SpaceInformation& si) {
+  const std::vector<ob::State*>& states = path.getStates();
+  std::vector<const ob::State*> kept{states.front()};
+  for (size_t i = 0; i + 1 < states.size();) {
+    size_t j = states.size() - 1;
+    while (j > i + 1 && !si.checkMotion(states[i], states[j])) --j;
+    kept.push_back(states[j]);
+    i = j;
+  }
+  return kept;
+}
+
+/// Dense polyline (ego frame, a point every <= 0.2 m, from the origin) along
+/// the Dubins segments between the kept states; at least two points.
+std::vector<Vec2> DensePath(const std::vector<const ob::State*>& kept, const ob::DubinsStateSpace& space) {
+  std::vector<Vec2> dense{Vec2::Zero()};
+  ob::State* tmp = space.allocState();
+  for (size_t i = 0; i + 1 < kept.size(); ++i) {
+    const double len = space.distance(kept[i], kept[i + 1]);
+    const int n = std::max(1, static_cast<int>(std::ceil(len / 0.2)));
+    for (int q = 1; q <= n; ++q) {
+      space.interpolate(kept[i], kept[i + 1], static_cast<double>(q) / n, tmp);
+      const auto* st = tmp->as<SE2State>();
+      const Vec2 p(st->getX(), st->getY());
+      if ((p - dense.back()).norm() > 1e-6) dense.push_back(p);
+    }
+  }
+  space.freeState(tmp);
+  if (dense.size() < 2) dense.push_back(Vec2(1e-3, 0.0));
+  return dense;
+}
+
+/// Time parameterisation at 0.01 s (see the header): speed from v0_mps
+/// towards v_plan_mps at accel_mps2 / decel_mps2; with stop_at_end also
+/// slowing to stop at the path's end.
+Trajectory TimeParameterise(const Polyline2& path_E, double v0_mps, double v_plan_mps, bool stop_at_end,
+                            const FallbackConfig& c) {
+  const double L = path_E.length_m();
+  double v = v0_mps, s = 0.0;
+  const double dt = 0.01;
+  const int steps = static_cast<int>(std::lround(kKeyframeDt_s / dt));
+  Trajectory traj;
+  for (int k = 0; k < kHorizonWaypoints; ++k) {
+    for (int i = 0; i < steps; ++i) {
+      double v_target = v_plan_mps;
+      if (stop_at_end) v_target = std::min(v_target, std::sqrt(std::max(0.0, 2.0 * c.decel_mps2 * (L - s))));
+      const double a = std::clamp((v_target - v) / dt, -c.decel_mps2, c.accel_mps2);
+      const double v1 = std::max(0.0, v + a * dt);
+      s += 0.5 * (v + v1) * dt;
+      v = v1;
+      if (stop_at_end) s = std::min(s, L);
+    }
+    traj.p_E[k] = route::PointAt(path_E, s);
+  }
+  return traj;
+}
+
 }  // namespace
 
 const char* FallbackStatusName(FallbackStatus status) {
@@ -292,192 +496,64 @@ Trajectory EmergencyStopTrajectory(double speed_mps, double decel_mps2) {
 }
 
 FallbackResult FallbackPlanner::Plan(const SafetyGate& gate, const PlannerInput& input) const {
-  const auto t_start = std::chrono::steady_clock::now();
-  const auto elapsed_ms = [&] {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
-  };
+  SearchBudget budget(config_.max_iterations, config_.budget_ms);
   if (input.map == nullptr) throw std::invalid_argument("FallbackPlanner::Plan: PlannerInput.map is null");
   if (input.map->route_W().empty()) throw std::invalid_argument("FallbackPlanner::Plan: the map has no route");
   InitOmplOnce();
   const FallbackConfig& c = config_;
   FallbackResult result;
 
-  // The planning region in the ego frame at the decision.
   const Pose2 X_WE = gate.X_WE_decision();
-  const Pose2 X_EW = X_WE.Inverse();
-  std::vector<Vec2> route_pts;
-  route_pts.reserve(input.map->route_W().points().size());
-  for (const Vec2& p : input.map->route_W().points()) route_pts.push_back(X_EW * p);
-  Region region{Polyline2(std::move(route_pts))};
   const double v0 = std::max(0.0, input.ego.speed_mps);
   const double v_plan = std::clamp(v0, c.min_speed_mps, c.max_speed_mps);
   const double radius = std::max(1.0 / c.max_curvature_per_m, v_plan * v_plan / c.max_lateral_accel_mps2);
-  region.s_ego = route::Project(region.route_E, Vec2::Zero(), input.route_progress_m).s_m;
-  region.s_goal = region.s_ego + std::max(c.goal_min_progress_m, v_plan * kHorizon_s);
-  region.s_lo = region.s_ego - c.behind_m;
-  region.s_hi = region.s_goal + c.ahead_m;
-  region.lateral_m = c.sample_lateral_m;
-  region.heading_rad = c.sample_heading_rad;
-
-  // Bounds: the sampled band plus the start, with a margin.
-  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
-  for (double s = region.s_lo; s <= region.s_hi + 1e-9; s += 1.0) {
-    const double h = region.route_E.HeadingAt(std::clamp(s, 0.0, region.route_E.length_m()));
-    const Vec2 n(-std::sin(h), std::cos(h));
-    for (double side : {-1.0, 1.0}) {
-      const Vec2 p = route::PointAt(region.route_E, s) + side * c.sample_lateral_m * n;
-      x0 = std::min(x0, p.x()); x1 = std::max(x1, p.x());
-      y0 = std::min(y0, p.y()); y1 = std::max(y1, p.y());
-    }
-  }
-  const double margin = 2.0;
-  auto space = std::make_shared<ob::DubinsStateSpace>(radius);
-  ob::RealVectorBounds bounds(2);
-  bounds.setLow(0, x0 - margin); bounds.setHigh(0, x1 + margin);
-  bounds.setLow(1, y0 - margin); bounds.setHigh(1, y1 + margin);
-  space->setBounds(bounds);
-  const uint32_t seed = c.seed;
-  space->setStateSamplerAllocator([&region, seed](const ob::StateSpace* s) -> ob::StateSamplerPtr {
-    return std::make_shared<RouteSampler>(s, &region, seed);
-  });
-  auto si = std::make_shared<ob::SpaceInformation>(space);
-
+  const Region region = PlanningRegion(c, input, X_WE.Inverse(), v_plan);
+  const auto space = MakeDubinsSpace(region, c, radius);
+  const auto si = std::make_shared<ob::SpaceInformation>(space);
   ob::ScopedState<ob::SE2StateSpace> start(space);
   start->setXY(0.0, 0.0);
   start->setYaw(0.0);
-  const ob::State* start_state = start.get();
-  // Valid at arc length arc_m from the start, reached at arc_m / v_plan.
-  const auto valid_at = [&](const ob::State* state, double arc_m) {
-    if (!si->satisfiesBounds(state)) return false;
-    const auto* st = state->as<SE2State>();
-    return gate.CheckPose(X_WE * Pose2(st->getX(), st->getY(), st->getYaw()), arc_m / v_plan, nullptr, c.clearance_m) ==
-           PoseVerdict::kFree;
-  };
-  si->setStateValidityChecker(
-      [&, start_state](const ob::State* state) { return valid_at(state, space->distance(start_state, state)); });
-  si->setStateValidityCheckingResolution(c.validity_resolution_m / space->getMaximumExtent());
-  si->setMotionValidator(std::make_shared<TimedDubinsMotionValidator>(si, space.get(), radius, start_state,
-                                                                      c.validity_resolution_m, valid_at));
-  si->setup();
-
-  long iterations = 0;
-  bool clock_expired = false;
-  // Every return goes through here: the detail names the iteration count (and
-  // the clock, when the safety net fired), and the planning time is taken.
-  const auto finish = [&](FallbackStatus status, std::string detail) -> FallbackResult& {
-    result.status = status;
-    result.iterations = iterations;
-    result.budget_exceeded = clock_expired;
-    std::ostringstream os;
-    os << detail << " (" << iterations << " iterations";
-    if (clock_expired) os << "; budget_exceeded: wall-clock budget " << c.budget_ms << " ms ran out first";
-    os << ")";
-    result.detail = os.str();
-    result.planning_time_ms = elapsed_ms();
-    return result;
-  };
+  SetUpValidity(si, space.get(), start.get(), radius, c.validity_resolution_m,
+                TimedValidity{&gate, si.get(), X_WE, v_plan, c.clearance_m});
 
   std::string start_detail;
   const PoseVerdict start_verdict = gate.CheckPose(X_WE, 0.0, &start_detail);
-  if (start_verdict != PoseVerdict::kFree) return finish(FallbackStatus::kInfeasible, "start pose is invalid: " + start_detail);
+  if (start_verdict != PoseVerdict::kFree) {
+    return Finish(&result, budget, FallbackStatus::kInfeasible, "start pose is invalid: " + start_detail);
+  }
 
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
   pdef->addStartState(start);
   pdef->setGoal(std::make_shared<RouteGoal>(si, &region, c.goal_lateral_m, c.goal_heading_rad));
-  auto rrt = std::make_shared<og::RRT>(si);
-  rrt->setRange(c.range_m);
-  rrt->setGoalBias(0.0);
-  rrt->setNearestNeighbors<DubinsPrunedNearest>();
-  rrt->setProblemDefinition(pdef);
-  rrt->setup();
-
-  // The iteration cap ends the search deterministically; the clock (counted
-  // from the start of Plan) is only a safety net.
-  const long cap = c.max_iterations;
-  bool cap_reached = false;
-  const ob::PlannerTerminationCondition ptc([&] {
-    if (cap > 0 && iterations >= cap) {
-      cap_reached = true;
-      return true;
-    }
-    if (elapsed_ms() >= c.budget_ms) {
-      clock_expired = true;
-      return true;
-    }
-    ++iterations;
-    return false;
-  });
-  const ob::PlannerStatus status = rrt->solve(ptc);
+  const ob::PlannerStatus status = SolveRrt(si, pdef, c.range_m, &budget);
   const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION;
   const bool approx = status == ob::PlannerStatus::APPROXIMATE_SOLUTION;
   const FallbackStatus no_path_status =
-      clock_expired || cap_reached ? FallbackStatus::kTimeout : FallbackStatus::kInfeasible;
-
+      budget.clock_expired() || budget.cap_reached() ? FallbackStatus::kTimeout : FallbackStatus::kInfeasible;
   if (!exact && !(approx && c.use_approximate)) {
-    return finish(no_path_status, std::string("no path: OMPL status ") + status.asString());
+    return Finish(&result, budget, no_path_status, std::string("no path: OMPL status ") + status.asString());
   }
 
-  // Greedy deterministic shortcut: from each kept state jump to the furthest
-  // state reachable by one valid Dubins motion.
-  auto* path = pdef->getSolutionPath()->as<og::PathGeometric>();
-  const std::vector<ob::State*>& states = path->getStates();
-  std::vector<const ob::State*> kept{states.front()};
-  for (size_t i = 0; i + 1 < states.size();) {
-    size_t j = states.size() - 1;
-    while (j > i + 1 && !si->checkMotion(states[i], states[j])) --j;
-    kept.push_back(states[j]);
-    i = j;
-  }
-  // Dense polyline (ego frame) along the Dubins segments.
-  std::vector<Vec2> dense{Vec2::Zero()};
-  ob::State* tmp = space->allocState();
-  for (size_t i = 0; i + 1 < kept.size(); ++i) {
-    const double len = space->distance(kept[i], kept[i + 1]);
-    const int n = std::max(1, static_cast<int>(std::ceil(len / 0.2)));
-    for (int q = 1; q <= n; ++q) {
-      space->interpolate(kept[i], kept[i + 1], static_cast<double>(q) / n, tmp);
-      const auto* st = tmp->as<SE2State>();
-      const Vec2 p(st->getX(), st->getY());
-      if ((p - dense.back()).norm() > 1e-6) dense.push_back(p);
-    }
-  }
-  space->freeState(tmp);
-  if (dense.size() < 2) dense.push_back(Vec2(1e-3, 0.0));
+  const std::vector<const ob::State*> kept = ShortcutPath(*pdef->getSolutionPath()->as<og::PathGeometric>(), *si);
+  const std::vector<Vec2> dense = DensePath(kept, *space);
   const Polyline2 path_E(dense);
   result.path_length_m = path_E.length_m();
   const double end_progress = route::Project(region.route_E, dense.back(), region.s_ego).s_m - region.s_ego;
   if (!exact && end_progress < c.min_approx_progress_m) {
-    return finish(no_path_status, "approximate path progresses only " + std::to_string(end_progress) + " m");
+    return Finish(&result, budget, no_path_status, "approximate path progresses only " + std::to_string(end_progress) + " m");
   }
 
-  // Time parameterisation at 0.01 s.
-  const double L = path_E.length_m();
-  double v = v0, s = 0.0;
-  const double dt = 0.01;
-  const int steps = static_cast<int>(std::lround(kKeyframeDt_s / dt));
-  Trajectory traj;
-  for (int k = 0; k < kHorizonWaypoints; ++k) {
-    for (int i = 0; i < steps; ++i) {
-      double v_target = v_plan;
-      if (!exact) v_target = std::min(v_target, std::sqrt(std::max(0.0, 2.0 * c.decel_mps2 * (L - s))));
-      const double a = std::clamp((v_target - v) / dt, -c.decel_mps2, c.accel_mps2);
-      const double v1 = std::max(0.0, v + a * dt);
-      s += 0.5 * (v + v1) * dt;
-      v = v1;
-      if (!exact) s = std::min(s, L);
-    }
-    traj.p_E[k] = route::PointAt(path_E, s);
-  }
-  result.trajectory = traj;
-  result.gate = gate.Check(traj);
+  result.trajectory = TimeParameterise(path_E, v0, v_plan, /*stop_at_end=*/!exact, c);
+  result.gate = gate.Check(result.trajectory);
   if (!result.gate.accepted) {
-    return finish(FallbackStatus::kInfeasible, "path found but its trajectory fails the gate: " + result.gate.reason +
-                                                    " at " + std::to_string(result.gate.first_failure_s) + " s");
+    return Finish(&result, budget, FallbackStatus::kInfeasible,
+                  "path found but its trajectory fails the gate: " + result.gate.reason + " at " +
+                      std::to_string(result.gate.first_failure_s) + " s");
   }
   result.has_trajectory = true;
   std::ostringstream os;
   os << (exact ? "exact" : "approximate") << " path of " << std::fixed << std::setprecision(1) << result.path_length_m << " m";
-  return finish(exact ? FallbackStatus::kExactSolution : FallbackStatus::kApproximate, os.str());
+  return Finish(&result, budget, exact ? FallbackStatus::kExactSolution : FallbackStatus::kApproximate, os.str());
 }
 
 }  // namespace occloop

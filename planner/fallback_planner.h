@@ -32,15 +32,9 @@
 //              "budget_exceeded" in the detail) and is no longer
 //              reproducible. The cap is checked first, so a search that
 //              reaches the cap is never affected by the clock.
-//              Calibration (this 2-core machine, shared with parallel builds,
-//              load average 7-10; default suite, idm+gate and
-//              constant-velocity+gate, 625 fallback calls): searches that ran
-//              the full 600 iterations took median 6-10 ms, p95 12-50 ms,
-//              max 57 ms; exact solutions needed median 7-33, p95 383-538,
-//              max 571 iterations. 500 keeps a worst case of ~45 ms under
-//              that load (~10 ms unloaded) inside the 50 ms budget, and finds
-//              >= 95 % of the solutions a 50 ms clock found. max_iterations
-//              = 0 restores a clock-only search (not reproducible).
+//              max_iterations = 0 restores a clock-only search (not
+//              reproducible). How the defaults were chosen: planner/README.md,
+//              "Benchmark notes".
 // Time parameterisation: speed from the current speed towards v_plan at
 // accel_mps2 / decel_mps2; on an approximate path, also slowing to stop at the
 // path's end (v <= sqrt(2 decel (L - s))); past an exact path's end the
