@@ -428,6 +428,52 @@ void SetGateStatistics(const std::vector<DecisionRecord>& decisions, ClosedLoopM
   }
 }
 
+/// The smallest TTC at step `w` over the parties ScanParties considers.
+double StepTtc(const WorldState& w, const std::vector<Party>& parties, const EgoAtStep& ego) {
+  double ttc = kInf;
+  if (ego.abs_speed_mps < kStoppedSpeed_mps) return ttc;
+  for (const Party& p : parties) {
+    const Vec2 c(p.box.center.x(), p.box.center.y());
+    if ((c - ego.p_rear).dot(ego.heading) <= 0.0 || FootprintsCollide(ego.box, p.box)) continue;
+    ttc = std::min(ttc, TimeToCollision(ego.box, ego.v_W, p.box, p.v_W, ttc));
+  }
+  return ttc;
+}
+
+double PointSegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+/// The gap between two footprints: 0 when they touch, else the smallest
+/// corner-to-edge distance (exact for disjoint convex polygons).
+double FootprintGap(const Box& a, const Box& b) {
+  if (FootprintsCollide(a, b)) return 0.0;
+  const std::array<Vec2, 4> ca = a.Corners2(), cb = b.Corners2();
+  double gap = kInf;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      gap = std::min(gap, PointSegmentDistance(ca[i], cb[j], cb[(j + 1) % 4]));
+      gap = std::min(gap, PointSegmentDistance(cb[i], ca[j], ca[(j + 1) % 4]));
+    }
+  }
+  return gap;
+}
+
+double NearestAgentGap(const std::vector<Party>& parties, const EgoAtStep& ego) {
+  double gap = kInf;
+  for (const Party& p : parties) {
+    if (p.is_static) continue;
+    const double dx = p.box.center.x() - ego.box.center.x(), dy = p.box.center.y() - ego.box.center.y();
+    const double bound = std::hypot(dx, dy) - CircleRadius(p.box) - CircleRadius(ego.box);
+    if (bound >= gap) continue;  // cannot be nearer than the nearest so far
+    gap = std::min(gap, FootprintGap(ego.box, p.box));
+  }
+  return gap;
+}
+
 double DrivingScore(const ClosedLoopMetrics& m) {
   return m.route_completion * std::pow(kPenaltyPedestrian, m.at_fault_pedestrian_collisions) *
          std::pow(kPenaltyVehicle, m.at_fault_vehicle_collisions) * std::pow(kPenaltyStatic, m.at_fault_static_collisions) *
@@ -653,6 +699,65 @@ ClosedLoopMetrics ClosedLoopRecorder::Finish(const ExpertLog* expert) const {
   SetGateStatistics(decisions_, &m);
   m.driving_score = DrivingScore(m);
   return m;
+}
+
+EpisodeTimeline ClosedLoopRecorder::Timeline(const ExpertLog* expert) const {
+  EpisodeTimeline tl;
+  const bool has_drivable = HasDrivableArea(map_);
+  std::vector<double> accel;
+  for (size_t k = 0; k < steps_.size(); ++k) {
+    const WorldState& w = steps_[k];
+    const EgoAtStep ego = EgoAt(w.ego);
+    const std::vector<Party> parties = PartiesAt(w, map_);
+    tl.t_s.push_back(w.t_s);
+    tl.x_m.push_back(w.ego.X_WE.x);
+    tl.y_m.push_back(w.ego.X_WE.y);
+    tl.yaw_rad.push_back(w.ego.X_WE.yaw);
+    tl.speed_mps.push_back(w.ego.speed_mps);
+    accel.push_back(w.ego.accel_mps2);
+    tl.ttc_s.push_back(StepTtc(w, parties, ego));
+    tl.nearest_agent_m.push_back(NearestAgentGap(parties, ego));
+    tl.offroad.push_back(has_drivable && EgoOffroad(w.ego, map_));
+    if (RedLightViolationAt(steps_, k)) tl.red_light_t_s.push_back(w.t_s);
+  }
+  if (!accel.empty()) tl.accel_mps2 = SavitzkyGolay(accel, kAccelWindow, 2, 0, kSimStep_s);
+  tl.route_W = map_.route_W().points();
+  if (expert) {
+    for (const Pose2& X : expert->X_WE) tl.expert_W.push_back(X.translation());
+  }
+  return tl;
+}
+
+nlohmann::json EpisodeTimeline::ToJson() const {
+  auto num = [](double v) -> nlohmann::json {
+    if (!std::isfinite(v)) return nullptr;
+    return std::round(v * 1e3) / 1e3;
+  };
+  auto column = [&](const std::vector<double>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double x : v) a.push_back(num(x));
+    return a;
+  };
+  auto points = [&](const std::vector<Vec2>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const Vec2& p : v) a.push_back({num(p.x()), num(p.y())});
+    return a;
+  };
+  nlohmann::json off = nlohmann::json::array();
+  for (bool b : offroad) off.push_back(b ? 1 : 0);
+  return {{"schema", "occloop.timeline/1"},
+          {"t_s", column(t_s)},
+          {"x_m", column(x_m)},
+          {"y_m", column(y_m)},
+          {"yaw_rad", column(yaw_rad)},
+          {"speed_mps", column(speed_mps)},
+          {"accel_mps2", column(accel_mps2)},
+          {"ttc_s", column(ttc_s)},
+          {"nearest_agent_m", column(nearest_agent_m)},
+          {"offroad", off},
+          {"red_light_t_s", column(red_light_t_s)},
+          {"route_W", points(route_W)},
+          {"expert_W", points(expert_W)}};
 }
 
 }  // namespace occloop

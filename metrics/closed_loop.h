@@ -180,6 +180,23 @@ double RouteProgress(const Polyline2& route, const std::vector<Pose2>& X_WE);
 /// @throws std::invalid_argument if window is even or poly_order >= window.
 std::vector<double> SavitzkyGolay(const std::vector<double>& y, int window, int poly_order, int deriv, double dt_s);
 
+/// The series the metrics above are computed from, one entry per recorded
+/// step (0.1 s), for plots (report/ draws them; timeline.json keeps them).
+/// ttc_s: the smallest time to collision at that step over the parties the
+/// min-TTC metric considers (+inf when none is on a collision course or the
+/// ego stands). nearest_agent_m: the gap between the ego's footprint and the
+/// nearest agent's (0 in contact; +inf with no agent). accel_mps2: the
+/// smoothed longitudinal acceleration the comfort metric bounds.
+struct EpisodeTimeline {
+  std::vector<double> t_s, x_m, y_m, yaw_rad, speed_mps, accel_mps2, ttc_s, nearest_agent_m;
+  std::vector<bool> offroad;           ///< a corner off the drivable area (false on maps without one)
+  std::vector<double> red_light_t_s;   ///< red-light violations
+  std::vector<Vec2> route_W;           ///< the route's polyline points
+  std::vector<Vec2> expert_W;          ///< the expert's path (every step), empty without one
+  /// Columnar ("t_s": [...], ...), numbers rounded to 1e-3, non-finite as null.
+  nlohmann::json ToJson() const;
+};
+
 /// Accumulates an episode step by step, then computes the metrics.
 /// Copyable (it holds a borrowed map and value data).
 class ClosedLoopRecorder {
@@ -199,6 +216,8 @@ class ClosedLoopRecorder {
 
   /// @param expert the expert's log for this scenario and seed, when known.
   ClosedLoopMetrics Finish(const ExpertLog* expert) const;
+  /// The per-step series of the recorded steps.
+  EpisodeTimeline Timeline(const ExpertLog* expert) const;
 
  private:
   const StaticMap& map_;

@@ -104,6 +104,46 @@ TEST(ClosedLoopTest, StaticObstacleOneAtFaultEpisodeAndTtc) {
   EXPECT_NEAR(m.driving_score, 0.5 * 0.65, 1e-9);
 }
 
+// The ego at 10 m/s closes on a car ahead at 5 m/s: the gap between the
+// footprints shrinks by 0.5 m per step from 40 - 2 - 2.542 = 35.458 m (the car's
+// rear at 38, the ego's front 2.542 m ahead of its rear axle) and the TTC is
+// the gap over the closing speed of 5 m/s. Standing, the ego has no TTC.
+TEST(ClosedLoopTest, TimelineTtcAndGapPerStep) {
+  const StaticMap map = StraightMap();
+  ClosedLoopRecorder rec(map);
+  for (int k = 0; k < 21; ++k) {
+    WorldState w = EgoAt(k, 1.0 * k, 0, 0, 10.0);
+    w.agents.push_back(Car("lead", 40.0 + 0.5 * k, 0, 5.0));
+    rec.AddStep(w);
+  }
+  WorldState stopped = EgoAt(21, 21.0, 0, 0, 0.0);
+  rec.AddStep(stopped);
+  ExpertLog expert;
+  expert.X_WE = {Pose2(0, 0, 0), Pose2(1, 0, 0)};
+  const EpisodeTimeline tl = rec.Timeline(&expert);
+  ASSERT_EQ(tl.t_s.size(), 22u);
+  for (int k = 0; k < 21; ++k) {
+    const double gap = 35.458 - 0.5 * k;
+    EXPECT_NEAR(tl.nearest_agent_m[k], gap, 1e-9) << k;
+    EXPECT_NEAR(tl.ttc_s[k], gap / 5.0, 1e-3) << k;
+    EXPECT_NEAR(tl.speed_mps[k], 10.0, 1e-12);
+    EXPECT_FALSE(tl.offroad[k]);
+  }
+  EXPECT_TRUE(std::isinf(tl.ttc_s[21])) << "standing";
+  EXPECT_TRUE(std::isinf(tl.nearest_agent_m[21])) << "no agent at the last step";
+  EXPECT_EQ(tl.route_W.size(), 2u);
+  EXPECT_EQ(tl.expert_W.size(), 2u);
+  // The per-step TTC agrees with the metric's minimum.
+  double min_ttc = INFINITY;
+  for (double t : tl.ttc_s) min_ttc = std::min(min_ttc, t);
+  EXPECT_NEAR(rec.Finish(nullptr).min_ttc_s, min_ttc, 1e-3);
+  const nlohmann::json j = tl.ToJson();
+  EXPECT_EQ(j["ttc_s"].size(), 22u);
+  EXPECT_TRUE(j["ttc_s"][21].is_null());
+  EXPECT_EQ(j["nearest_agent_m"][0].dump(), "35.458");
+  EXPECT_EQ(j["schema"], "occloop.timeline/1");
+}
+
 TEST(ClosedLoopTest, SeparateContactsCountTwiceOneContactOnce) {
   const StaticMap map = StraightMap();
   ClosedLoopRecorder rec(map);
