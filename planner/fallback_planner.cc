@@ -233,8 +233,8 @@ class TimedDubinsMotionValidator final : public ob::MotionValidator {
 };
 
 /// Ends the RRT search (see "budget" in the header): the iteration cap first,
-/// which makes the end deterministic, then the clock, counted from this
-/// object's construction at the start of Plan, as a safety net.
+/// which makes the end deterministic, then (only when budget_ms > 0) the clock,
+/// counted from this object's construction at the start of Plan.
 class SearchBudget {
  public:
   SearchBudget(long max_iterations, double budget_ms)
@@ -250,7 +250,7 @@ class SearchBudget {
       cap_reached_ = true;
       return true;
     }
-    if (ElapsedMs() >= budget_ms_) {
+    if (budget_ms_ > 0.0 && ElapsedMs() >= budget_ms_) {
       clock_expired_ = true;
       return true;
     }
@@ -454,8 +454,10 @@ bool IsFallbackSuccessName(std::string_view name) {
 }
 
 void FallbackConfig::Validate() const {
-  Require(std::isfinite(budget_ms) && budget_ms > 0, "budget_ms", budget_ms, "> 0");
+  Require(std::isfinite(budget_ms) && budget_ms >= 0, "budget_ms", budget_ms, ">= 0 (0: no wall-clock limit)");
   Require(max_iterations >= 0, "max_iterations", static_cast<double>(max_iterations), ">= 0");
+  Require(max_iterations > 0 || budget_ms > 0, "max_iterations", static_cast<double>(max_iterations),
+          "> 0 when budget_ms is 0 (the search needs an end)");
   Require(std::isfinite(min_speed_mps) && min_speed_mps > 0, "min_speed_mps", min_speed_mps, "> 0");
   Require(std::isfinite(max_speed_mps) && max_speed_mps >= min_speed_mps, "max_speed_mps", max_speed_mps,
           ">= min_speed_mps");

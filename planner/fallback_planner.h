@@ -23,18 +23,19 @@
 //              bound; motions checked along one Dubins path each,
 //              by TimedDubinsMotionValidator), then a deterministic greedy
 //              shortcut (furthest valid Dubins connection).
-//   budget     max_iterations RRT iterations (default 500): this, not the
-//              clock, ends a search that finds no goal, so the result never
-//              depends on machine speed or load. budget_ms (default 50 ms,
-//              counted from the start of Plan) is only a safety net: when it
-//              fires before the cap, the search stops there, the result says
+//   budget     max_iterations RRT iterations (default 500) end a search that
+//              finds no goal, so the result never depends on machine speed or
+//              load. budget_ms (default 0: off) adds an opt-in wall-clock
+//              limit, counted from the start of Plan, for users who need a
+//              latency bound more than reproducibility: when it fires before
+//              the cap, the search stops there, the result says
 //              budget_exceeded (FallbackResult, GateDecision, and
 //              "budget_exceeded" in the detail) and is no longer
 //              reproducible. The cap is checked first, so a search that
 //              reaches the cap is never affected by the clock.
-//              max_iterations = 0 restores a clock-only search (not
-//              reproducible). How the defaults were chosen: planner/README.md,
-//              "Benchmark notes".
+//              max_iterations = 0 with budget_ms > 0 is a clock-only search
+//              (not reproducible); one of the two must be set. How the cap
+//              was chosen: planner/README.md, "Benchmark notes".
 // Time parameterisation: speed from the current speed towards v_plan at
 // accel_mps2 / decel_mps2; on an approximate path, also slowing to stop at the
 // path's end (v <= sqrt(2 decel (L - s))); past an exact path's end the
@@ -92,7 +93,7 @@ bool IsFallbackSuccessName(std::string_view name);
 constexpr uint32_t kOmplProcessSeed = 20240601;
 
 struct FallbackConfig {
-  double budget_ms = 50.0;             ///< wall-clock safety net (see "budget" above)
+  double budget_ms = 0.0;              ///< opt-in wall-clock limit, 0 = none (see "budget" above)
   long max_iterations = 500;           ///< RRT iterations: the deterministic budget; 0 = only the clock
   uint32_t seed = 1;                   ///< per-call sampler seed
   double min_speed_mps = 2.0;
@@ -124,7 +125,7 @@ struct FallbackResult {
   Trajectory trajectory;         ///< ego frame; meaningful when has_trajectory
   double planning_time_ms = 0.0; ///< wall time including setup (not deterministic)
   long iterations = 0;           ///< RRT iterations run (<= FallbackConfig.max_iterations)
-  /// The wall-clock safety net (budget_ms) ended the search before the
+  /// The wall-clock limit (budget_ms) ended the search before the
   /// iteration cap: this result depends on machine speed and load.
   bool budget_exceeded = false;
   double path_length_m = 0.0;

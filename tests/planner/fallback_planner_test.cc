@@ -50,7 +50,7 @@ TEST(FallbackPlanner, FindsAPathAroundABlockedLaneInAtLeast99Of100SeededRuns) {
     config.seed = seed;
     const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
     times.push_back(r.planning_time_ms);
-    if (r.status == FallbackStatus::kExactSolution && r.planning_time_ms <= config.budget_ms) {
+    if (r.status == FallbackStatus::kExactSolution) {
       ++solved;
       // It passes the gate and swerves into the left lane to get by.
       EXPECT_TRUE(r.has_trajectory);
@@ -178,13 +178,24 @@ TEST(FallbackPlanner, ReportsInfeasibleWhenTheStartIsInCollision) {
 
 TEST(FallbackPlanner, ConfigIsValidated) {
   FallbackConfig c;
-  c.budget_ms = 0.0;
+  c.budget_ms = -1.0;
   try {
     FallbackPlanner p(c);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "FallbackConfig.budget_ms must be > 0, got 0");
+    EXPECT_STREQ(e.what(), "FallbackConfig.budget_ms must be >= 0 (0: no wall-clock limit), got -1");
   }
+  c.budget_ms = 0.0;
+  c.max_iterations = 0;
+  try {
+    FallbackPlanner p(c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "FallbackConfig.max_iterations must be > 0 when budget_ms is 0 (the search needs an end), got 0");
+  }
+  // The default is reproducible: no clock, the cap alone ends a search.
+  EXPECT_EQ(FallbackConfig{}.budget_ms, 0.0);
+  EXPECT_GT(FallbackConfig{}.max_iterations, 0);
 }
 
 TEST(GatedPlanner, AcceptsFallsBackAndStops) {
