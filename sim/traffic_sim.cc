@@ -72,6 +72,53 @@ bool IsDigits(const std::string& s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
 }
 
+/// SUMO's command line for the setup: network, routes, additionals, and the
+/// options every episode runs with (0.1 s steps, no teleports, collisions
+/// only warned about: occloop detects them itself).
+std::vector<std::string> SumoArgs(const SimSetup& setup) {
+  std::vector<std::string> args = {"sumo", "-n", setup.net_file};
+  auto join = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+    return s;
+  };
+  if (!setup.route_files.empty()) { args.push_back("-r"); args.push_back(join(setup.route_files)); }
+  if (!setup.additional_files.empty()) { args.push_back("-a"); args.push_back(join(setup.additional_files)); }
+  const std::vector<std::string> opts = {
+      "--seed", std::to_string(setup.seed % 2147483647ULL),
+      "--step-length", "0.1",
+      "--collision.action", "warn",
+      "--collision.mingap-factor", "0",
+      "--time-to-teleport", "-1",
+      "--time-to-teleport.highways", "-1",
+      "--no-step-log", "true",
+      "--duration-log.disable", "true",
+      "--xml-validation", "never",
+      "--xml-validation.net", "never",
+      "--xml-validation.routes", "never",
+      "--default.action-step-length", "0.1",
+      "--device.rerouting.probability", "0"};
+  args.insert(args.end(), opts.begin(), opts.end());
+  return args;
+}
+
+/// The ego's vType: SUMO's default passenger car with occloop's ego dimensions.
+/// @throws libsumo::TraCIException.
+void AddEgoType() {
+  libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
+  libsumo::VehicleType::setVehicleClass(kEgoType, "passenger");
+  libsumo::VehicleType::setLength(kEgoType, kEgoLength_m);
+  libsumo::VehicleType::setWidth(kEgoType, kEgoWidth_m);
+  libsumo::VehicleType::setHeight(kEgoType, kEgoHeight_m);
+  // The expert is an attentive driver: no random dawdling (Krauss sigma),
+  // so its log is a smooth reference.
+  libsumo::VehicleType::setImperfection(kEgoType, 0.0);
+  // ... who keeps to the speed limit (SUMO draws a speed factor per vehicle
+  // otherwise, up to 2x the limit).
+  libsumo::VehicleType::setSpeedFactor(kEgoType, 1.0);
+  libsumo::VehicleType::setSpeedDeviation(kEgoType, 0.0);
+}
+
 }  // namespace
 
 Occ3dClass Occ3dClassFromSumo(const std::string& vclass, const std::string& type_id, const std::string& occ3d_param) {
@@ -152,6 +199,18 @@ class TrafficSim::Impl {
   // True for SUMO's emergency-braking warning about a background vehicle
   // farther from the ego than agent_radius_m (outside the episode's world).
   bool FarFromEgo(const std::string& line);
+  // Start()'s steps, in order.
+  void CheckSetup();
+  void OpenCapture();
+  void LoadSumo(const std::vector<std::string>& args);
+  // The ego's route must exist and be connected (clear message before SUMO sees it).
+  Polyline2 EgoRouteCentreline();
+  // Adds the ego and the props, then steps until the ego is in the network:
+  // that step is t = 0. Returns the props' obstacles.
+  std::vector<StaticObstacle> AddAndInsertEgo();
+  bool StepUntilEgoInserted();
+  void WarnUninsertedProps();
+  void ReadFirstState();
   void AddProps(std::vector<StaticObstacle>* obstacles);
   void ReadState(const Pose2* X_WE, double speed_mps);
   void ReadAgents();
@@ -270,6 +329,26 @@ void TrafficSim::Impl::Start() {
   if (const char* home = std::getenv("SUMO_HOME"); home == nullptr || *home == '\0') {
     setenv("SUMO_HOME", "/usr/share/sumo", 0);
   }
+  CheckSetup();
+  OpenCapture();
+  LoadSumo(SumoArgs(setup_));
+  Polyline2 route_W = EgoRouteCentreline();
+  std::vector<StaticObstacle> obstacles = AddAndInsertEgo();
+  WarnUninsertedProps();
+  if (!setup_.expert_drives_ego) {
+    libsumo::Vehicle::setSpeedMode(kEgoId, 0);
+    libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
+  }
+  map_ = ExtractStaticMap(std::move(obstacles), std::move(route_W));
+  pending_events_ = setup_.events;
+  std::stable_sort(pending_events_.begin(), pending_events_.end(),
+                   [](const SimEvent& a, const SimEvent& b) { return a.t_s < b.t_s; });
+  ReadFirstState();
+  Log().debug("{}: ego inserted at SUMO time {:.1f} s on lane '{}'", setup_.scenario_file,
+              libsumo::Simulation::getTime(), state_.ego_lane_id);
+}
+
+void TrafficSim::Impl::CheckSetup() {
   namespace fs = std::filesystem;
   auto must_exist = [&](const std::string& f, const char* what) {
     if (f.empty() || !fs::is_regular_file(f)) Fail(std::string(what) + " '" + f + "' does not exist");
@@ -279,36 +358,19 @@ void TrafficSim::Impl::Start() {
   for (const auto& a : setup_.additional_files) must_exist(a, "additional file");
   if (setup_.ego.route_edges.empty()) Fail("ego route is empty");
   if (!(setup_.duration_s > 0.0)) Fail("duration_s must be > 0, got " + Fmt(setup_.duration_s));
+}
 
+void TrafficSim::Impl::OpenCapture() {
+  namespace fs = std::filesystem;
   static std::atomic<int> counter{0};
   capture_path_ = (fs::temp_directory_path() /
                    ("occloop-sumo-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + ".log"))
                       .string();
   capture_fd_ = open(capture_path_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_APPEND, 0600);
   if (capture_fd_ < 0) Fail("cannot create the SUMO message capture file '" + capture_path_ + "'");
-  std::vector<std::string> args = {"sumo", "-n", setup_.net_file};
-  auto join = [](const std::vector<std::string>& v) {
-    std::string s;
-    for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
-    return s;
-  };
-  if (!setup_.route_files.empty()) { args.push_back("-r"); args.push_back(join(setup_.route_files)); }
-  if (!setup_.additional_files.empty()) { args.push_back("-a"); args.push_back(join(setup_.additional_files)); }
-  const std::vector<std::string> opts = {
-      "--seed", std::to_string(setup_.seed % 2147483647ULL),
-      "--step-length", "0.1",
-      "--collision.action", "warn",
-      "--collision.mingap-factor", "0",
-      "--time-to-teleport", "-1",
-      "--time-to-teleport.highways", "-1",
-      "--no-step-log", "true",
-      "--duration-log.disable", "true",
-      "--xml-validation", "never",
-      "--xml-validation.net", "never",
-      "--xml-validation.routes", "never",
-      "--default.action-step-length", "0.1",
-      "--device.rerouting.probability", "0"};
-  args.insert(args.end(), opts.begin(), opts.end());
+}
+
+void TrafficSim::Impl::LoadSumo(const std::vector<std::string>& args) {
   CaptureBegin();
   try {
     libsumo::Simulation::start(args);
@@ -320,8 +382,9 @@ void TrafficSim::Impl::Start() {
   CaptureEnd();
   started_ = true;
   CollectSumoMessages();
+}
 
-  // The ego's route must exist and be connected (clear message before SUMO sees it).
+Polyline2 TrafficSim::Impl::EgoRouteCentreline() {
   const EgoSetup& ego = setup_.ego;
   Polyline2 route_W;
   try {
@@ -330,22 +393,15 @@ void TrafficSim::Impl::Start() {
   } catch (const SimError& e) {
     Fail(e.what());
   }
+  return route_W;
+}
 
+std::vector<StaticObstacle> TrafficSim::Impl::AddAndInsertEgo() {
+  const EgoSetup& ego = setup_.ego;
   std::vector<StaticObstacle> obstacles;
   CaptureBegin();
   try {
-    libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
-    libsumo::VehicleType::setVehicleClass(kEgoType, "passenger");
-    libsumo::VehicleType::setLength(kEgoType, kEgoLength_m);
-    libsumo::VehicleType::setWidth(kEgoType, kEgoWidth_m);
-    libsumo::VehicleType::setHeight(kEgoType, kEgoHeight_m);
-    // The expert is an attentive driver: no random dawdling (Krauss sigma),
-    // so its log is a smooth reference.
-    libsumo::VehicleType::setImperfection(kEgoType, 0.0);
-    // ... who keeps to the speed limit (SUMO draws a speed factor per vehicle
-    // otherwise, up to 2x the limit).
-    libsumo::VehicleType::setSpeedFactor(kEgoType, 1.0);
-    libsumo::VehicleType::setSpeedDeviation(kEgoType, 0.0);
+    AddEgoType();
     libsumo::Route::add("occloop_ego_route", ego.route_edges);
     AddProps(&obstacles);
     libsumo::Vehicle::add(kEgoId, "occloop_ego_route", kEgoType, Fmt(ego.depart_s), ego.depart_lane,
@@ -355,9 +411,19 @@ void TrafficSim::Impl::Start() {
     const std::string log = ReadErrorLog();
     Fail(std::string("SUMO rejected the ego or a prop: ") + e.what() + (log.empty() ? "" : " (" + log + ")"));
   }
+  const bool inserted = StepUntilEgoInserted();
+  CaptureEnd();
+  CollectSumoMessages();
+  if (!inserted) {
+    const std::string log = ReadErrorLog();
+    Fail("the ego was never inserted on edge '" + ego.route_edges[0] + "' (depart " + Fmt(ego.depart_s) +
+         " s, waited " + Fmt(kMaxInsertionWait_s) + " s)" + (log.empty() ? "" : ": " + log));
+  }
+  return obstacles;
+}
 
-  // Step until the ego is in the network: that step is t = 0.
-  const long max_steps = static_cast<long>(std::ceil((ego.depart_s + kMaxInsertionWait_s) / kStepLength_s));
+bool TrafficSim::Impl::StepUntilEgoInserted() {
+  const long max_steps = static_cast<long>(std::ceil((setup_.ego.depart_s + kMaxInsertionWait_s) / kStepLength_s));
   bool inserted = false;
   try {
     for (long k = 0; k < max_steps && !inserted; ++k) {
@@ -374,13 +440,10 @@ void TrafficSim::Impl::Start() {
     const std::string log = ReadErrorLog();
     Fail(std::string("SUMO failed while inserting the ego: ") + e.what() + (log.empty() ? "" : " (" + log + ")"));
   }
-  CaptureEnd();
-  CollectSumoMessages();
-  if (!inserted) {
-    const std::string log = ReadErrorLog();
-    Fail("the ego was never inserted on edge '" + ego.route_edges[0] + "' (depart " + Fmt(ego.depart_s) +
-         " s, waited " + Fmt(kMaxInsertionWait_s) + " s)" + (log.empty() ? "" : ": " + log));
-  }
+  return inserted;
+}
+
+void TrafficSim::Impl::WarnUninsertedProps() {
   for (const auto& pv : prop_vehicles_) {
     const auto ids = libsumo::Vehicle::getIDList();
     if (std::find(ids.begin(), ids.end(), pv) == ids.end()) {
@@ -388,14 +451,9 @@ void TrafficSim::Impl::Start() {
       Log().info("{}: prop vehicle '{}' could not be inserted", setup_.scenario_file, pv);
     }
   }
-  if (!setup_.expert_drives_ego) {
-    libsumo::Vehicle::setSpeedMode(kEgoId, 0);
-    libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
-  }
-  map_ = ExtractStaticMap(std::move(obstacles), std::move(route_W));
-  pending_events_ = setup_.events;
-  std::stable_sort(pending_events_.begin(), pending_events_.end(),
-                   [](const SimEvent& a, const SimEvent& b) { return a.t_s < b.t_s; });
+}
+
+void TrafficSim::Impl::ReadFirstState() {
   state_.step = 0;
   state_.t_s = 0.0;
   ReadState(nullptr, 0.0);
@@ -403,8 +461,6 @@ void TrafficSim::Impl::Start() {
   prev_yaw_ = state_.ego.X_WE.yaw;
   state_.ego.accel_mps2 = setup_.expert_drives_ego ? state_.ego.accel_mps2 : 0.0;
   state_.ego.yaw_rate_rps = 0.0;
-  Log().debug("{}: ego inserted at SUMO time {:.1f} s on lane '{}'", setup_.scenario_file,
-              libsumo::Simulation::getTime(), state_.ego_lane_id);
 }
 
 void TrafficSim::Impl::AddProps(std::vector<StaticObstacle>* obstacles) {
