@@ -224,6 +224,393 @@ double SimulatedSeconds(const EpisodeResult& r) {
   return it != r.metrics.end() && it->is_number() ? it->get<double>() : 0.0;
 }
 
+// --- The steps of RunBatch ---
+
+/// @throws std::invalid_argument for a negative timeout, jobs < 1, no --out or an unknown planner.
+void ValidateBatchOptions(const BatchOptions& options) {
+  if (!(options.episode_timeout_s >= 0)) {
+    throw std::invalid_argument("--episode-timeout-s must be >= 0, got " + std::to_string(options.episode_timeout_s));
+  }
+  if (options.jobs < 1) throw std::invalid_argument("-j must be >= 1, got " + std::to_string(options.jobs));
+  if (options.out_dir.empty()) throw std::invalid_argument("--out must name a folder");
+  ValidatePlannerName(options.planner);
+}
+
+/// options.loop with the batch's planner, resolved, the render size fixed.
+LoopOptions ResolveBatchLoop(const BatchOptions& options) {
+  LoopOptions loop = options.loop;
+  loop.planner = options.planner;
+  loop.Resolve();
+  loop.ResolveRenderSize();
+  return loop;
+}
+
+/// The suite indices of the shard, in suite order.
+std::vector<int> ShardEntries(const Suite& suite, const Shard& shard) {
+  std::vector<int> selected;
+  for (size_t i = 0; i < suite.entries.size(); ++i) {
+    if (shard.Contains(i)) selected.push_back(static_cast<int>(i));
+  }
+  return selected;
+}
+
+/// run.yaml of this batch, listing the `selected` runs.
+RunConfig MakeRunConfig(const BatchOptions& options, const Suite& suite, const LoopOptions& loop,
+                        const std::string& cache_dir, const std::vector<int>& selected) {
+  RunConfig config;
+  config.occloop_version = OCCLOOP_VERSION;
+  config.suite_file = options.suite_file;
+  config.suite_name = suite.name;
+  config.suite_entries = static_cast<int>(suite.entries.size());
+  config.planner = options.planner;
+  config.perception = loop.perception;
+  config.model = loop.model_spec;
+  config.render_width = loop.needs_sensors() ? loop.render_width : 0;
+  config.render_height = loop.needs_sensors() ? loop.render_height : 0;
+  config.model_threads = loop.model_threads;
+  config.video = loop.video;
+  config.jobs = options.jobs;
+  config.shard_index = options.shard.index;
+  config.shard_count = options.shard.count;
+  config.resume = options.resume;
+  config.cache_dir = cache_dir;
+  for (int index : selected) {
+    const SuiteEntry& entry = suite.entries[static_cast<size_t>(index)];
+    config.runs.push_back({index, entry.run_id(), entry.scenario_file, entry.seed});
+  }
+  return config;
+}
+
+/// The selected runs still to do, in suite order: all of them, or with
+/// --resume those without an ok result.json of this planner and index
+/// (counted in `skipped`). An unreadable result.json is re-run, with a warning.
+std::deque<int> PendingRuns(const BatchOptions& options, const Suite& suite, const std::vector<int>& selected,
+                            size_t* skipped) {
+  std::deque<int> pending;
+  for (int index : selected) {
+    const SuiteEntry& entry = suite.entries[static_cast<size_t>(index)];
+    const std::string run_dir = RunDir(options.out_dir, entry.run_id());
+    if (options.resume) {
+      try {
+        const std::optional<EpisodeResult> previous = ReadResult(run_dir);
+        if (previous && previous->ok && previous->id.planner == options.planner && previous->id.index == index) {
+          ++*skipped;
+          continue;
+        }
+      } catch (const InputError& e) {
+        Log().warn("re-running {}: its result.json is unreadable: {}", entry.run_id(), e.what());
+      }
+    }
+    pending.push_back(index);
+  }
+  return pending;
+}
+
+/// The command line of an exec'd worker (`occloop worker ...`).
+std::vector<std::string> WorkerArgs(const BatchOptions& options, const LoopOptions& loop, const std::string& worker_exe,
+                                    const std::string& cache_dir) {
+  std::vector<std::string> worker_args = {worker_exe,        "--log-level", options.log_level, "worker",
+                                          "--suite",         options.suite_file, "--planner", options.planner,
+                                          "--out",           options.out_dir,    "--cache",   cache_dir,
+                                          "--perception",    loop.perception,    "--model-threads",
+                                          std::to_string(loop.model_threads)};
+  if (loop.uses_model()) {
+    worker_args.push_back("--model");
+    worker_args.push_back(loop.model_spec);
+  }
+  if (loop.render_width > 0) {
+    worker_args.push_back("--render-size");
+    worker_args.push_back(std::to_string(loop.render_width) + "x" + std::to_string(loop.render_height));
+  }
+  if (loop.video) worker_args.push_back("--video");
+  return worker_args;
+}
+
+/// What a forked worker serving in process runs with (the same as WorkerArgs says).
+WorkerOptions InProcessWorkerOptions(const BatchOptions& options, const LoopOptions& loop, const std::string& cache_dir) {
+  WorkerOptions in_process;
+  in_process.suite_file = options.suite_file;
+  in_process.planner = options.planner;
+  in_process.loop = loop;
+  in_process.out_dir = options.out_dir;
+  in_process.cache_dir = cache_dir;
+  return in_process;
+}
+
+/// The identity of suite entry `index` in this batch (planner, perception, model).
+RunIdentity BatchRunIdentity(const Suite& suite, int index, const std::string& planner, const LoopOptions& loop) {
+  RunIdentity id = RunIdentity::FromEntry(suite.entries[static_cast<size_t>(index)], index, planner);
+  id.perception = loop.perception;
+  id.model = loop.model_spec;
+  return id;
+}
+
+/// The batch's worker slots and the runs they hold: spawns workers into free
+/// slots (replacing dead ones), hands out the pending runs one at a time,
+/// reads the replies, kills a worker over the episode timeout, and records
+/// the run a dying worker held. Reports progress through options.on_event.
+class WorkerPool {
+ public:
+  /// Emits the first (empty) progress event. `report` counts executed runs and crashes.
+  WorkerPool(const BatchOptions& options, const Suite& suite, const LoopOptions& loop, const std::string& cache_dir,
+             const std::string& worker_exe, std::deque<int> pending, Clock::time_point t0, BatchReport* report);
+
+  /// Returns when every pending run has a result and every worker has exited.
+  /// @throws std::runtime_error when workers cannot be started or polled, or
+  ///   a worker sends a reply outside the protocol.
+  void Run();
+
+ private:
+  void Emit(BatchEvent event);
+  RunIdentity IdentityOf(int index) const { return BatchRunIdentity(suite_, index, options_.planner, loop_); }
+  void FillSlots();
+  void KillOverdue();
+  /// Reads what worker `w` sent: replies, or end of file (the worker is gone).
+  void Service(Worker* w);
+  void HandleReply(Worker* w, const std::string& line);
+  /// Reaps a worker whose pipe closed, recording the run it held.
+  void Reap(Worker* w);
+  void HandleCrash(Worker* w, int status);
+  void Dispatch(Worker* w);
+  void FinishRun(int index, bool ok, const std::string& error, double wall_s);
+
+  const BatchOptions& options_;
+  const Suite& suite_;
+  const LoopOptions& loop_;
+  const Clock::time_point t0_;
+  BatchReport* report_;
+  std::deque<int> pending_;
+  ProgressState progress_;
+  std::vector<std::string> worker_args_;
+  // The workers are forked and serve in process (start-up in milliseconds;
+  // a model batch's workers each load the torch plugin themselves), unless
+  // this process has loaded torch (a program that trained or ran a model
+  // before calling RunBatch): then they exec the binary afresh (SpawnWorker).
+  bool serve_in_process_ = false;
+  WorkerOptions in_process_;
+  std::vector<Worker> workers_;
+};
+
+WorkerPool::WorkerPool(const BatchOptions& options, const Suite& suite, const LoopOptions& loop,
+                       const std::string& cache_dir, const std::string& worker_exe, std::deque<int> pending,
+                       Clock::time_point t0, BatchReport* report)
+    : options_(options), suite_(suite), loop_(loop), t0_(t0), report_(report), pending_(std::move(pending)) {
+  progress_.total = pending_.size();
+  progress_.skipped = report_->skipped;
+  Emit({});
+  worker_args_ = WorkerArgs(options_, loop_, worker_exe, cache_dir);
+  serve_in_process_ = options_.worker_exe.empty() && !model::TorchBackendLoaded();
+  in_process_ = InProcessWorkerOptions(options_, loop_, cache_dir);
+  workers_.resize(std::min(static_cast<size_t>(options_.jobs), pending_.size()));
+}
+
+void WorkerPool::Emit(BatchEvent event) {
+  if (!options_.on_event) return;
+  progress_.elapsed_s = SecondsSince(t0_);
+  event.progress = progress_;
+  options_.on_event(event);
+}
+
+void WorkerPool::Run() {
+  while (true) {
+    FillSlots();
+    std::vector<pollfd> fds;
+    std::vector<size_t> owner;
+    for (size_t k = 0; k < workers_.size(); ++k) {
+      if (!workers_[k].alive()) continue;
+      fds.push_back({workers_[k].from_fd, POLLIN, 0});
+      owner.push_back(k);
+    }
+    if (fds.empty()) break;
+    const int ready = ::poll(fds.data(), fds.size(), 1000);
+    if (ready < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error(std::string("poll on worker pipes failed: ") + std::strerror(errno));
+    }
+    if (options_.episode_timeout_s > 0) KillOverdue();
+    if (ready == 0) {
+      Emit({});  // refresh elapsed time / ETA
+      continue;
+    }
+    for (size_t f = 0; f < fds.size(); ++f) {
+      if (fds[f].revents != 0) Service(&workers_[owner[f]]);
+    }
+  }
+}
+
+/// Fills empty slots while work remains (replacing crashed workers).
+void WorkerPool::FillSlots() {
+  for (size_t k = 0; k < workers_.size(); ++k) {
+    if (workers_[k].alive() || pending_.empty()) continue;
+    const std::string log_path = (fs::path(options_.out_dir) / "logs" / ("worker-" + std::to_string(k) + ".log")).string();
+    workers_[k] = SpawnWorker(worker_args_, log_path, serve_in_process_ ? &in_process_ : nullptr);
+    workers_[k].log_path = log_path;
+    Dispatch(&workers_[k]);
+  }
+}
+
+void WorkerPool::KillOverdue() {
+  for (Worker& w : workers_) {
+    // A worker that has not started the run yet (loading libraries, the
+    // suite) gets kWorkerStartupGrace_s on top.
+    const double limit_s = options_.episode_timeout_s + (w.task_running ? 0.0 : kWorkerStartupGrace_s);
+    if (w.alive() && w.task >= 0 && !w.timed_out && SecondsSince(w.task_started) > limit_s) {
+      w.timed_out = true;
+      ::kill(w.pid, SIGKILL);  // its EOF follows; the run is recorded then
+    }
+  }
+}
+
+void WorkerPool::Service(Worker* w) {
+  char chunk[512];
+  const ssize_t n = ::read(w->from_fd, chunk, sizeof(chunk));
+  if (n < 0 && errno == EINTR) return;
+  if (n > 0) {
+    w->buffer.append(chunk, static_cast<size_t>(n));
+    size_t nl;
+    while ((nl = w->buffer.find('\n')) != std::string::npos) {
+      const std::string line = w->buffer.substr(0, nl);
+      w->buffer.erase(0, nl + 1);
+      HandleReply(w, line);
+    }
+    return;
+  }
+  Reap(w);  // end of file (or a read error): the worker is gone
+}
+
+/// One protocol line: "<index> start", "<index> ok" or "<index> failed".
+void WorkerPool::HandleReply(Worker* w, const std::string& line) {
+  const size_t space = line.find(' ');
+  const int index = space == std::string::npos ? -1 : std::atoi(line.substr(0, space).c_str());
+  if (index != w->task || w->task < 0) {
+    throw std::runtime_error("worker " + std::to_string(w->pid) + " sent an unexpected reply \"" + line +
+                             "\" (running suite index " + std::to_string(w->task) + ")");
+  }
+  const std::string word = line.substr(space + 1);
+  if (word == "start") {
+    w->task_started = Clock::now();
+    w->task_running = true;
+    return;
+  }
+  if (word != "ok" && word != "failed") {
+    throw std::runtime_error("worker " + std::to_string(w->pid) + " sent an unexpected reply \"" + line + "\"");
+  }
+  const bool ok = word == "ok";
+  std::string error;
+  if (!ok) {
+    try {
+      if (auto r = ReadResult(RunDir(options_.out_dir, IdentityOf(index).run_id))) error = r->error;
+    } catch (const InputError& e) {
+      error = e.what();
+    }
+  }
+  const double wall_s = SecondsSince(w->task_started);
+  w->task = -1;
+  FinishRun(index, ok, error, wall_s);
+  Dispatch(w);
+}
+
+void WorkerPool::Reap(Worker* w) {
+  CloseFd(&w->from_fd);
+  CloseFd(&w->to_fd);
+  int status = 0;
+  while (::waitpid(w->pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (w->task >= 0) {
+    HandleCrash(w, status);
+  } else if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+    Log().warn("worker {} {} while idle", w->pid, DescribeExit(status));
+  }
+  *w = Worker{};
+}
+
+/// The worker died holding a run: its own result.json if it wrote one, else a failed one naming the reason.
+void WorkerPool::HandleCrash(Worker* w, int status) {
+  ++report_->worker_crashes;
+  const int index = w->task;
+  const RunIdentity id = IdentityOf(index);
+  const std::string run_dir = RunDir(options_.out_dir, id.run_id);
+  std::optional<EpisodeResult> written;
+  try {
+    written = ReadResult(run_dir);
+  } catch (const InputError&) {
+  }
+  const std::string reason = w->timed_out ? "killed after exceeding the episode timeout of " +
+                                                FormatSeconds(options_.episode_timeout_s) + " s"
+                                          : DescribeExit(status);
+  Log().warn("worker {} running {} {}; see {}", w->pid, id.run_id, reason, (fs::path(options_.out_dir) / "logs").string());
+  if (written && written->id.index == index) {
+    FinishRun(index, written->ok, written->error, SecondsSince(w->task_started));
+    return;
+  }
+  const std::string last_error = LastErrorLine(w->log_path);
+  const EpisodeResult failed = FailedResult(id, id.scenario_file + ": worker process " + reason + " while running " +
+                                                    id.run_id + (last_error.empty() ? "" : ": " + last_error));
+  WriteResult(run_dir, failed);
+  FinishRun(index, false, failed.error, SecondsSince(w->task_started));
+}
+
+/// Hands `w` the next pending run, or closes its stdin when none is left.
+void WorkerPool::Dispatch(Worker* w) {
+  if (pending_.empty()) {
+    CloseFd(&w->to_fd);  // no more work: the worker exits at end of input
+    return;
+  }
+  const int index = pending_.front();
+  pending_.pop_front();
+  // The run starts afresh: a stale result.json (a failure being retried) must not survive it.
+  std::error_code ec;
+  fs::remove(ResultPath(RunDir(options_.out_dir, IdentityOf(index).run_id)), ec);
+  SendTask(w, index);  // on failure the worker's EOF follows and the run is recorded then
+}
+
+void WorkerPool::FinishRun(int index, bool ok, const std::string& error, double wall_s) {
+  ++progress_.done;
+  if (!ok) ++progress_.failed;
+  ++report_->executed;
+  BatchEvent e;
+  e.run_finished = true;
+  e.run_id = suite_.entries[static_cast<size_t>(index)].run_id();
+  e.ok = ok;
+  e.error = error;
+  e.run_wall_s = wall_s;
+  Emit(e);
+}
+
+/// The results of the selected runs from disk, in suite order, whatever ran
+/// now or before (a missing or unreadable result.json becomes a failed
+/// result); counts ok and failed in `report`.
+std::vector<EpisodeResult> ReadBatchResults(const BatchOptions& options, const Suite& suite, const LoopOptions& loop,
+                                            const std::vector<int>& selected, BatchReport* report) {
+  std::vector<EpisodeResult> results;
+  for (int index : selected) {
+    const RunIdentity id = BatchRunIdentity(suite, index, options.planner, loop);
+    std::optional<EpisodeResult> r;
+    try {
+      r = ReadResult(RunDir(options.out_dir, id.run_id));
+    } catch (const InputError& e) {
+      r = FailedResult(id, e.what());
+    }
+    if (!r) r = FailedResult(id, id.scenario_file + ": no result.json was written for " + id.run_id);
+    if (r->ok) ++report->ok; else ++report->failed;
+    results.push_back(*r);
+  }
+  return results;
+}
+
+/// timing.json: what this invocation ran, and how fast.
+void WriteBatchTiming(const BatchOptions& options, const BatchReport& report) {
+  WriteJsonFileAtomic((fs::path(options.out_dir) / "timing.json").string(),
+                      {{"wall_s", report.wall_s},
+                       {"jobs", options.jobs},
+                       {"runs_selected", report.selected},
+                       {"runs_skipped", report.skipped},
+                       {"runs_executed", report.executed},
+                       {"worker_crashes", report.worker_crashes},
+                       {"simulated_s", report.simulated_s},
+                       {"simulated_s_per_wall_s", report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0}});
+}
+
 }  // namespace
 
 Shard Shard::Parse(const std::string& text) {
@@ -250,44 +637,14 @@ std::string DefaultCacheDir(const std::string& out_dir) {
 
 BatchReport RunBatch(const BatchOptions& options) {
   const Clock::time_point t0 = Clock::now();
-  if (!(options.episode_timeout_s >= 0)) {
-    throw std::invalid_argument("--episode-timeout-s must be >= 0, got " + std::to_string(options.episode_timeout_s));
-  }
-  if (options.jobs < 1) throw std::invalid_argument("-j must be >= 1, got " + std::to_string(options.jobs));
-  if (options.out_dir.empty()) throw std::invalid_argument("--out must name a folder");
-  ValidatePlannerName(options.planner);
-  LoopOptions loop = options.loop;
-  loop.planner = options.planner;
-  loop.Resolve();
-  loop.ResolveRenderSize();
+  ValidateBatchOptions(options);
+  const LoopOptions loop = ResolveBatchLoop(options);
   const Suite suite = LoadSuite(options.suite_file);
   const std::string cache_dir = options.cache_dir.empty() ? DefaultCacheDir(options.out_dir) : options.cache_dir;
   const std::string worker_exe = options.worker_exe.empty() ? SelfExe() : options.worker_exe;
 
-  RunConfig config;
-  config.occloop_version = OCCLOOP_VERSION;
-  config.suite_file = options.suite_file;
-  config.suite_name = suite.name;
-  config.suite_entries = static_cast<int>(suite.entries.size());
-  config.planner = options.planner;
-  config.perception = loop.perception;
-  config.model = loop.model_spec;
-  config.render_width = loop.needs_sensors() ? loop.render_width : 0;
-  config.render_height = loop.needs_sensors() ? loop.render_height : 0;
-  config.model_threads = loop.model_threads;
-  config.video = loop.video;
-  config.jobs = options.jobs;
-  config.shard_index = options.shard.index;
-  config.shard_count = options.shard.count;
-  config.resume = options.resume;
-  config.cache_dir = cache_dir;
-  std::vector<int> selected;
-  for (size_t i = 0; i < suite.entries.size(); ++i) {
-    if (!options.shard.Contains(i)) continue;
-    selected.push_back(static_cast<int>(i));
-    config.runs.push_back({static_cast<int>(i), suite.entries[i].run_id(), suite.entries[i].scenario_file,
-                           suite.entries[i].seed});
-  }
+  const std::vector<int> selected = ShardEntries(suite, options.shard);
+  const RunConfig config = MakeRunConfig(options, suite, loop, cache_dir, selected);
   if (options.resume) {
     if (std::optional<RunConfig> previous = ReadRunConfig(options.out_dir)) CheckResumeMatches(*previous, config, options.out_dir);
   }
@@ -298,243 +655,18 @@ BatchReport RunBatch(const BatchOptions& options) {
 
   BatchReport report;
   report.selected = selected.size();
-  std::deque<int> pending;
-  for (int index : selected) {
-    const SuiteEntry& entry = suite.entries[static_cast<size_t>(index)];
-    const std::string run_dir = RunDir(options.out_dir, entry.run_id());
-    if (options.resume) {
-      try {
-        const std::optional<EpisodeResult> previous = ReadResult(run_dir);
-        if (previous && previous->ok && previous->id.planner == options.planner && previous->id.index == index) {
-          ++report.skipped;
-          continue;
-        }
-      } catch (const InputError& e) {
-        Log().warn("re-running {}: its result.json is unreadable: {}", entry.run_id(), e.what());
-      }
-    }
-    pending.push_back(index);
-  }
-
-  ProgressState progress;
-  progress.total = pending.size();
-  progress.skipped = report.skipped;
-  auto emit = [&](BatchEvent event) {
-    if (!options.on_event) return;
-    progress.elapsed_s = SecondsSince(t0);
-    event.progress = progress;
-    options.on_event(event);
-  };
-  emit({});
-
-  std::vector<std::string> worker_args = {worker_exe,        "--log-level", options.log_level, "worker",
-                                          "--suite",         options.suite_file, "--planner", options.planner,
-                                          "--out",           options.out_dir,    "--cache",   cache_dir,
-                                          "--perception",    loop.perception,    "--model-threads",
-                                          std::to_string(loop.model_threads)};
-  if (loop.uses_model()) {
-    worker_args.push_back("--model");
-    worker_args.push_back(loop.model_spec);
-  }
-  if (loop.render_width > 0) {
-    worker_args.push_back("--render-size");
-    worker_args.push_back(std::to_string(loop.render_width) + "x" + std::to_string(loop.render_height));
-  }
-  if (loop.video) worker_args.push_back("--video");
-  // The workers are forked and serve in process (start-up in milliseconds;
-  // a model batch's workers each load the torch plugin themselves), unless
-  // this process has loaded torch (a program that trained or ran a model
-  // before calling RunBatch): then they exec the binary afresh (SpawnWorker).
-  const bool serve_in_process = options.worker_exe.empty() && !model::TorchBackendLoaded();
-  WorkerOptions in_process;
-  in_process.suite_file = options.suite_file;
-  in_process.planner = options.planner;
-  in_process.loop = loop;
-  in_process.out_dir = options.out_dir;
-  in_process.cache_dir = cache_dir;
+  std::deque<int> pending = PendingRuns(options, suite, selected, &report.skipped);
+  WorkerPool pool(options, suite, loop, cache_dir, worker_exe, std::move(pending), t0, &report);
   ScopedIgnoreSigpipe ignore_sigpipe;
-  const size_t slots = std::min(static_cast<size_t>(options.jobs), pending.size());
-  std::vector<Worker> workers(slots);
+  pool.Run();
 
-  auto run_identity = [&](int index) {
-    RunIdentity id = RunIdentity::FromEntry(suite.entries[static_cast<size_t>(index)], index, options.planner);
-    id.perception = loop.perception;
-    id.model = loop.model_spec;
-    return id;
-  };
-  auto finish_run = [&](int index, bool ok, const std::string& error, double wall_s) {
-    ++progress.done;
-    if (!ok) ++progress.failed;
-    ++report.executed;
-    BatchEvent e;
-    e.run_finished = true;
-    e.run_id = suite.entries[static_cast<size_t>(index)].run_id();
-    e.ok = ok;
-    e.error = error;
-    e.run_wall_s = wall_s;
-    emit(e);
-  };
-  auto dispatch = [&](Worker* w) {
-    if (pending.empty()) {
-      CloseFd(&w->to_fd);  // no more work: the worker exits at end of input
-      return;
-    }
-    const int index = pending.front();
-    pending.pop_front();
-    // The run starts afresh: a stale result.json (a failure being retried) must not survive it.
-    std::error_code ec;
-    fs::remove(ResultPath(RunDir(options.out_dir, run_identity(index).run_id)), ec);
-    SendTask(w, index);  // on failure the worker's EOF follows and the run is recorded then
-  };
-  auto handle_crash = [&](Worker* w, int status) {
-    ++report.worker_crashes;
-    const int index = w->task;
-    const RunIdentity id = run_identity(index);
-    const std::string run_dir = RunDir(options.out_dir, id.run_id);
-    std::optional<EpisodeResult> written;
-    try {
-      written = ReadResult(run_dir);
-    } catch (const InputError&) {
-    }
-    const std::string reason = w->timed_out ? "killed after exceeding the episode timeout of " +
-                                                  FormatSeconds(options.episode_timeout_s) + " s"
-                                            : DescribeExit(status);
-    Log().warn("worker {} running {} {}; see {}", w->pid, id.run_id, reason,
-               (fs::path(options.out_dir) / "logs").string());
-    if (written && written->id.index == index) {
-      finish_run(index, written->ok, written->error, SecondsSince(w->task_started));
-      return;
-    }
-    const std::string last_error = LastErrorLine(w->log_path);
-    const EpisodeResult failed = FailedResult(id, id.scenario_file + ": worker process " + reason + " while running " +
-                                                      id.run_id + (last_error.empty() ? "" : ": " + last_error));
-    WriteResult(run_dir, failed);
-    finish_run(index, false, failed.error, SecondsSince(w->task_started));
-  };
-
-  while (true) {
-    // Fill empty slots while work remains (replacing crashed workers).
-    for (size_t k = 0; k < workers.size(); ++k) {
-      if (workers[k].alive() || pending.empty()) continue;
-      const std::string log_path = (fs::path(options.out_dir) / "logs" / ("worker-" + std::to_string(k) + ".log")).string();
-      workers[k] = SpawnWorker(worker_args, log_path, serve_in_process ? &in_process : nullptr);
-      workers[k].log_path = log_path;
-      dispatch(&workers[k]);
-    }
-    std::vector<pollfd> fds;
-    std::vector<size_t> owner;
-    for (size_t k = 0; k < workers.size(); ++k) {
-      if (!workers[k].alive()) continue;
-      fds.push_back({workers[k].from_fd, POLLIN, 0});
-      owner.push_back(k);
-    }
-    if (fds.empty()) break;
-    const int ready = ::poll(fds.data(), fds.size(), 1000);
-    if (ready < 0) {
-      if (errno == EINTR) continue;
-      throw std::runtime_error(std::string("poll on worker pipes failed: ") + std::strerror(errno));
-    }
-    if (options.episode_timeout_s > 0) {
-      for (Worker& w : workers) {
-        // A worker that has not started the run yet (loading libraries, the
-        // suite) gets kWorkerStartupGrace_s on top.
-        const double limit_s = options.episode_timeout_s + (w.task_running ? 0.0 : kWorkerStartupGrace_s);
-        if (w.alive() && w.task >= 0 && !w.timed_out && SecondsSince(w.task_started) > limit_s) {
-          w.timed_out = true;
-          ::kill(w.pid, SIGKILL);  // its EOF follows; the run is recorded then
-        }
-      }
-    }
-    if (ready == 0) {
-      emit({});  // refresh elapsed time / ETA
-      continue;
-    }
-    for (size_t f = 0; f < fds.size(); ++f) {
-      if (fds[f].revents == 0) continue;
-      Worker& w = workers[owner[f]];
-      char chunk[512];
-      const ssize_t n = ::read(w.from_fd, chunk, sizeof(chunk));
-      if (n < 0 && errno == EINTR) continue;
-      if (n > 0) {
-        w.buffer.append(chunk, static_cast<size_t>(n));
-        size_t nl;
-        while ((nl = w.buffer.find('\n')) != std::string::npos) {
-          const std::string line = w.buffer.substr(0, nl);
-          w.buffer.erase(0, nl + 1);
-          const size_t space = line.find(' ');
-          const int index = space == std::string::npos ? -1 : std::atoi(line.substr(0, space).c_str());
-          if (index != w.task || w.task < 0) {
-            throw std::runtime_error("worker " + std::to_string(w.pid) + " sent an unexpected reply \"" + line +
-                                     "\" (running suite index " + std::to_string(w.task) + ")");
-          }
-          const std::string word = line.substr(space + 1);
-          if (word == "start") {
-            w.task_started = Clock::now();
-            w.task_running = true;
-            continue;
-          }
-          if (word != "ok" && word != "failed") {
-            throw std::runtime_error("worker " + std::to_string(w.pid) + " sent an unexpected reply \"" + line + "\"");
-          }
-          const bool ok = word == "ok";
-          std::string error;
-          if (!ok) {
-            try {
-              if (auto r = ReadResult(RunDir(options.out_dir, run_identity(index).run_id))) error = r->error;
-            } catch (const InputError& e) {
-              error = e.what();
-            }
-          }
-          const double wall_s = SecondsSince(w.task_started);
-          w.task = -1;
-          finish_run(index, ok, error, wall_s);
-          dispatch(&w);
-        }
-        continue;
-      }
-      // End of file (or a read error): the worker is gone.
-      CloseFd(&w.from_fd);
-      CloseFd(&w.to_fd);
-      int status = 0;
-      while (::waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
-      }
-      if (w.task >= 0) {
-        handle_crash(&w, status);
-      } else if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
-        Log().warn("worker {} {} while idle", w.pid, DescribeExit(status));
-      }
-      w = Worker{};
-    }
-  }
-
-  // The summary comes from disk, in suite order, whatever ran now or before.
-  std::vector<EpisodeResult> results;
-  for (int index : selected) {
-    const RunIdentity id = run_identity(index);
-    std::optional<EpisodeResult> r;
-    try {
-      r = ReadResult(RunDir(options.out_dir, id.run_id));
-    } catch (const InputError& e) {
-      r = FailedResult(id, e.what());
-    }
-    if (!r) r = FailedResult(id, id.scenario_file + ": no result.json was written for " + id.run_id);
-    if (r->ok) ++report.ok; else ++report.failed;
-    results.push_back(*r);
-  }
+  const std::vector<EpisodeResult> results = ReadBatchResults(options, suite, loop, selected, &report);
   for (const EpisodeResult& r : results) report.simulated_s += SimulatedSeconds(r);
   report.summary = WriteSummaryFiles(options.out_dir, suite.name, options.planner, results);
   WriteReportHtml(options.out_dir, config, report.summary, results);
   report.wall_s = SecondsSince(t0);
   // simulated_s above covers all selected runs; timing.json reports what this invocation ran.
-  WriteJsonFileAtomic((fs::path(options.out_dir) / "timing.json").string(),
-                      {{"wall_s", report.wall_s},
-                       {"jobs", options.jobs},
-                       {"runs_selected", report.selected},
-                       {"runs_skipped", report.skipped},
-                       {"runs_executed", report.executed},
-                       {"worker_crashes", report.worker_crashes},
-                       {"simulated_s", report.simulated_s},
-                       {"simulated_s_per_wall_s", report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0}});
+  WriteBatchTiming(options, report);
   return report;
 }
 
