@@ -123,22 +123,21 @@ std::string FormatSkipSummary(const OpenLoopRunResult& r) {
   return s;
 }
 
-OpenLoopRunResult RunOpenLoop(const OpenLoopOptions& options, const PredictorFactory& predictors,
-                              const std::function<void(const OpenLoopProgress&)>& progress) {
+namespace {
+
+/// `options` checked, with the default occupancy folder.
+OpenLoopOptions ResolvedOptions(const OpenLoopOptions& options) {
   OpenLoopOptions o = options;
   if (o.jobs < 1) throw std::invalid_argument("RunOpenLoop: jobs must be >= 1, got " + std::to_string(o.jobs));
   if (o.out_dir.empty()) throw InputError("--out", "", "an output folder is required");
   if (o.occ_dir.empty()) o.occ_dir = o.dataroot + "/gts";
-  const std::vector<std::string> scenes = ResolveSplit(o.split, o.version);
-  const OpenLoopDataset data(o.dataroot, o.version, o.occ_dir, scenes);
-  size_t n = data.size();
-  if (o.limit > 0) n = std::min<size_t>(n, static_cast<size_t>(o.limit));
+  return o;
+}
 
-  MakeDirs(o.out_dir);
-  if (!o.dump_dir.empty()) MakeDirs(o.dump_dir);
-  const std::string run_path = o.out_dir + "/run.json";
-  const std::string journal_path = o.out_dir + "/samples.jsonl";
-  const json identity = RunIdentity(o, n);
+/// Checks that OUT/ may hold this run (a journal there needs --resume, and
+/// --resume needs the same identity in run.json), then writes run.json.
+void StartRunFolder(const OpenLoopOptions& o, const json& identity, const std::string& run_path,
+                    const std::string& journal_path) {
   if (FileExists(journal_path) && !o.resume) {
     throw InputError(journal_path, "", "the folder already holds a run; pass --resume to continue it or choose another --out");
   }
@@ -152,38 +151,191 @@ OpenLoopRunResult RunOpenLoop(const OpenLoopOptions& options, const PredictorFac
     }
   }
   WriteJsonFileAtomic(run_path, identity);
+}
 
-  OpenLoopTables tables(o.model_name, BaselinesOf(o));
-  OpenLoopRunResult result;
+/// What the committed samples add up to, in sample order.
+struct CommittedScores {
+  explicit CommittedScores(const OpenLoopOptions& o) : tables(o.model_name, BaselinesOf(o)) {}
+  void Add(const SampleScore& s) {
+    tables.Add(s);
+    reason_log.Note(s, &result.reason_examples);
+  }
+  OpenLoopTables tables;
   ReasonLog reason_log;
+  OpenLoopRunResult result;
+};
+
+/// Resume: replays the journal (in its order, which is sample order) into
+/// `scores`, each token once, and cuts the file after its last complete
+/// line. Returns the tokens replayed.
+std::unordered_set<std::string> ReplayJournal(const std::string& journal_path, CommittedScores* scores) {
   std::unordered_set<std::string> done;
-  // Resume: replay the journal (in its order, which is sample order).
-  if (o.resume && FileExists(journal_path)) {
-    std::ifstream in(journal_path, std::ios::binary);
-    std::string line;
-    std::streamoff good = 0;
-    int line_no = 0;
-    while (std::getline(in, line)) {
-      ++line_no;
-      const bool complete = !in.eof();  // getline hit a newline
-      json j;
-      try {
-        if (!complete) throw std::runtime_error("torn line");
-        j = json::parse(line);
-      } catch (const std::exception&) {
-        Log().warn("{}: line {} is incomplete (an interrupted write); it is dropped and redone", journal_path, line_no);
-        break;
-      }
-      const SampleScore s = SampleScore::FromJson(j, journal_path);
-      if (done.insert(s.token).second) {
-        tables.Add(s);
-        reason_log.Note(s, &result.reason_examples);
-      }
-      good += static_cast<std::streamoff>(line.size()) + 1;
+  std::ifstream in(journal_path, std::ios::binary);
+  std::string line;
+  std::streamoff good = 0;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const bool complete = !in.eof();  // getline hit a newline
+    json j;
+    try {
+      if (!complete) throw std::runtime_error("torn line");
+      j = json::parse(line);
+    } catch (const std::exception&) {
+      Log().warn("{}: line {} is incomplete (an interrupted write); it is dropped and redone", journal_path, line_no);
+      break;
     }
-    in.close();
-    std::filesystem::resize_file(journal_path, static_cast<uintmax_t>(good));
-    result.resumed = done.size();
+    const SampleScore s = SampleScore::FromJson(j, journal_path);
+    if (done.insert(s.token).second) scores->Add(s);
+    good += static_cast<std::streamoff>(line.size()) + 1;
+  }
+  in.close();
+  std::filesystem::resize_file(journal_path, static_cast<uintmax_t>(good));
+  return done;
+}
+
+/// Threads that evaluate the `todo` samples, each with its own predictor,
+/// claiming slots in order at most 2 x jobs ahead of the commit; the
+/// committing thread takes the scores in slot order.
+class SamplePipeline {
+ public:
+  /// All arguments are borrowed and must outlive the pipeline.
+  SamplePipeline(const OpenLoopDataset& data, const std::vector<size_t>& todo, const OpenLoopOptions& o,
+                 const PredictorFactory& predictors)
+      : data_(data), todo_(todo), o_(o), predictors_(predictors), window_(2 * static_cast<size_t>(o.jobs)) {}
+
+  /// Starts min(jobs, todo) threads (none when there is nothing to do).
+  void Start() {
+    const int nthreads = static_cast<int>(std::min<size_t>(o_.jobs, std::max<size_t>(1, todo_.size())));
+    for (int w = 0; w < nthreads && !todo_.empty(); ++w) threads_.emplace_back([this] { Work(); });
+  }
+
+  /// Waits for the score of `slot`. False when the pipeline stopped first;
+  /// `error` is then why (a predictor that could not be made).
+  bool Take(size_t slot, SampleScore* s, std::string* error) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return ready_.count(slot) || stop_; });
+    if (!ready_.count(slot)) {
+      *error = worker_error_;
+      return false;
+    }
+    *s = std::move(ready_.at(slot));
+    ready_.erase(slot);
+    return true;
+  }
+
+  /// Slots up to `slot` are committed (the window moves on); `stop` stops the workers.
+  void Committed(size_t slot, bool stop) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      committed_ = slot + 1;
+      if (stop) stop_ = true;
+    }
+    cv_.notify_all();
+  }
+
+  void StopAndJoin() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    for (std::thread& t : threads_) t.join();
+  }
+
+ private:
+  void Work() {
+    std::unique_ptr<SamplePredictor> predictor;
+    try {
+      predictor = predictors_();
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (worker_error_.empty()) worker_error_ = e.what();
+      stop_ = true;
+      cv_.notify_all();
+      return;
+    }
+    while (true) {
+      size_t slot;
+      {
+        std::unique_lock<std::mutex> lock(mu_);
+        cv_.wait(lock, [&] { return stop_ || next_slot_ >= todo_.size() || next_slot_ < committed_ + window_; });
+        if (stop_ || next_slot_ >= todo_.size()) return;
+        slot = next_slot_++;
+      }
+      SampleScore s = EvaluateSample(data_, todo_[slot], predictor.get(), o_);
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        ready_.emplace(slot, std::move(s));
+      }
+      cv_.notify_all();
+    }
+  }
+
+  const OpenLoopDataset& data_;
+  const std::vector<size_t>& todo_;
+  const OpenLoopOptions& o_;
+  const PredictorFactory& predictors_;
+  const size_t window_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  size_t next_slot_ = 0, committed_ = 0;
+  bool stop_ = false;
+  std::string worker_error_;
+  std::map<size_t, SampleScore> ready_;
+  std::vector<std::thread> threads_;
+};
+
+/// Takes the `count` scores of `pipeline` in sample order: each is appended
+/// to the journal (flushed) and added to `scores`, then `progress` is told.
+/// Returns the error that stopped it, "" when every sample was committed.
+std::string CommitInOrder(SamplePipeline* pipeline, size_t count, std::FILE* journal, const std::string& journal_path,
+                          CommittedScores* scores, const std::function<void(const OpenLoopProgress&)>& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  for (size_t slot = 0; slot < count; ++slot) {
+    SampleScore s;
+    if (!pipeline->Take(slot, &s, &error)) break;
+    const std::string line = s.ToJson().dump() + "\n";
+    if (std::fwrite(line.data(), 1, line.size(), journal) != line.size() || std::fflush(journal) != 0) {
+      error = "cannot write " + journal_path;
+    }
+    scores->Add(s);
+    pipeline->Committed(slot, !error.empty());
+    if (!error.empty()) break;
+    if (progress) {
+      OpenLoopProgress p;
+      p.done = slot + 1;
+      p.total = count;
+      p.resumed = scores->result.resumed;
+      p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      progress(p);
+    }
+  }
+  return error;
+}
+
+}  // namespace
+
+OpenLoopRunResult RunOpenLoop(const OpenLoopOptions& options, const PredictorFactory& predictors,
+                              const std::function<void(const OpenLoopProgress&)>& progress) {
+  const OpenLoopOptions o = ResolvedOptions(options);
+  const std::vector<std::string> scenes = ResolveSplit(o.split, o.version);
+  const OpenLoopDataset data(o.dataroot, o.version, o.occ_dir, scenes);
+  size_t n = data.size();
+  if (o.limit > 0) n = std::min<size_t>(n, static_cast<size_t>(o.limit));
+
+  MakeDirs(o.out_dir);
+  if (!o.dump_dir.empty()) MakeDirs(o.dump_dir);
+  const std::string run_path = o.out_dir + "/run.json";
+  const std::string journal_path = o.out_dir + "/samples.jsonl";
+  StartRunFolder(o, RunIdentity(o, n), run_path, journal_path);
+
+  CommittedScores scores(o);
+  std::unordered_set<std::string> done;
+  if (o.resume && FileExists(journal_path)) {
+    done = ReplayJournal(journal_path, &scores);
+    scores.result.resumed = done.size();
   }
   std::vector<size_t> todo;
   for (size_t i = 0; i < n; ++i) {
@@ -192,95 +344,18 @@ OpenLoopRunResult RunOpenLoop(const OpenLoopOptions& options, const PredictorFac
 
   std::FILE* journal = std::fopen(journal_path.c_str(), "ab");
   if (!journal) throw std::runtime_error("cannot open " + journal_path + " for appending");
-
-  // Workers claim slots in order, at most `window` ahead of the commit.
-  const size_t window = 2 * static_cast<size_t>(o.jobs);
-  std::mutex mu;
-  std::condition_variable cv;
-  size_t next_slot = 0, committed = 0;
-  bool stop = false;
-  std::string worker_error;
-  std::map<size_t, SampleScore> ready;
-  auto worker = [&]() {
-    std::unique_ptr<SamplePredictor> predictor;
-    try {
-      predictor = predictors();
-    } catch (const std::exception& e) {
-      std::lock_guard<std::mutex> lock(mu);
-      if (worker_error.empty()) worker_error = e.what();
-      stop = true;
-      cv.notify_all();
-      return;
-    }
-    while (true) {
-      size_t slot;
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return stop || next_slot >= todo.size() || next_slot < committed + window; });
-        if (stop || next_slot >= todo.size()) return;
-        slot = next_slot++;
-      }
-      SampleScore s = EvaluateSample(data, todo[slot], predictor.get(), o);
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        ready.emplace(slot, std::move(s));
-      }
-      cv.notify_all();
-    }
-  };
-  std::vector<std::thread> threads;
-  const int nthreads = static_cast<int>(std::min<size_t>(o.jobs, std::max<size_t>(1, todo.size())));
-  for (int w = 0; w < nthreads && !todo.empty(); ++w) threads.emplace_back(worker);
-
-  const auto t0 = std::chrono::steady_clock::now();
-  std::string error;
-  for (size_t slot = 0; slot < todo.size(); ++slot) {
-    SampleScore s;
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      cv.wait(lock, [&] { return ready.count(slot) || stop; });
-      if (!ready.count(slot)) {
-        error = worker_error;
-        break;
-      }
-      s = std::move(ready.at(slot));
-      ready.erase(slot);
-    }
-    const std::string line = s.ToJson().dump() + "\n";
-    if (std::fwrite(line.data(), 1, line.size(), journal) != line.size() || std::fflush(journal) != 0) {
-      error = "cannot write " + journal_path;
-    }
-    tables.Add(s);
-    reason_log.Note(s, &result.reason_examples);
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      committed = slot + 1;
-      if (!error.empty()) stop = true;
-    }
-    cv.notify_all();
-    if (!error.empty()) break;
-    if (progress) {
-      OpenLoopProgress p;
-      p.done = slot + 1;
-      p.total = todo.size();
-      p.resumed = result.resumed;
-      p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      progress(p);
-    }
-  }
-  {
-    std::lock_guard<std::mutex> lock(mu);
-    stop = true;
-  }
-  cv.notify_all();
-  for (std::thread& t : threads) t.join();
+  SamplePipeline pipeline(data, todo, o, predictors);
+  pipeline.Start();
+  const std::string error = CommitInOrder(&pipeline, todo.size(), journal, journal_path, &scores, progress);
+  pipeline.StopAndJoin();
   ::fsync(::fileno(journal));
   std::fclose(journal);
   if (!error.empty()) throw std::runtime_error("openloop: " + error);
 
-  result.tables = tables.ToJson();
-  result.markdown = tables.ToMarkdown();
-  result.samples = static_cast<size_t>(tables.samples());
+  OpenLoopRunResult result = std::move(scores.result);
+  result.tables = scores.tables.ToJson();
+  result.markdown = scores.tables.ToMarkdown();
+  result.samples = static_cast<size_t>(scores.tables.samples());
   WriteJsonFileAtomic(o.out_dir + "/tables.json", result.tables);
   WriteFileAtomic(o.out_dir + "/tables.md", result.markdown);
   return result;
