@@ -443,8 +443,17 @@ Instance RenderScene::MakeInstance(const std::string& id, Occ3dClass cls, const 
 
 // ---------------------------------------------------------------- static layers
 
-void RenderScene::BuildStatic(const StaticMap& map) {
-  std::map<Occ3dClass, std::vector<Part>> parts;
+namespace {
+
+using PartsByClass = std::map<Occ3dClass, std::vector<Part>>;
+
+/// The world-frame bounding box of the map's area polygons.
+struct AreaBounds {
+  double x0, y0, x1, y1;
+};
+
+/// @throws std::invalid_argument when no area has a polygon point.
+AreaBounds MapAreaBounds(const StaticMap& map) {
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
   for (const MapArea& a : map.areas()) {
     for (const Vec2& p : a.polygon_W) {
@@ -453,6 +462,120 @@ void RenderScene::BuildStatic(const StaticMap& map) {
     }
   }
   if (!std::isfinite(x0)) throw std::invalid_argument("RenderScene: the static map has no area with a polygon");
+  return {x0, y0, x1, y1};
+}
+
+/// Dashed markings along the long edges of a lane (CCW ring), just inside it.
+void AddLaneMarkings(const std::vector<Vec2>& poly, std::vector<Part>* out) {
+  for (size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Vec2 p = poly[i], q = poly[(i + 1) % n];
+    const double len = (q - p).norm();
+    if (len < 2.0) continue;
+    const Vec2 d = (q - p) / len;
+    const Vec2 inward(-d.y(), d.x());  // CCW ring: interior on the left
+    for (double s = 0.5; s + 0.5 < len; s += 9.0) {
+      const double e = std::min(len - 0.5, s + 3.0);
+      const Vec2 a0 = p + d * s + inward * 0.05, a1 = p + d * e + inward * 0.05;
+      const Vec2 b0 = a0 + inward * 0.12, b1 = a1 + inward * 0.12;
+      out->push_back(Prism({a0, a1, b1, b0}, 0.01, 0.01, kMarking, true));
+    }
+  }
+}
+
+/// Zebra stripes of a crossing, across its longest edge's direction.
+void AddZebraStripes(const std::vector<Vec2>& poly, std::vector<Part>* out) {
+  size_t best = 0;
+  double best_len = 0;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const double len = (poly[(i + 1) % poly.size()] - poly[i]).norm();
+    if (len > best_len) { best_len = len; best = i; }
+  }
+  const Vec2 dir = (poly[(best + 1) % poly.size()] - poly[best]).normalized();
+  double s_min = std::numeric_limits<double>::infinity(), s_max = -s_min;
+  for (const Vec2& p : poly) { s_min = std::min(s_min, dir.dot(p)); s_max = std::max(s_max, dir.dot(p)); }
+  for (double s = s_min + 0.25; s + 0.5 <= s_max; s += 1.0) {
+    std::vector<Vec2> stripe = ClipHalfPlane(poly, dir, s + 0.5);
+    stripe = ClipHalfPlane(stripe, -dir, -s);
+    if (stripe.size() >= 3) out->push_back(Prism(stripe, 0.01, 0.01, kMarking, false));
+  }
+}
+
+/// The parts of one map area (its scene-frame CCW ring `poly`; `h` the hash
+/// of its id, for the facade colour).
+void AddAreaParts(const MapArea& a, const std::vector<Vec2>& poly, uint64_t h, const SceneConfig& config, PartsByClass* parts) {
+  switch (a.kind) {
+    case MapAreaKind::kLane:
+    case MapAreaKind::kJunction:
+      (*parts)[Occ3dClass::kDriveableSurface].push_back(Prism(poly, 0.0, 0.0, kAsphalt, false));
+      if (a.kind == MapAreaKind::kLane) AddLaneMarkings(poly, &(*parts)[Occ3dClass::kDriveableSurface]);
+      break;
+    case MapAreaKind::kCrossing:
+      (*parts)[Occ3dClass::kDriveableSurface].push_back(Prism(poly, 0.003, 0.003, kAsphalt, false));
+      AddZebraStripes(poly, &(*parts)[Occ3dClass::kDriveableSurface]);
+      break;
+    case MapAreaKind::kSidewalk: {
+      // A chamfered kerb (3 cm) where the polygon is convex, a vertical one otherwise.
+      std::vector<Vec2> top = InsetConvex(poly, 0.03);
+      if (top.empty()) {
+        (*parts)[Occ3dClass::kSidewalk].push_back(Prism(poly, 0.0, config.sidewalk_height_m, kSidewalk, false));
+      } else {
+        (*parts)[Occ3dClass::kSidewalk].push_back(Frustum(poly, top, 0.0, config.sidewalk_height_m, kSidewalk));
+      }
+      break;
+    }
+    case MapAreaKind::kOtherFlat:
+      (*parts)[Occ3dClass::kOtherFlat].push_back(Prism(poly, 0.0, 0.08, kOtherFlat, false));
+      break;
+    case MapAreaKind::kTerrain:
+      (*parts)[Occ3dClass::kTerrain].push_back(Prism(poly, -0.01, -0.01, kGrass, false));
+      break;
+    case MapAreaKind::kBuilding: {
+      const double height = a.height_m > 0 ? a.height_m : config.default_building_height_m;
+      const uint8_t base = static_cast<uint8_t>(150 + h % 70);
+      const Rgb facade{base, static_cast<uint8_t>(base - 10 - (h >> 8) % 30), static_cast<uint8_t>(base - 25 - (h >> 16) % 40)};
+      (*parts)[Occ3dClass::kManmade].push_back(Prism(poly, 0.0, height, facade, false));
+      break;
+    }
+    case MapAreaKind::kVegetation: {
+      const double height = a.height_m > 0 ? a.height_m : config.default_vegetation_height_m;
+      (*parts)[Occ3dClass::kVegetation].push_back(Prism(poly, 0.0, height, kHedge, false));
+      break;
+    }
+  }
+}
+
+/// Street lamps (manmade poles) every spacing_m along a sidewalk's ring
+/// `poly` (scene frame), from an offset drawn from `h`: placed
+/// deterministically, 0.45 m inside, wherever the lamp and 0.3 m either side
+/// of it are on the sidewalk and off the road. Adds the manmade class to
+/// `parts` only with a lamp.
+void AddStreetLamps(const std::vector<Vec2>& poly, uint64_t h, double spacing_m, const StaticMap& map, const Vec2& origin_W,
+                    PartsByClass* parts) {
+  double next = static_cast<double>(h % 1000) / 1000.0 * spacing_m;
+  double s_acc = 0.0;
+  for (size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Vec2 p = poly[i], q = poly[(i + 1) % n];
+    const double len = (q - p).norm();
+    if (len < 1e-6) continue;
+    const Vec2 d = (q - p) / len, inward(-d.y(), d.x());
+    while (next < s_acc + len) {
+      const Vec2 c = p + d * (next - s_acc) + inward * 0.45;
+      next += spacing_m;
+      if (!PointInPolygon(poly, c) || map.IsDrivable(c + origin_W) ||
+          !PointInPolygon(poly, c + inward * 0.3) || !PointInPolygon(poly, c - inward * 0.3)) continue;
+      (*parts)[Occ3dClass::kManmade].push_back(Prism(Ngon(c.x(), c.y(), 0.09, 0.09, 6), 0.0, 6.0, kPoleGrey, true));
+      (*parts)[Occ3dClass::kManmade].push_back(Prism(Ngon(c.x(), c.y(), 0.25, 0.25, 6), 6.0, 6.2, {200, 200, 190}, true));
+    }
+    s_acc += len;
+  }
+}
+
+}  // namespace
+
+void RenderScene::BuildStatic(const StaticMap& map) {
+  PartsByClass parts;
+  const AreaBounds b = MapAreaBounds(map);
+  const double x0 = b.x0, y0 = b.y0, x1 = b.x1, y1 = b.y1;
   origin_W_ = Vec2(10.0 * std::round(0.05 * (x0 + x1)), 10.0 * std::round(0.05 * (y0 + y1)));
   auto to_scene = [&](const std::vector<Vec2>& poly) {
     std::vector<Vec2> out;
@@ -470,94 +593,9 @@ void RenderScene::BuildStatic(const StaticMap& map) {
     if (poly.size() < 3 || std::abs(SignedArea(poly)) < 1e-6) continue;
     if (SignedArea(poly) < 0) std::reverse(poly.begin(), poly.end());
     const uint64_t h = HashString(config_.seed, a.id);
-    switch (a.kind) {
-      case MapAreaKind::kLane:
-      case MapAreaKind::kJunction: {
-        parts[Occ3dClass::kDriveableSurface].push_back(Prism(poly, 0.0, 0.0, kAsphalt, false));
-        if (a.kind != MapAreaKind::kLane) break;
-        // Dashed markings along the long edges, just inside the lane.
-        for (size_t i = 0, n = poly.size(); i < n; ++i) {
-          const Vec2 p = poly[i], q = poly[(i + 1) % n];
-          const double len = (q - p).norm();
-          if (len < 2.0) continue;
-          const Vec2 d = (q - p) / len;
-          const Vec2 inward(-d.y(), d.x());  // CCW ring: interior on the left
-          for (double s = 0.5; s + 0.5 < len; s += 9.0) {
-            const double e = std::min(len - 0.5, s + 3.0);
-            const Vec2 a0 = p + d * s + inward * 0.05, a1 = p + d * e + inward * 0.05;
-            const Vec2 b0 = a0 + inward * 0.12, b1 = a1 + inward * 0.12;
-            parts[Occ3dClass::kDriveableSurface].push_back(Prism({a0, a1, b1, b0}, 0.01, 0.01, kMarking, true));
-          }
-        }
-        break;
-      }
-      case MapAreaKind::kCrossing: {
-        parts[Occ3dClass::kDriveableSurface].push_back(Prism(poly, 0.003, 0.003, kAsphalt, false));
-        // Zebra stripes across the longest edge direction.
-        size_t best = 0;
-        double best_len = 0;
-        for (size_t i = 0; i < poly.size(); ++i) {
-          const double len = (poly[(i + 1) % poly.size()] - poly[i]).norm();
-          if (len > best_len) { best_len = len; best = i; }
-        }
-        const Vec2 dir = (poly[(best + 1) % poly.size()] - poly[best]).normalized();
-        double s_min = std::numeric_limits<double>::infinity(), s_max = -s_min;
-        for (const Vec2& p : poly) { s_min = std::min(s_min, dir.dot(p)); s_max = std::max(s_max, dir.dot(p)); }
-        for (double s = s_min + 0.25; s + 0.5 <= s_max; s += 1.0) {
-          std::vector<Vec2> stripe = ClipHalfPlane(poly, dir, s + 0.5);
-          stripe = ClipHalfPlane(stripe, -dir, -s);
-          if (stripe.size() >= 3) parts[Occ3dClass::kDriveableSurface].push_back(Prism(stripe, 0.01, 0.01, kMarking, false));
-        }
-        break;
-      }
-      case MapAreaKind::kSidewalk: {
-        // A chamfered kerb (3 cm) where the polygon is convex, a vertical one otherwise.
-        std::vector<Vec2> top = InsetConvex(poly, 0.03);
-        if (top.empty()) {
-          parts[Occ3dClass::kSidewalk].push_back(Prism(poly, 0.0, config_.sidewalk_height_m, kSidewalk, false));
-        } else {
-          parts[Occ3dClass::kSidewalk].push_back(Frustum(poly, top, 0.0, config_.sidewalk_height_m, kSidewalk));
-        }
-        break;
-      }
-      case MapAreaKind::kOtherFlat:
-        parts[Occ3dClass::kOtherFlat].push_back(Prism(poly, 0.0, 0.08, kOtherFlat, false));
-        break;
-      case MapAreaKind::kTerrain:
-        parts[Occ3dClass::kTerrain].push_back(Prism(poly, -0.01, -0.01, kGrass, false));
-        break;
-      case MapAreaKind::kBuilding: {
-        const double height = a.height_m > 0 ? a.height_m : config_.default_building_height_m;
-        const uint8_t base = static_cast<uint8_t>(150 + h % 70);
-        const Rgb facade{base, static_cast<uint8_t>(base - 10 - (h >> 8) % 30), static_cast<uint8_t>(base - 25 - (h >> 16) % 40)};
-        parts[Occ3dClass::kManmade].push_back(Prism(poly, 0.0, height, facade, false));
-        break;
-      }
-      case MapAreaKind::kVegetation: {
-        const double height = a.height_m > 0 ? a.height_m : config_.default_vegetation_height_m;
-        parts[Occ3dClass::kVegetation].push_back(Prism(poly, 0.0, height, kHedge, false));
-        break;
-      }
-    }
-    // Street lamps along sidewalks (manmade poles), placed deterministically.
+    AddAreaParts(a, poly, h, config_, &parts);
     if (a.kind == MapAreaKind::kSidewalk && config_.pole_spacing_m > 0) {
-      double next = static_cast<double>(h % 1000) / 1000.0 * config_.pole_spacing_m;
-      double s_acc = 0.0;
-      for (size_t i = 0, n = poly.size(); i < n; ++i) {
-        const Vec2 p = poly[i], q = poly[(i + 1) % n];
-        const double len = (q - p).norm();
-        if (len < 1e-6) continue;
-        const Vec2 d = (q - p) / len, inward(-d.y(), d.x());
-        while (next < s_acc + len) {
-          const Vec2 c = p + d * (next - s_acc) + inward * 0.45;
-          next += config_.pole_spacing_m;
-          if (!PointInPolygon(poly, c) || map.IsDrivable(c + origin_W_) ||
-              !PointInPolygon(poly, c + inward * 0.3) || !PointInPolygon(poly, c - inward * 0.3)) continue;
-          parts[Occ3dClass::kManmade].push_back(Prism(Ngon(c.x(), c.y(), 0.09, 0.09, 6), 0.0, 6.0, kPoleGrey, true));
-          parts[Occ3dClass::kManmade].push_back(Prism(Ngon(c.x(), c.y(), 0.25, 0.25, 6), 6.0, 6.2, {200, 200, 190}, true));
-        }
-        s_acc += len;
-      }
+      AddStreetLamps(poly, h, config_.pole_spacing_m, map, origin_W_, &parts);
     }
   }
   GenerateFiller(map, x0 - kFillerMargin_m, y0 - kFillerMargin_m, x1 + kFillerMargin_m, y1 + kFillerMargin_m, &parts);
