@@ -58,6 +58,7 @@ add_subdirectory(render)
 add_subdirectory(model)
 add_subdirectory(datasets)
 add_subdirectory(openloop)
+add_subdirectory(plot)
 add_subdirectory(runner)
 add_subdirectory(apps)
 

@@ -14,11 +14,13 @@ add_library(occloop_runner
   model_planner.cc
   decision_sensors.cc
   video.cc
-  report.cc)
+  report.cc
+  scenario_page.cc
+  comparison.cc)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 target_include_directories(occloop_runner PUBLIC ${OCCLOOP_ROOT})
 target_link_libraries(occloop_runner
   PUBLIC occloop_core occloop_scenarios occloop_sim occloop_planner occloop_metrics occloop_render occloop_model
-  PRIVATE ${OpenCV_LIBS} occloop_warnings)
+  PRIVATE ${OpenCV_LIBS} occloop_plot occloop_warnings)
 target_include_directories(occloop_runner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(occloop_runner PRIVATE OCCLOOP_VERSION="${PROJECT_VERSION}")

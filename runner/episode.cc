@@ -47,6 +47,7 @@ nlohmann::json EgoJson(const EgoState& ego) {
 
 struct LoopOutput {
   ClosedLoopMetrics metrics;
+  nlohmann::json timeline;  ///< EpisodeTimeline::ToJson, for timeline.json
   ExpertLog ego_log;
   std::vector<std::string> sim_warnings;
   std::vector<nlohmann::json> step_lines;
@@ -121,6 +122,7 @@ class Decider {
   std::unique_ptr<DecisionSensors> sensors_;
   std::unique_ptr<ObservationHistory> history_;
   std::unique_ptr<EpisodeVideo> video_;
+  std::vector<Pose2> video_path_W_;  ///< the ego's pose at each video frame (the path drawn so far)
   std::optional<OccupancyForecast> last_model_occupancy_;
 };
 
@@ -292,7 +294,13 @@ void Decider::AddVideoFrame(const WorldState& state, const Perceived& perceived,
       perceived.occupancy && !perceived.occupancy->grids.empty() ? &perceived.occupancy->grids[0] : nullptr;
   std::string caption = plan.gate.gated ? plan.gate.source : (record.emergency_stop ? "emergency_stop" : "candidate");
   if (!record.reject_reason.empty()) caption += " (" + record.reject_reason + ")";
-  video_->AddFrame(sensors_->views(), shown, sensors_->labels().semantics, state.t_s, caption);
+  video_path_W_.push_back(state.ego.X_WE);
+  VideoOverlay overlay;
+  overlay.candidate_E.assign(record.candidate.p_E.begin(), record.candidate.p_E.end());
+  overlay.chosen_E.assign(record.chosen.p_E.begin(), record.chosen.p_E.end());
+  const Pose2 X_EW = state.ego.X_WE.Inverse();
+  for (const Pose2& X_WE : video_path_W_) overlay.driven_E.push_back(X_EW * X_WE.translation());
+  video_->AddFrame(sensors_->views(), shown, sensors_->labels().semantics, state.t_s, caption, overlay);
 }
 
 /// The loop itself. `expert` is the reference log for a planner run; null in
@@ -349,6 +357,7 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
   // read back from the expert cache are the same numbers.
   out.ego_log = ExpertLog::FromJson(recorder.EgoLog().ToJson(), "<ego log of " + setup.scenario_file + ">");
   out.metrics = recorder.Finish(expert_mode ? &out.ego_log : expert);
+  out.timeline = recorder.Timeline(expert_mode ? &out.ego_log : expert).ToJson();
   out.sim_warnings = sim->sim_warnings();
   return out;
 }
@@ -496,6 +505,7 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     }
     result.sim_warnings = loop.sim_warnings;
     step_lines = std::move(loop.step_lines);
+    WriteJsonFileAtomic((fs::path(options.run_dir) / "timeline.json").string(), loop.timeline);
     timing.steps = loop.steps;
     timing.simulated_s = loop.simulated_s;
     timing.decisions = loop.decisions;
@@ -521,6 +531,10 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
   timing.wall_s = SecondsSince(t0);
 
   MakeDirs(options.run_dir);
+  if (!result.ok) {
+    std::error_code ec;  // a failed run has no timeline (not even one of an earlier try)
+    fs::remove(fs::path(options.run_dir) / "timeline.json", ec);
+  }
   std::string steps_text;
   for (const nlohmann::json& line : step_lines) steps_text += line.dump() + "\n";
   WriteFileAtomic((fs::path(options.run_dir) / "steps.jsonl").string(), steps_text);

@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "core/io.h"
+#include "plot/svg.h"
+#include "runner/scenario_page.h"
 
 namespace occloop {
 
@@ -35,6 +37,53 @@ const char* kRunColumns[] = {"at_fault_collisions", "offroad",          "route_c
                              "occupancy_miou",      "occupancy_iou",    "forecast_miou_1s",  "forecast_miou_2s",
                              "forecast_miou_3s"};
 
+double Value(const nlohmann::json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
+
+/// One interval row: the per-run values of `metric` among `runs` of `type`
+/// ("" = all), and the summary's mean and CI from `stats`.
+plot::IntervalRow MetricRow(const std::string& label, const nlohmann::json& runs, const std::string& metric,
+                            const std::string& type, const nlohmann::json& stats) {
+  plot::IntervalRow row;
+  row.label = label;
+  if (runs.is_array()) {
+    for (const auto& r : runs) {
+      if (!type.empty() && r.value("scenario_type", std::string()) != type) continue;
+      row.values.push_back(Value(Get(Get(r, "values"), metric)));
+    }
+  }
+  row.mean = Value(Get(stats, "mean"));
+  row.low = Value(Get(stats, "ci_low"));
+  row.high = Value(Get(stats, "ci_high"));
+  return row;
+}
+
+/// Each metric's distribution over the runs, overall and per scenario type,
+/// with the 95 % CIs of summary.json (metrics with no value in any run are left out).
+std::string SuitePlots(const nlohmann::json& summary) {
+  const nlohmann::json metrics = Get(summary, "metrics");
+  const nlohmann::json by_type = Get(summary, "by_type");
+  const nlohmann::json runs = Get(summary, "runs");
+  if (!metrics.is_object()) return "";
+  std::string h = "<h2>Suite plots</h2>\n<p>Dots: one run each; bar: the mean with its 95 % bootstrap CI; overall, "
+                  "then per scenario type.</p>\n<div class=\"plots\">\n";
+  for (auto it = metrics.begin(); it != metrics.end(); ++it) {
+    if (!Get(it.value(), "n").is_number() || Get(it.value(), "n").get<int>() == 0) continue;
+    std::vector<plot::IntervalRow> rows = {MetricRow("all runs", runs, it.key(), "", it.value())};
+    if (by_type.is_object()) {
+      for (auto t = by_type.begin(); t != by_type.end(); ++t) {
+        rows.push_back(MetricRow(t.key(), runs, it.key(), t.key(), Get(Get(t.value(), "metrics"), it.key())));
+      }
+    }
+    plot::PlotFrame f;
+    f.title = it.key() + " (" + (Get(it.value(), "higher_is_better").is_boolean() &&
+                                         Get(it.value(), "higher_is_better").get<bool>() ? "higher" : "lower") +
+              " is better)";
+    f.width_px = 560;
+    h += plot::IntervalPlot(f, rows) + "\n";
+  }
+  return h + "</div>\n";
+}
+
 }  // namespace
 
 std::string HtmlEscape(const std::string& text) {
@@ -59,7 +108,7 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
        HtmlEscape(config.planner) + "</title>\n";
   h += "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;margin-bottom:1.5em}"
        "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}td.l,th.l{text-align:left}"
-       "tr.failed{background:#fdd}</style></head><body>\n";
+       "tr.failed{background:#fdd}.plots{display:flex;flex-wrap:wrap;gap:0 12px}</style></head><body>\n";
   h += "<h1>occloop: " + HtmlEscape(config.suite_name) + "</h1>\n<table>\n";
   auto row2 = [&](const std::string& k, const std::string& v) {
     h += "<tr><th class=\"l\">" + k + "</th><td class=\"l\">" + HtmlEscape(v) + "</td></tr>\n";
@@ -83,12 +132,15 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
            "</td></tr>\n";
     }
   }
-  h += "</table>\n<h2>Runs</h2>\n<table>\n<tr><th class=\"l\">run</th><th class=\"l\">type</th><th class=\"l\">status</th>";
+  h += "</table>\n";
+  h += SuitePlots(summary);
+  h += "<h2>Runs</h2>\n<table>\n<tr><th class=\"l\">run</th><th class=\"l\">type</th><th class=\"l\">status</th>";
   for (const char* c : kRunColumns) h += std::string("<th>") + c + "</th>";
   h += "<th class=\"l\">video</th></tr>\n";
   for (const EpisodeResult& r : results) {
-    h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\">" + HtmlEscape(r.id.run_id) +
-         "</td><td class=\"l\">" + HtmlEscape(r.id.scenario_type) + "</td><td class=\"l\">" +
+    const std::string page_rel = "scenarios/" + r.id.run_id + "/index.html";
+    h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\"><a href=\"" + HtmlEscape(page_rel) +
+         "\">" + HtmlEscape(r.id.run_id) + "</a></td><td class=\"l\">" + HtmlEscape(r.id.scenario_type) + "</td><td class=\"l\">" +
          (r.ok ? std::string("ok") : "failed: " + HtmlEscape(r.error)) + "</td>";
     for (const char* c : kRunColumns) h += "<td>" + Cell(Get(r.metrics, c)) + "</td>";
     const std::string video_rel = "scenarios/" + r.id.run_id + "/video.mp4";
@@ -105,6 +157,10 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
 
 void WriteReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                      const std::vector<EpisodeResult>& results) {
+  for (const EpisodeResult& r : results) {
+    const std::string run_dir = RunDir(out_dir, r.id.run_id);
+    if (std::filesystem::is_directory(run_dir)) WriteScenarioPage(run_dir, config, r);
+  }
   WriteFileAtomic((std::filesystem::path(out_dir) / "report.html").string(), ReportHtml(out_dir, config, summary, results));
 }
 

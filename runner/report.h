@@ -1,8 +1,10 @@
 // report.html of a batch (docs/architecture.md "Outputs"): one static page, no scripts,
 // no timestamps (the same results give the same bytes): the batch's suite,
-// planner, perception and model; the suite metrics (mean and 95 % CI, n); one
-// row per run (status, error, key metrics, occupancy scores) with a link to
-// its video.mp4 when the run folder has one.
+// planner, perception and model; the suite metrics (mean and 95 % CI, n);
+// suite plots (each metric's per-run values and CI, overall and per scenario
+// type; plot/svg.h); one row per run (status, error, key metrics, occupancy
+// scores) linking its scenario page (runner/scenario_page.h) and its
+// video.mp4 when the run folder has one.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -19,7 +21,7 @@ namespace occloop {
 std::string ReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                        const std::vector<EpisodeResult>& results);
 
-/// Writes <out_dir>/report.html atomically.
+/// Writes <out_dir>/report.html and each run folder's index.html atomically.
 void WriteReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                      const std::vector<EpisodeResult>& results);
 

@@ -19,6 +19,51 @@ constexpr int kBevScale = 2;
 constexpr int kLabelBand = 24;
 
 int Even(int x) { return x + (x & 1); }
+
+int TextWidth(const std::string& text, double scale) {
+  int baseline = 0;
+  return cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width;
+}
+}  // namespace
+
+std::vector<std::string> WrapText(const std::string& text, double scale, int width_px) {
+  std::vector<std::string> lines;
+  std::string line;
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t end = text.find(' ', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string word = text.substr(pos, end - pos);
+    pos = end + 1;
+    if (word.empty()) continue;
+    const std::string joined = line.empty() ? word : line + " " + word;
+    if (TextWidth(joined, scale) <= width_px) {
+      line = joined;
+      continue;
+    }
+    if (!line.empty()) lines.push_back(line);
+    // A word wider than the line: cut it where it no longer fits.
+    while (TextWidth(word, scale) > width_px && word.size() > 1) {
+      size_t n = word.size() - 1;
+      while (n > 1 && TextWidth(word.substr(0, n), scale) > width_px) --n;
+      lines.push_back(word.substr(0, n));
+      word = word.substr(n);
+    }
+    line = word;
+  }
+  if (!line.empty()) lines.push_back(line);
+  return lines;
+}
+
+namespace {
+// Points of the frame into a region of interest starting at (x0, y0).
+std::vector<cv::Point> ShiftPoints(std::vector<cv::Point> pts, int x0, int y0) {
+  for (cv::Point& p : pts) {
+    p.x -= x0;
+    p.y -= y0;
+  }
+  return pts;
+}
 }  // namespace
 
 std::vector<uint8_t> BevImage(const OccupancyGrid& grid) {
@@ -64,8 +109,11 @@ EpisodeVideo::EpisodeVideo(const std::string& path, int camera_width, int camera
   m.width = 3 * kCellWidth;
   m.height = 2 * m.cell_h + kLabelBand + m.bev;
   m.frame = cv::Mat(m.height, m.width, CV_8UC3, cv::Scalar(0, 0, 0));
-  m.writer.open(m.tmp_path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), kFps, cv::Size(m.width, m.height));
-  if (!m.writer.isOpened()) throw std::runtime_error("EpisodeVideo: OpenCV cannot open an mp4v writer for " + m.tmp_path);
+  m.writer.open(m.tmp_path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), kFps, cv::Size(m.width, m.height));
+  if (!m.writer.isOpened()) {
+    throw std::runtime_error("EpisodeVideo: OpenCV's FFmpeg backend cannot open an H.264 (avc1) writer for " + m.tmp_path +
+                             " (Debian: libavcodec59 with libx264-164)");
+  }
 }
 
 EpisodeVideo::~EpisodeVideo() {
@@ -79,7 +127,8 @@ int EpisodeVideo::width() const { return impl_->width; }
 int EpisodeVideo::height() const { return impl_->height; }
 
 void EpisodeVideo::AddFrame(const std::vector<CameraImages>& views, const OccupancyGrid* perceived,
-                            const OccupancyGrid& ground_truth, double t_s, const std::string& caption) {
+                            const OccupancyGrid& ground_truth, double t_s, const std::string& caption,
+                            const VideoOverlay& overlay) {
   Impl& m = *impl_;
   if (!m.writer.isOpened()) throw std::logic_error("EpisodeVideo::AddFrame after Close");
   if (views.size() != 6) throw std::invalid_argument("EpisodeVideo: expected 6 views, got " + std::to_string(views.size()));
@@ -125,6 +174,19 @@ void EpisodeVideo::AddFrame(const std::vector<CameraImages>& views, const Occupa
                         bev_y + static_cast<int>(std::lround(m.bev / 2.0 - c.x() * px_per_m)));
     }
     cv::polylines(m.frame, poly, true, cv::Scalar(255, 255, 255), 1);
+    // The trajectories, from the rear axle (BGR colours).
+    auto draw_path = [&](const std::vector<Vec2>& p_E, bool from_ego, const cv::Scalar& bgr) {
+      std::vector<cv::Point> pts;
+      if (from_ego) pts.emplace_back(x0 + m.bev / 2, bev_y + m.bev / 2);
+      for (const Vec2& p : p_E) {
+        pts.emplace_back(x0 + static_cast<int>(std::lround(m.bev / 2.0 - p.y() * px_per_m)),
+                         bev_y + static_cast<int>(std::lround(m.bev / 2.0 - p.x() * px_per_m)));
+      }
+      if (pts.size() >= 2) cv::polylines(m.frame(roi), ShiftPoints(pts, x0, bev_y), false, bgr, 2, cv::LINE_AA);
+    };
+    draw_path(overlay.driven_E, false, cv::Scalar(255, 255, 0));
+    draw_path(overlay.candidate_E, true, cv::Scalar(0, 140, 255));
+    draw_path(overlay.chosen_E, true, cv::Scalar(0, 220, 0));
   };
   draw_bev(perceived, 0, "perceived / predicted");
   draw_bev(&ground_truth, m.bev, "ground truth");
@@ -133,11 +195,25 @@ void EpisodeVideo::AddFrame(const std::vector<CameraImages>& views, const Occupa
   const int text_x = 2 * m.bev + 8;
   cv::putText(m.frame, t_text, cv::Point(text_x, bev_y + 24), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 1,
               cv::LINE_AA);
-  // The caption wrapped at ~22 characters per line.
+  // The caption, word-wrapped to the text column; then the overlay's legend.
+  constexpr double kCaptionScale = 0.45;
+  const int text_w = m.width - text_x - 6;
   int y = bev_y + 52;
-  for (size_t start = 0; start < caption.size() && y < m.height - 8; start += 22, y += 20) {
-    cv::putText(m.frame, caption.substr(start, 22), cv::Point(text_x, y), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                cv::Scalar(220, 220, 220), 1, cv::LINE_AA);
+  for (const std::string& line : WrapText(caption, kCaptionScale, text_w)) {
+    if (y > m.height - 80) break;
+    cv::putText(m.frame, line, cv::Point(text_x, y), cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, cv::Scalar(220, 220, 220), 1,
+                cv::LINE_AA);
+    y += 20;
+  }
+  const std::pair<const char*, cv::Scalar> legend[] = {{"candidate", cv::Scalar(0, 140, 255)},
+                                                       {"driven choice", cv::Scalar(0, 220, 0)},
+                                                       {"path so far", cv::Scalar(255, 255, 0)}};
+  int ly = m.height - 60;
+  for (const auto& [label, bgr] : legend) {
+    cv::line(m.frame, cv::Point(text_x, ly - 4), cv::Point(text_x + 18, ly - 4), bgr, 2, cv::LINE_AA);
+    cv::putText(m.frame, label, cv::Point(text_x + 24, ly), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(220, 220, 220), 1,
+                cv::LINE_AA);
+    ly += 18;
   }
   m.writer.write(m.frame);
   ++frames_;

@@ -38,7 +38,7 @@ function(occloop_add_test)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(dir core sim scenarios planner metrics render datasets model train runner openloop regression apps)
+foreach(dir core sim scenarios planner metrics render datasets model train plot runner openloop regression apps)
   add_subdirectory(${dir})
 endforeach()
 
