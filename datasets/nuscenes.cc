@@ -91,6 +91,162 @@ uint64_t Mix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
+// One row parser per table (ReadTable's `parse`): the row's fields, checked
+// for type and, for tokens, for the 32-hex-digit form.
+
+NuLog ParseLog(const TableReader& r, const json& j) {
+  return NuLog{r.Token(j, "token", false), r.Get<std::string>(j, "logfile"), r.Get<std::string>(j, "vehicle"),
+               r.Get<std::string>(j, "date_captured"), r.Get<std::string>(j, "location")};
+}
+
+NuScene ParseScene(const TableReader& r, const json& j) {
+  NuScene s;
+  s.token = r.Token(j, "token", false);
+  s.log_token = r.Token(j, "log_token", false);
+  s.name = r.Get<std::string>(j, "name");
+  s.description = r.Get<std::string>(j, "description");
+  s.first_sample_token = r.Token(j, "first_sample_token", false);
+  s.last_sample_token = r.Token(j, "last_sample_token", false);
+  s.nbr_samples = r.Get<int>(j, "nbr_samples");
+  return s;
+}
+
+NuSample ParseSample(const TableReader& r, const json& j) {
+  return NuSample{r.Token(j, "token", false), r.Token(j, "scene_token", false), r.Token(j, "prev", true),
+                  r.Token(j, "next", true), r.Get<int64_t>(j, "timestamp")};
+}
+
+/// Also: a keyframe's file lies under samples/, a sweep's under sweeps/.
+NuSampleData ParseSampleData(const TableReader& r, const json& j) {
+  NuSampleData d;
+  d.token = r.Token(j, "token", false);
+  d.sample_token = r.Token(j, "sample_token", false);
+  d.ego_pose_token = r.Token(j, "ego_pose_token", false);
+  d.calibrated_sensor_token = r.Token(j, "calibrated_sensor_token", false);
+  d.filename = r.Get<std::string>(j, "filename");
+  d.fileformat = r.Get<std::string>(j, "fileformat");
+  d.prev = r.Token(j, "prev", true);
+  d.next = r.Token(j, "next", true);
+  d.timestamp = r.Get<int64_t>(j, "timestamp");
+  d.is_key_frame = r.Get<bool>(j, "is_key_frame");
+  d.width = r.Get<int>(j, "width");
+  d.height = r.Get<int>(j, "height");
+  const std::string want = d.is_key_frame ? "samples/" : "sweeps/";
+  if (d.filename.compare(0, want.size(), want) != 0) {
+    throw InputError(r.file, r.Key("filename"), "a " + std::string(d.is_key_frame ? "keyframe" : "sweep") +
+                                                   " file must lie under " + want + ", got '" + d.filename + "'");
+  }
+  return d;
+}
+
+NuEgoPose ParseEgoPose(const TableReader& r, const json& j) {
+  NuEgoPose e;
+  e.token = r.Token(j, "token", false);
+  e.timestamp = r.Get<int64_t>(j, "timestamp");
+  e.translation = r.Get<std::array<double, 3>>(j, "translation");
+  e.rotation = r.Get<std::array<double, 4>>(j, "rotation");
+  return e;
+}
+
+/// Also: camera_intrinsic is [] or a 3x3 matrix.
+NuCalibratedSensor ParseCalibratedSensor(const TableReader& r, const json& j) {
+  NuCalibratedSensor c;
+  c.token = r.Token(j, "token", false);
+  c.sensor_token = r.Token(j, "sensor_token", false);
+  c.translation = r.Get<std::array<double, 3>>(j, "translation");
+  c.rotation = r.Get<std::array<double, 4>>(j, "rotation");
+  c.camera_intrinsic = r.Get<std::vector<std::array<double, 3>>>(j, "camera_intrinsic");
+  if (!c.camera_intrinsic.empty() && c.camera_intrinsic.size() != 3) {
+    throw InputError(r.file, r.Key("camera_intrinsic"), "expected [] or a 3x3 matrix");
+  }
+  return c;
+}
+
+NuSensor ParseSensor(const TableReader& r, const json& j) {
+  return NuSensor{r.Token(j, "token", false), r.Get<std::string>(j, "channel"), r.Get<std::string>(j, "modality")};
+}
+
+NuCategory ParseCategory(const TableReader& r, const json& j) {
+  return NuCategory{r.Token(j, "token", false), r.Get<std::string>(j, "name"), r.Get<std::string>(j, "description")};
+}
+
+NuAttribute ParseAttribute(const TableReader& r, const json& j) {
+  return NuAttribute{r.Token(j, "token", false), r.Get<std::string>(j, "name"), r.Get<std::string>(j, "description")};
+}
+
+/// nuScenes visibility tokens are "1".."4", not hex.
+NuVisibility ParseVisibility(const TableReader& r, const json& j) {
+  return NuVisibility{r.Get<std::string>(j, "token"), r.Get<std::string>(j, "level"), r.Get<std::string>(j, "description")};
+}
+
+NuMap ParseMap(const TableReader& r, const json& j) {
+  return NuMap{r.Token(j, "token", false), r.Get<std::string>(j, "category"), r.Get<std::string>(j, "filename"),
+               r.Get<std::vector<std::string>>(j, "log_tokens")};
+}
+
+NuInstance ParseInstance(const TableReader& r, const json& j) {
+  NuInstance i;
+  i.token = r.Token(j, "token", false);
+  i.category_token = r.Token(j, "category_token", false);
+  i.first_annotation_token = r.Token(j, "first_annotation_token", false);
+  i.last_annotation_token = r.Token(j, "last_annotation_token", false);
+  i.nbr_annotations = r.Get<int>(j, "nbr_annotations");
+  return i;
+}
+
+NuSampleAnnotation ParseSampleAnnotation(const TableReader& r, const json& j) {
+  NuSampleAnnotation a;
+  a.token = r.Token(j, "token", false);
+  a.sample_token = r.Token(j, "sample_token", false);
+  a.instance_token = r.Token(j, "instance_token", false);
+  a.visibility_token = r.Get<std::string>(j, "visibility_token");
+  a.prev = r.Token(j, "prev", true);
+  a.next = r.Token(j, "next", true);
+  a.attribute_tokens = r.Get<std::vector<std::string>>(j, "attribute_tokens");
+  a.translation = r.Get<std::array<double, 3>>(j, "translation");
+  a.size = r.Get<std::array<double, 3>>(j, "size");
+  a.rotation = r.Get<std::array<double, 4>>(j, "rotation");
+  a.num_lidar_pts = r.Get<int>(j, "num_lidar_pts");
+  a.num_radar_pts = r.Get<int>(j, "num_radar_pts");
+  return a;
+}
+
+/// Every token reference between the tables names an existing row (prev/next
+/// and visibility_token may be empty). @throws InputError naming the first
+/// dangling one.
+void CheckReferences(const std::string& root, const std::string& version, const NuScenesTables& t) {
+  const auto file = [&](const char* table) { return TablePath(root, version, table); };
+  const auto scenes = Tokens(t.scene), samples = Tokens(t.sample), data = Tokens(t.sample_data),
+             poses = Tokens(t.ego_pose), calibs = Tokens(t.calibrated_sensor), sensors = Tokens(t.sensor),
+             logs = Tokens(t.log), cats = Tokens(t.category), insts = Tokens(t.instance),
+             anns = Tokens(t.sample_annotation), attrs = Tokens(t.attribute), vis = Tokens(t.visibility);
+  CheckRefs(file("scene"), "log_token", Field(t.scene, [](auto& r) { return r.log_token; }), logs, "log", false);
+  CheckRefs(file("scene"), "first_sample_token", Field(t.scene, [](auto& r) { return r.first_sample_token; }), samples, "sample", false);
+  CheckRefs(file("scene"), "last_sample_token", Field(t.scene, [](auto& r) { return r.last_sample_token; }), samples, "sample", false);
+  CheckRefs(file("sample"), "scene_token", Field(t.sample, [](auto& r) { return r.scene_token; }), scenes, "scene", false);
+  CheckRefs(file("sample"), "prev", Field(t.sample, [](auto& r) { return r.prev; }), samples, "sample", true);
+  CheckRefs(file("sample"), "next", Field(t.sample, [](auto& r) { return r.next; }), samples, "sample", true);
+  CheckRefs(file("sample_data"), "sample_token", Field(t.sample_data, [](auto& r) { return r.sample_token; }), samples, "sample", false);
+  CheckRefs(file("sample_data"), "ego_pose_token", Field(t.sample_data, [](auto& r) { return r.ego_pose_token; }), poses, "ego_pose", false);
+  CheckRefs(file("sample_data"), "calibrated_sensor_token", Field(t.sample_data, [](auto& r) { return r.calibrated_sensor_token; }), calibs, "calibrated_sensor", false);
+  CheckRefs(file("sample_data"), "prev", Field(t.sample_data, [](auto& r) { return r.prev; }), data, "sample_data", true);
+  CheckRefs(file("sample_data"), "next", Field(t.sample_data, [](auto& r) { return r.next; }), data, "sample_data", true);
+  CheckRefs(file("calibrated_sensor"), "sensor_token", Field(t.calibrated_sensor, [](auto& r) { return r.sensor_token; }), sensors, "sensor", false);
+  CheckRefs(file("instance"), "category_token", Field(t.instance, [](auto& r) { return r.category_token; }), cats, "category", false);
+  CheckRefs(file("instance"), "first_annotation_token", Field(t.instance, [](auto& r) { return r.first_annotation_token; }), anns, "sample_annotation", false);
+  CheckRefs(file("instance"), "last_annotation_token", Field(t.instance, [](auto& r) { return r.last_annotation_token; }), anns, "sample_annotation", false);
+  CheckRefs(file("sample_annotation"), "sample_token", Field(t.sample_annotation, [](auto& r) { return r.sample_token; }), samples, "sample", false);
+  CheckRefs(file("sample_annotation"), "instance_token", Field(t.sample_annotation, [](auto& r) { return r.instance_token; }), insts, "instance", false);
+  CheckRefs(file("sample_annotation"), "visibility_token", Field(t.sample_annotation, [](auto& r) { return r.visibility_token; }), vis, "visibility", true);
+  CheckRefs(file("sample_annotation"), "prev", Field(t.sample_annotation, [](auto& r) { return r.prev; }), anns, "sample_annotation", true);
+  CheckRefs(file("sample_annotation"), "next", Field(t.sample_annotation, [](auto& r) { return r.next; }), anns, "sample_annotation", true);
+  for (size_t i = 0; i < t.sample_annotation.size(); ++i) {
+    for (const std::string& a : t.sample_annotation[i].attribute_tokens) {
+      if (!attrs.count(a)) throw InputError(file("sample_annotation"), "[" + std::to_string(i) + "].attribute_tokens", "no attribute with token " + a);
+    }
+  }
+}
+
 }  // namespace
 
 std::string NuToken(uint64_t seed, const std::string& key) {
@@ -124,139 +280,20 @@ Isometry3 PoseFromTable(const std::array<double, 3>& translation, const std::arr
 
 NuScenesTables ReadNuScenes(const std::string& root, const std::string& version) {
   NuScenesTables t;
-  t.log = ReadTable<NuLog>(root, version, "log", [](const TableReader& r, const json& j) {
-    return NuLog{r.Token(j, "token", false), r.Get<std::string>(j, "logfile"), r.Get<std::string>(j, "vehicle"),
-                 r.Get<std::string>(j, "date_captured"), r.Get<std::string>(j, "location")};
-  });
-  t.scene = ReadTable<NuScene>(root, version, "scene", [](const TableReader& r, const json& j) {
-    NuScene s;
-    s.token = r.Token(j, "token", false);
-    s.log_token = r.Token(j, "log_token", false);
-    s.name = r.Get<std::string>(j, "name");
-    s.description = r.Get<std::string>(j, "description");
-    s.first_sample_token = r.Token(j, "first_sample_token", false);
-    s.last_sample_token = r.Token(j, "last_sample_token", false);
-    s.nbr_samples = r.Get<int>(j, "nbr_samples");
-    return s;
-  });
-  t.sample = ReadTable<NuSample>(root, version, "sample", [](const TableReader& r, const json& j) {
-    return NuSample{r.Token(j, "token", false), r.Token(j, "scene_token", false), r.Token(j, "prev", true),
-                    r.Token(j, "next", true), r.Get<int64_t>(j, "timestamp")};
-  });
-  t.sample_data = ReadTable<NuSampleData>(root, version, "sample_data", [](const TableReader& r, const json& j) {
-    NuSampleData d;
-    d.token = r.Token(j, "token", false);
-    d.sample_token = r.Token(j, "sample_token", false);
-    d.ego_pose_token = r.Token(j, "ego_pose_token", false);
-    d.calibrated_sensor_token = r.Token(j, "calibrated_sensor_token", false);
-    d.filename = r.Get<std::string>(j, "filename");
-    d.fileformat = r.Get<std::string>(j, "fileformat");
-    d.prev = r.Token(j, "prev", true);
-    d.next = r.Token(j, "next", true);
-    d.timestamp = r.Get<int64_t>(j, "timestamp");
-    d.is_key_frame = r.Get<bool>(j, "is_key_frame");
-    d.width = r.Get<int>(j, "width");
-    d.height = r.Get<int>(j, "height");
-    const std::string want = d.is_key_frame ? "samples/" : "sweeps/";
-    if (d.filename.compare(0, want.size(), want) != 0) {
-      throw InputError(r.file, r.Key("filename"), "a " + std::string(d.is_key_frame ? "keyframe" : "sweep") +
-                                                     " file must lie under " + want + ", got '" + d.filename + "'");
-    }
-    return d;
-  });
-  t.ego_pose = ReadTable<NuEgoPose>(root, version, "ego_pose", [](const TableReader& r, const json& j) {
-    NuEgoPose e;
-    e.token = r.Token(j, "token", false);
-    e.timestamp = r.Get<int64_t>(j, "timestamp");
-    e.translation = r.Get<std::array<double, 3>>(j, "translation");
-    e.rotation = r.Get<std::array<double, 4>>(j, "rotation");
-    return e;
-  });
-  t.calibrated_sensor = ReadTable<NuCalibratedSensor>(root, version, "calibrated_sensor", [](const TableReader& r, const json& j) {
-    NuCalibratedSensor c;
-    c.token = r.Token(j, "token", false);
-    c.sensor_token = r.Token(j, "sensor_token", false);
-    c.translation = r.Get<std::array<double, 3>>(j, "translation");
-    c.rotation = r.Get<std::array<double, 4>>(j, "rotation");
-    c.camera_intrinsic = r.Get<std::vector<std::array<double, 3>>>(j, "camera_intrinsic");
-    if (!c.camera_intrinsic.empty() && c.camera_intrinsic.size() != 3) {
-      throw InputError(r.file, r.Key("camera_intrinsic"), "expected [] or a 3x3 matrix");
-    }
-    return c;
-  });
-  t.sensor = ReadTable<NuSensor>(root, version, "sensor", [](const TableReader& r, const json& j) {
-    return NuSensor{r.Token(j, "token", false), r.Get<std::string>(j, "channel"), r.Get<std::string>(j, "modality")};
-  });
-  t.category = ReadTable<NuCategory>(root, version, "category", [](const TableReader& r, const json& j) {
-    return NuCategory{r.Token(j, "token", false), r.Get<std::string>(j, "name"), r.Get<std::string>(j, "description")};
-  });
-  t.attribute = ReadTable<NuAttribute>(root, version, "attribute", [](const TableReader& r, const json& j) {
-    return NuAttribute{r.Token(j, "token", false), r.Get<std::string>(j, "name"), r.Get<std::string>(j, "description")};
-  });
-  // nuScenes visibility tokens are "1".."4", not hex.
-  t.visibility = ReadTable<NuVisibility>(root, version, "visibility", [](const TableReader& r, const json& j) {
-    return NuVisibility{r.Get<std::string>(j, "token"), r.Get<std::string>(j, "level"), r.Get<std::string>(j, "description")};
-  });
-  t.map = ReadTable<NuMap>(root, version, "map", [](const TableReader& r, const json& j) {
-    return NuMap{r.Token(j, "token", false), r.Get<std::string>(j, "category"), r.Get<std::string>(j, "filename"),
-                 r.Get<std::vector<std::string>>(j, "log_tokens")};
-  });
-  t.instance = ReadTable<NuInstance>(root, version, "instance", [](const TableReader& r, const json& j) {
-    NuInstance i;
-    i.token = r.Token(j, "token", false);
-    i.category_token = r.Token(j, "category_token", false);
-    i.first_annotation_token = r.Token(j, "first_annotation_token", false);
-    i.last_annotation_token = r.Token(j, "last_annotation_token", false);
-    i.nbr_annotations = r.Get<int>(j, "nbr_annotations");
-    return i;
-  });
-  t.sample_annotation = ReadTable<NuSampleAnnotation>(root, version, "sample_annotation", [](const TableReader& r, const json& j) {
-    NuSampleAnnotation a;
-    a.token = r.Token(j, "token", false);
-    a.sample_token = r.Token(j, "sample_token", false);
-    a.instance_token = r.Token(j, "instance_token", false);
-    a.visibility_token = r.Get<std::string>(j, "visibility_token");
-    a.prev = r.Token(j, "prev", true);
-    a.next = r.Token(j, "next", true);
-    a.attribute_tokens = r.Get<std::vector<std::string>>(j, "attribute_tokens");
-    a.translation = r.Get<std::array<double, 3>>(j, "translation");
-    a.size = r.Get<std::array<double, 3>>(j, "size");
-    a.rotation = r.Get<std::array<double, 4>>(j, "rotation");
-    a.num_lidar_pts = r.Get<int>(j, "num_lidar_pts");
-    a.num_radar_pts = r.Get<int>(j, "num_radar_pts");
-    return a;
-  });
-  // References.
-  const auto file = [&](const char* table) { return TablePath(root, version, table); };
-  const auto scenes = Tokens(t.scene), samples = Tokens(t.sample), data = Tokens(t.sample_data),
-             poses = Tokens(t.ego_pose), calibs = Tokens(t.calibrated_sensor), sensors = Tokens(t.sensor),
-             logs = Tokens(t.log), cats = Tokens(t.category), insts = Tokens(t.instance),
-             anns = Tokens(t.sample_annotation), attrs = Tokens(t.attribute), vis = Tokens(t.visibility);
-  CheckRefs(file("scene"), "log_token", Field(t.scene, [](auto& r) { return r.log_token; }), logs, "log", false);
-  CheckRefs(file("scene"), "first_sample_token", Field(t.scene, [](auto& r) { return r.first_sample_token; }), samples, "sample", false);
-  CheckRefs(file("scene"), "last_sample_token", Field(t.scene, [](auto& r) { return r.last_sample_token; }), samples, "sample", false);
-  CheckRefs(file("sample"), "scene_token", Field(t.sample, [](auto& r) { return r.scene_token; }), scenes, "scene", false);
-  CheckRefs(file("sample"), "prev", Field(t.sample, [](auto& r) { return r.prev; }), samples, "sample", true);
-  CheckRefs(file("sample"), "next", Field(t.sample, [](auto& r) { return r.next; }), samples, "sample", true);
-  CheckRefs(file("sample_data"), "sample_token", Field(t.sample_data, [](auto& r) { return r.sample_token; }), samples, "sample", false);
-  CheckRefs(file("sample_data"), "ego_pose_token", Field(t.sample_data, [](auto& r) { return r.ego_pose_token; }), poses, "ego_pose", false);
-  CheckRefs(file("sample_data"), "calibrated_sensor_token", Field(t.sample_data, [](auto& r) { return r.calibrated_sensor_token; }), calibs, "calibrated_sensor", false);
-  CheckRefs(file("sample_data"), "prev", Field(t.sample_data, [](auto& r) { return r.prev; }), data, "sample_data", true);
-  CheckRefs(file("sample_data"), "next", Field(t.sample_data, [](auto& r) { return r.next; }), data, "sample_data", true);
-  CheckRefs(file("calibrated_sensor"), "sensor_token", Field(t.calibrated_sensor, [](auto& r) { return r.sensor_token; }), sensors, "sensor", false);
-  CheckRefs(file("instance"), "category_token", Field(t.instance, [](auto& r) { return r.category_token; }), cats, "category", false);
-  CheckRefs(file("instance"), "first_annotation_token", Field(t.instance, [](auto& r) { return r.first_annotation_token; }), anns, "sample_annotation", false);
-  CheckRefs(file("instance"), "last_annotation_token", Field(t.instance, [](auto& r) { return r.last_annotation_token; }), anns, "sample_annotation", false);
-  CheckRefs(file("sample_annotation"), "sample_token", Field(t.sample_annotation, [](auto& r) { return r.sample_token; }), samples, "sample", false);
-  CheckRefs(file("sample_annotation"), "instance_token", Field(t.sample_annotation, [](auto& r) { return r.instance_token; }), insts, "instance", false);
-  CheckRefs(file("sample_annotation"), "visibility_token", Field(t.sample_annotation, [](auto& r) { return r.visibility_token; }), vis, "visibility", true);
-  CheckRefs(file("sample_annotation"), "prev", Field(t.sample_annotation, [](auto& r) { return r.prev; }), anns, "sample_annotation", true);
-  CheckRefs(file("sample_annotation"), "next", Field(t.sample_annotation, [](auto& r) { return r.next; }), anns, "sample_annotation", true);
-  for (size_t i = 0; i < t.sample_annotation.size(); ++i) {
-    for (const std::string& a : t.sample_annotation[i].attribute_tokens) {
-      if (!attrs.count(a)) throw InputError(file("sample_annotation"), "[" + std::to_string(i) + "].attribute_tokens", "no attribute with token " + a);
-    }
-  }
+  t.log = ReadTable<NuLog>(root, version, "log", ParseLog);
+  t.scene = ReadTable<NuScene>(root, version, "scene", ParseScene);
+  t.sample = ReadTable<NuSample>(root, version, "sample", ParseSample);
+  t.sample_data = ReadTable<NuSampleData>(root, version, "sample_data", ParseSampleData);
+  t.ego_pose = ReadTable<NuEgoPose>(root, version, "ego_pose", ParseEgoPose);
+  t.calibrated_sensor = ReadTable<NuCalibratedSensor>(root, version, "calibrated_sensor", ParseCalibratedSensor);
+  t.sensor = ReadTable<NuSensor>(root, version, "sensor", ParseSensor);
+  t.category = ReadTable<NuCategory>(root, version, "category", ParseCategory);
+  t.attribute = ReadTable<NuAttribute>(root, version, "attribute", ParseAttribute);
+  t.visibility = ReadTable<NuVisibility>(root, version, "visibility", ParseVisibility);
+  t.map = ReadTable<NuMap>(root, version, "map", ParseMap);
+  t.instance = ReadTable<NuInstance>(root, version, "instance", ParseInstance);
+  t.sample_annotation = ReadTable<NuSampleAnnotation>(root, version, "sample_annotation", ParseSampleAnnotation);
+  CheckReferences(root, version, t);
   return t;
 }
 

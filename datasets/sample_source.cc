@@ -56,11 +56,8 @@ model::EgoMotionSample MotionBetween(int64_t ta_us, const Isometry3& X_WA, int64
   return model::EgoMotionSample{d.x() / dt, d.y() / dt, WrapAngle(X_AB.yaw) / dt};
 }
 
-}  // namespace
-
-
-NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const NuScenesSampleOptions& options)
-    : dataroot_(dataroot), version_(options.version), options_(options) {
+/// @throws InputError for an option out of range.
+void CheckOptions(const std::string& dataroot, const NuScenesSampleOptions& options) {
   if (options.future_frames < 0 || options.future_frames > kHorizonWaypoints) {
     throw InputError(dataroot, "future_frames", "must be 0.." + std::to_string(kHorizonWaypoints) + ", got " +
                                                     std::to_string(options.future_frames));
@@ -73,133 +70,168 @@ NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const Nu
                                                  std::to_string(options.image_width) + "x" +
                                                  std::to_string(options.image_height));
   }
-  std::error_code ec;
-  if (!fs::is_directory(dataroot, ec)) throw InputError(dataroot, "data", "no such folder");
-  if (version_.empty()) {
-    std::vector<std::string> found;
-    for (const auto& e : fs::directory_iterator(dataroot, ec)) {
-      const std::string n = e.path().filename().string();
-      if (e.is_directory() && n.compare(0, 5, "v1.0-") == 0) found.push_back(n);
-    }
-    std::sort(found.begin(), found.end());
-    if (found.size() != 1) {
-      throw InputError(dataroot, "version", found.empty() ? std::string("no v1.0-* table folder (not an occloop gen tree?)")
-                                                          : "several table folders (" + found.front() + ", " +
-                                                                found[1] + ", ...); name one");
-    }
-    version_ = found.front();
-  }
-  const NuScenesTables t = ReadNuScenes(dataroot, version_);
-  const NuScenesIndex index(t);
-  const std::string scene_file = dataroot + "/" + version_ + "/scene.json";
+}
 
+/// The tree's only v1.0-* table folder. @throws InputError for none or several.
+std::string OnlyTableFolder(const std::string& dataroot) {
+  std::error_code ec;
+  std::vector<std::string> found;
+  for (const auto& e : fs::directory_iterator(dataroot, ec)) {
+    const std::string n = e.path().filename().string();
+    if (e.is_directory() && n.compare(0, 5, "v1.0-") == 0) found.push_back(n);
+  }
+  std::sort(found.begin(), found.end());
+  if (found.size() != 1) {
+    throw InputError(dataroot, "version", found.empty() ? std::string("no v1.0-* table folder (not an occloop gen tree?)")
+                                                        : "several table folders (" + found.front() + ", " +
+                                                              found[1] + ", ...); name one");
+  }
+  return found.front();
+}
+
+/// @throws InputError naming scene_file for a listed scene the tables lack.
+void CheckListedScenes(const NuScenesTables& t, const std::vector<std::string>& scenes, const std::string& scene_file) {
   std::set<std::string> have;
   for (const NuScene& s : t.scene) have.insert(s.name);
-  for (const std::string& name : options.scenes) {
+  for (const std::string& name : scenes) {
     if (!have.count(name)) throw InputError(scene_file, "name", "the split's scene '" + name + "' is not in the tree");
   }
+}
+
+/// A camera of the rig from its keyframe sample_data `d` and calibration `cs`
+/// (intrinsics at d's width x height, X_EC). @throws InputError naming
+/// calib_file when cs has no 3x3 matrix or d no positive size.
+CameraSpec CameraFromCalibration(const std::string& name, const NuCalibratedSensor& cs, const NuSampleData& d,
+                                 const std::string& calib_file) {
+  if (cs.camera_intrinsic.size() != 3 || d.width <= 0 || d.height <= 0) {
+    throw InputError(calib_file, "camera_intrinsic",
+                     "calibrated_sensor " + cs.token + " of " + name + " (sample_data " + d.token +
+                         ") needs a 3x3 matrix and a positive width and height");
+  }
+  CameraSpec cam;
+  cam.name = name;
+  cam.intrinsics.fx = cs.camera_intrinsic[0][0];
+  cam.intrinsics.fy = cs.camera_intrinsic[1][1];
+  cam.intrinsics.cx = cs.camera_intrinsic[0][2];
+  cam.intrinsics.cy = cs.camera_intrinsic[1][2];
+  cam.intrinsics.width = d.width;
+  cam.intrinsics.height = d.height;
+  cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
+  return cam;
+}
+
+/// One warning summarising the skipped keyframes per reason, with the first
+/// message of each.
+void WarnSkipped(const std::string& dataroot, const std::map<std::string, int>& skipped, int num_skipped,
+                 const std::map<std::string, std::string>& first_missing) {
+  if (skipped.empty()) return;
+  std::string what;
+  for (const auto& [reason, n] : skipped) {
+    what += (what.empty() ? "" : "; ") + std::to_string(n) + " " + reason + " (first: " + first_missing.at(reason) + ")";
+  }
+  Log().warn("{}: skipped {} keyframes: {}", dataroot, num_skipped, what);
+}
+
+}  // namespace
+
+
+NuScenesSampleSource::NuScenesSampleSource(const std::string& dataroot, const NuScenesSampleOptions& options)
+    : dataroot_(dataroot), version_(options.version), options_(options) {
+  CheckOptions(dataroot, options);
+  std::error_code ec;
+  if (!fs::is_directory(dataroot, ec)) throw InputError(dataroot, "data", "no such folder");
+  if (version_.empty()) version_ = OnlyTableFolder(dataroot);
+  const NuScenesTables t = ReadNuScenes(dataroot, version_);
+  const NuScenesIndex index(t);
+  CheckListedScenes(t, options.scenes, dataroot + "/" + version_ + "/scene.json");
   const std::set<std::string> wanted(options.scenes.begin(), options.scenes.end());
   const CameraRig ref_rig = NuScenesRig();
   std::map<std::string, std::string> first_missing;
   for (const NuScene& s : t.scene) {
     if (!wanted.empty() && !wanted.count(s.name)) continue;
     if (options.max_scenes >= 0 && static_cast<int>(scenes_.size()) >= options.max_scenes) break;
-    Scene sc;
-    sc.name = s.name;
-    bool have_rig = false;
-    for (const NuSample* smp : index.SceneSamples(s.token)) {
-      Keyframe kf;
-      kf.token = smp->token;
-      kf.timestamp_us = smp->timestamp;
-      kf.labels_path = dataroot + "/gts/" + s.name + "/" + smp->token + "/labels.npz";
-      const auto data = index.KeyframeData(smp->token);
-      const NuSampleData* ref = index.ReferenceData(smp->token);
-      std::string missing;  // skip reason
-      std::string message;
-      if (ref) {
-        const NuEgoPose& ep = index.ego_pose(ref->ego_pose_token);
-        kf.X_WE = PoseFromTable(ep.translation, ep.rotation);
-      } else {
-        missing = "camera missing";
-        message = "sample " + smp->token + " has no keyframe sample_data";
-      }
-      auto lidar = data.find("LIDAR_TOP");
-      kf.X_EL = lidar != data.end()
-                    ? PoseFromTable(index.calibrated_sensor(lidar->second->calibrated_sensor_token).translation,
-                                 index.calibrated_sensor(lidar->second->calibrated_sensor_token).rotation)
-                    : LidarTopInEgo();
-      CameraRig rig;
-      for (const CameraSpec& rc : ref_rig.cameras) {
-        if (!missing.empty()) break;
-        auto it = data.find(rc.name);
-        if (it == data.end()) {
-          missing = "camera missing";
-          message = "sample " + smp->token + ": no keyframe sample_data for " + rc.name;
-          break;
-        }
-        const NuSampleData& d = *it->second;
-        const NuCalibratedSensor& cs = index.calibrated_sensor(d.calibrated_sensor_token);
-        if (cs.camera_intrinsic.size() != 3 || d.width <= 0 || d.height <= 0) {
-          throw InputError(dataroot + "/" + version_ + "/calibrated_sensor.json", "camera_intrinsic",
-                           "calibrated_sensor " + cs.token + " of " + rc.name + " (sample_data " + d.token +
-                               ") needs a 3x3 matrix and a positive width and height");
-        }
-        CameraSpec cam;
-        cam.name = rc.name;
-        cam.intrinsics.fx = cs.camera_intrinsic[0][0];
-        cam.intrinsics.fy = cs.camera_intrinsic[1][1];
-        cam.intrinsics.cx = cs.camera_intrinsic[0][2];
-        cam.intrinsics.cy = cs.camera_intrinsic[1][2];
-        cam.intrinsics.width = d.width;
-        cam.intrinsics.height = d.height;
-        cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
-        rig.cameras.push_back(cam);
-        CameraFile f;
-        f.name = rc.name;
-        f.image = dataroot + "/" + d.filename;
-        const std::string depth = LabelPath(d.filename, "depth"), sem = LabelPath(d.filename, "semantic");
-        f.depth = depth.empty() ? "" : dataroot + "/" + depth;
-        f.semantic = sem.empty() ? "" : dataroot + "/" + sem;
-        f.width = d.width;
-        f.height = d.height;
-        if (!FileExists(f.image)) {
-          missing = "image missing";
-          message = f.image + " (sample_data " + d.token + ".filename): missing";
-        } else if (options.labels_2d && (f.depth.empty() || !FileExists(f.depth) || !FileExists(f.semantic))) {
-          missing = "2D labels missing";
-          message = (f.depth.empty() ? d.filename : f.depth) + ": no depth/semantic label PNG";
-        }
-        kf.cameras.push_back(std::move(f));
-      }
-      if (missing.empty()) kf.views_ok = true;
-      else kf.cameras.clear();
-      kf.labels_ok = !options.occupancy || FileExists(kf.labels_path);
-      if (missing.empty() && !kf.labels_ok) {
-        missing = "labels.npz missing";
-        message = kf.labels_path + ": missing";
-      }
-      if (!missing.empty()) {
-        ++skipped_[missing];
-        first_missing.emplace(missing, message);
-      }
-      if (!have_rig && kf.views_ok) {
-        sc.rig = rig;
-        have_rig = true;
-      }
-      sc.keyframes.push_back(std::move(kf));
-    }
+    Scene sc = ReadScene(index, s, ref_rig, &first_missing);
     for (size_t k = 0; k < sc.keyframes.size(); ++k) {
       if (Usable(sc.keyframes[k])) samples_.push_back({scenes_.size(), static_cast<int>(k)});
     }
     scenes_.push_back(std::move(sc));
   }
-  if (!skipped_.empty()) {
-    std::string what;
-    for (const auto& [reason, n] : skipped_) {
-      what += (what.empty() ? "" : "; ") + std::to_string(n) + " " + reason + " (first: " + first_missing[reason] + ")";
+  WarnSkipped(dataroot, skipped_, num_skipped(), first_missing);
+}
+
+NuScenesSampleSource::Scene NuScenesSampleSource::ReadScene(const NuScenesIndex& index, const NuScene& scene,
+                                                            const CameraRig& ref_rig,
+                                                            std::map<std::string, std::string>* first_missing) {
+  Scene sc;
+  sc.name = scene.name;
+  bool have_rig = false;
+  for (const NuSample* smp : index.SceneSamples(scene.token)) {
+    CameraRig rig;
+    Skip skip;
+    Keyframe kf = ReadKeyframe(index, scene.name, *smp, ref_rig, &rig, &skip);
+    if (!skip.reason.empty()) {
+      ++skipped_[skip.reason];
+      first_missing->emplace(skip.reason, skip.message);
     }
-    Log().warn("{}: skipped {} keyframes: {}", dataroot, num_skipped(), what);
+    if (!have_rig && kf.views_ok) {
+      sc.rig = rig;
+      have_rig = true;
+    }
+    sc.keyframes.push_back(std::move(kf));
   }
+  return sc;
+}
+
+NuScenesSampleSource::Keyframe NuScenesSampleSource::ReadKeyframe(const NuScenesIndex& index, const std::string& scene_name,
+                                                                  const NuSample& smp, const CameraRig& ref_rig,
+                                                                  CameraRig* rig, Skip* skip) const {
+  Keyframe kf;
+  kf.token = smp.token;
+  kf.timestamp_us = smp.timestamp;
+  kf.labels_path = dataroot_ + "/gts/" + scene_name + "/" + smp.token + "/labels.npz";
+  const auto data = index.KeyframeData(smp.token);
+  const NuSampleData* ref = index.ReferenceData(smp.token);
+  if (ref) {
+    const NuEgoPose& ep = index.ego_pose(ref->ego_pose_token);
+    kf.X_WE = PoseFromTable(ep.translation, ep.rotation);
+  } else {
+    *skip = {"camera missing", "sample " + smp.token + " has no keyframe sample_data"};
+  }
+  auto lidar = data.find("LIDAR_TOP");
+  kf.X_EL = lidar != data.end()
+                ? PoseFromTable(index.calibrated_sensor(lidar->second->calibrated_sensor_token).translation,
+                             index.calibrated_sensor(lidar->second->calibrated_sensor_token).rotation)
+                : LidarTopInEgo();
+  for (const CameraSpec& rc : ref_rig.cameras) {
+    if (!skip->reason.empty()) break;
+    auto it = data.find(rc.name);
+    if (it == data.end()) {
+      *skip = {"camera missing", "sample " + smp.token + ": no keyframe sample_data for " + rc.name};
+      break;
+    }
+    const NuSampleData& d = *it->second;
+    rig->cameras.push_back(CameraFromCalibration(rc.name, index.calibrated_sensor(d.calibrated_sensor_token), d,
+                                                 dataroot_ + "/" + version_ + "/calibrated_sensor.json"));
+    CameraFile f;
+    f.name = rc.name;
+    f.image = dataroot_ + "/" + d.filename;
+    const std::string depth = LabelPath(d.filename, "depth"), sem = LabelPath(d.filename, "semantic");
+    f.depth = depth.empty() ? "" : dataroot_ + "/" + depth;
+    f.semantic = sem.empty() ? "" : dataroot_ + "/" + sem;
+    f.width = d.width;
+    f.height = d.height;
+    if (!FileExists(f.image)) {
+      *skip = {"image missing", f.image + " (sample_data " + d.token + ".filename): missing"};
+    } else if (options_.labels_2d && (f.depth.empty() || !FileExists(f.depth) || !FileExists(f.semantic))) {
+      *skip = {"2D labels missing", (f.depth.empty() ? d.filename : f.depth) + ": no depth/semantic label PNG"};
+    }
+    kf.cameras.push_back(std::move(f));
+  }
+  if (skip->reason.empty()) kf.views_ok = true;
+  else kf.cameras.clear();
+  kf.labels_ok = !options_.occupancy || FileExists(kf.labels_path);
+  if (skip->reason.empty() && !kf.labels_ok) *skip = {"labels.npz missing", kf.labels_path + ": missing"};
+  return kf;
 }
 
 int NuScenesSampleSource::num_skipped() const {

@@ -52,6 +52,10 @@
 
 namespace occloop {
 
+class NuScenesIndex;
+struct NuScene;
+struct NuSample;
+
 struct NuScenesSampleOptions {
   int image_width = 0;   ///< resize images and 2D labels to this (0 = as stored)
   int image_height = 0;
@@ -114,6 +118,20 @@ class NuScenesSampleSource final : public model::SampleSource {
     int keyframe = 0;
   };
 
+  /// Why a keyframe is not usable (reason "" when it is): one of skipped()'s
+  /// reasons and a message naming the file.
+  struct Skip {
+    std::string reason, message;
+  };
+
+  /// One scene's keyframes; counts the skipped ones in skipped_ and keeps
+  /// each reason's first message in first_missing.
+  Scene ReadScene(const NuScenesIndex& index, const NuScene& scene, const CameraRig& ref_rig,
+                  std::map<std::string, std::string>* first_missing);
+  /// One keyframe (cameras in ref_rig's order); `rig` gets its cameras'
+  /// calibration, `skip` why it is not usable.
+  Keyframe ReadKeyframe(const NuScenesIndex& index, const std::string& scene_name, const NuSample& sample,
+                        const CameraRig& ref_rig, CameraRig* rig, Skip* skip) const;
   bool Usable(const Keyframe& kf) const;
   model::TrainingFrame LoadFrame(const Keyframe& kf, const Keyframe& ref, bool views, bool labels_2d,
                                  bool occupancy) const;
