@@ -34,6 +34,125 @@ void OptList(YamlMap& m, const std::string& key, std::vector<int>* value) {
   else m.Optional<int>(key, 0);  // marks as read
 }
 
+// One reader per section of the config file: each reads its keys into the
+// section's struct (keeping the defaults of absent optional keys) and fails
+// on unknown keys (YamlMap::Finish).
+
+void ReadBackbone(YamlMap b, BackboneConfig* c) {
+  Opt(b, "stem_channels", &c->stem_channels);
+  Opt(b, "stem_pool", &c->stem_pool);
+  Opt(b, "block", &c->block);
+  c->channels = b.List<int>("channels", true);
+  c->blocks = b.List<int>("blocks", true);
+  c->strides = b.List<int>("strides", true);
+  Opt(b, "neck_channels", &c->neck_channels);
+  b.Finish();
+}
+
+void ReadView(YamlMap& v, ViewTransformerConfig* c) {
+  Opt(v, "depth_min_m", &c->depth_min_m);
+  Opt(v, "depth_max_m", &c->depth_max_m);
+  Opt(v, "depth_step_m", &c->depth_step_m);
+  v.Finish();
+}
+
+void ReadVolume(YamlMap v, VolumeConfig* c) {
+  c->nx = v.Required<int>("nx");
+  c->ny = v.Required<int>("ny");
+  c->nz = v.Required<int>("nz");
+  c->channels = v.Required<int>("channels");
+  v.Finish();
+}
+
+void ReadEncoder3d(YamlMap e, Encoder3dConfig* c) {
+  c->channels = e.List<int>("channels", true);
+  c->strides = e.List<int>("strides", true);
+  Opt(e, "kind", &c->kind);
+  OptList(e, "blocks", &c->blocks);
+  Opt(e, "final_kernel", &c->final_kernel);
+  e.Finish();
+}
+
+void ReadForecast(YamlMap& f, ForecastConfig* c) {
+  Opt(f, "use_ego_state", &c->use_ego_state);
+  Opt(f, "plan_hidden", &c->plan_hidden);
+  f.Finish();
+}
+
+void ReadTrajectory(YamlMap& t, TrajectoryConfig* c) {
+  OptList(t, "channels", &c->channels);
+  t.Finish();
+}
+
+void ReadOccHead(YamlMap& h, OccHeadConfig* c) {
+  Opt(h, "kernel", &c->kernel);
+  Opt(h, "hidden1", &c->hidden1);
+  Opt(h, "hidden2", &c->hidden2);
+  h.Finish();
+}
+
+void ReadOutput(YamlMap& o, OutputConfig* c) {
+  Opt(o, "nx", &c->nx);
+  Opt(o, "ny", &c->ny);
+  Opt(o, "nz", &c->nz);
+  Opt(o, "fields_hidden", &c->fields_hidden);
+  o.Finish();
+}
+
+/// @throws InputError naming file_label for a sampling other than trilinear or nearest.
+void ReadRender(YamlMap& r, const std::string& file_label, RenderConfig* c) {
+  Opt(r, "near_m", &c->near_m);
+  Opt(r, "far_m", &c->far_m);
+  Opt(r, "step_m", &c->step_m);
+  Opt(r, "rays_per_step", &c->rays_per_step);
+  Opt(r, "neighbor_frames", &c->neighbor_frames);
+  Opt(r, "neighbor_weight", &c->neighbor_weight);
+  Opt(r, "contraction_radius_m", &c->contraction_radius_m);
+  Opt(r, "alpha_init", &c->alpha_init);
+  Opt(r, "density_threshold", &c->density_threshold);
+  std::string sampling = "trilinear";
+  Opt(r, "sampling", &sampling);
+  if (sampling == "nearest") {
+    c->sampling = FieldSampling::kNearest;
+  } else if (sampling != "trilinear") {
+    throw InputError(file_label, "render.sampling", "expected trilinear or nearest, got '" + sampling + "'");
+  }
+  r.Finish();
+}
+
+void ReadLoss(YamlMap& l, LossConfig* c) {
+  Opt(l, "silog", &c->silog);
+  Opt(l, "semantic", &c->semantic);
+  Opt(l, "rgb", &c->rgb);
+  Opt(l, "distortion", &c->distortion);
+  Opt(l, "entropy", &c->entropy);
+  Opt(l, "lss_depth", &c->lss_depth);
+  Opt(l, "silog_variance_focus", &c->silog_variance_focus);
+  Opt(l, "focal", &c->focal);
+  Opt(l, "lovasz", &c->lovasz);
+  Opt(l, "sem_scal", &c->sem_scal);
+  Opt(l, "geo_scal", &c->geo_scal);
+  Opt(l, "trajectory", &c->trajectory);
+  Opt(l, "focal_gamma", &c->focal_gamma);
+  Opt(l, "focal_alpha", &c->focal_alpha);
+  Opt(l, "focal_scale", &c->focal_scale);
+  Opt(l, "focal_free_weight", &c->focal_free_weight);
+  l.Finish();
+}
+
+void ReadTrain(YamlMap& t, TrainConfig* c) {
+  Opt(t, "lr", &c->lr);
+  Opt(t, "weight_decay", &c->weight_decay);
+  Opt(t, "grad_clip", &c->grad_clip);
+  Opt(t, "pretrain_epochs", &c->pretrain_epochs);
+  Opt(t, "finetune_epochs", &c->finetune_epochs);
+  Opt(t, "seed", &c->seed);
+  Opt(t, "threads", &c->threads);
+  Opt(t, "batch_size", &c->batch_size);
+  Opt(t, "curriculum", &c->curriculum);
+  t.Finish();
+}
+
 }  // namespace
 
 int ViewTransformerConfig::num_bins() const {
@@ -122,112 +241,17 @@ PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::stri
   c.image_height = m.Required<int>("image_height");
   Opt(m, "num_cameras", &c.num_cameras);
   Opt(m, "history_frames", &c.history_frames);
-  {
-    YamlMap b = m.Map("backbone");
-    Opt(b, "stem_channels", &c.backbone.stem_channels);
-    Opt(b, "stem_pool", &c.backbone.stem_pool);
-    Opt(b, "block", &c.backbone.block);
-    c.backbone.channels = b.List<int>("channels", true);
-    c.backbone.blocks = b.List<int>("blocks", true);
-    c.backbone.strides = b.List<int>("strides", true);
-    Opt(b, "neck_channels", &c.backbone.neck_channels);
-    b.Finish();
-  }
-  if (auto v = m.MaybeMap("view")) {
-    Opt(*v, "depth_min_m", &c.view.depth_min_m);
-    Opt(*v, "depth_max_m", &c.view.depth_max_m);
-    Opt(*v, "depth_step_m", &c.view.depth_step_m);
-    v->Finish();
-  }
-  {
-    YamlMap v = m.Map("volume");
-    c.volume.nx = v.Required<int>("nx");
-    c.volume.ny = v.Required<int>("ny");
-    c.volume.nz = v.Required<int>("nz");
-    c.volume.channels = v.Required<int>("channels");
-    v.Finish();
-  }
-  {
-    YamlMap e = m.Map("encoder3d");
-    c.encoder3d.channels = e.List<int>("channels", true);
-    c.encoder3d.strides = e.List<int>("strides", true);
-    Opt(e, "kind", &c.encoder3d.kind);
-    OptList(e, "blocks", &c.encoder3d.blocks);
-    Opt(e, "final_kernel", &c.encoder3d.final_kernel);
-    e.Finish();
-  }
-  if (auto f = m.MaybeMap("forecast")) {
-    Opt(*f, "use_ego_state", &c.forecast.use_ego_state);
-    Opt(*f, "plan_hidden", &c.forecast.plan_hidden);
-    f->Finish();
-  }
-  if (auto t = m.MaybeMap("trajectory")) {
-    OptList(*t, "channels", &c.trajectory.channels);
-    t->Finish();
-  }
-  if (auto h = m.MaybeMap("occ_head")) {
-    Opt(*h, "kernel", &c.occ_head.kernel);
-    Opt(*h, "hidden1", &c.occ_head.hidden1);
-    Opt(*h, "hidden2", &c.occ_head.hidden2);
-    h->Finish();
-  }
-  if (auto o = m.MaybeMap("output")) {
-    Opt(*o, "nx", &c.output.nx);
-    Opt(*o, "ny", &c.output.ny);
-    Opt(*o, "nz", &c.output.nz);
-    Opt(*o, "fields_hidden", &c.output.fields_hidden);
-    o->Finish();
-  }
-  if (auto r = m.MaybeMap("render")) {
-    Opt(*r, "near_m", &c.render.near_m);
-    Opt(*r, "far_m", &c.render.far_m);
-    Opt(*r, "step_m", &c.render.step_m);
-    Opt(*r, "rays_per_step", &c.render.rays_per_step);
-    Opt(*r, "neighbor_frames", &c.render.neighbor_frames);
-    Opt(*r, "neighbor_weight", &c.render.neighbor_weight);
-    Opt(*r, "contraction_radius_m", &c.render.contraction_radius_m);
-    Opt(*r, "alpha_init", &c.render.alpha_init);
-    Opt(*r, "density_threshold", &c.render.density_threshold);
-    std::string sampling = "trilinear";
-    Opt(*r, "sampling", &sampling);
-    if (sampling == "nearest") {
-      c.render.sampling = FieldSampling::kNearest;
-    } else if (sampling != "trilinear") {
-      throw InputError(file_label, "render.sampling", "expected trilinear or nearest, got '" + sampling + "'");
-    }
-    r->Finish();
-  }
-  if (auto l = m.MaybeMap("loss")) {
-    Opt(*l, "silog", &c.loss.silog);
-    Opt(*l, "semantic", &c.loss.semantic);
-    Opt(*l, "rgb", &c.loss.rgb);
-    Opt(*l, "distortion", &c.loss.distortion);
-    Opt(*l, "entropy", &c.loss.entropy);
-    Opt(*l, "lss_depth", &c.loss.lss_depth);
-    Opt(*l, "silog_variance_focus", &c.loss.silog_variance_focus);
-    Opt(*l, "focal", &c.loss.focal);
-    Opt(*l, "lovasz", &c.loss.lovasz);
-    Opt(*l, "sem_scal", &c.loss.sem_scal);
-    Opt(*l, "geo_scal", &c.loss.geo_scal);
-    Opt(*l, "trajectory", &c.loss.trajectory);
-    Opt(*l, "focal_gamma", &c.loss.focal_gamma);
-    Opt(*l, "focal_alpha", &c.loss.focal_alpha);
-    Opt(*l, "focal_scale", &c.loss.focal_scale);
-    Opt(*l, "focal_free_weight", &c.loss.focal_free_weight);
-    l->Finish();
-  }
-  if (auto t = m.MaybeMap("train")) {
-    Opt(*t, "lr", &c.train.lr);
-    Opt(*t, "weight_decay", &c.train.weight_decay);
-    Opt(*t, "grad_clip", &c.train.grad_clip);
-    Opt(*t, "pretrain_epochs", &c.train.pretrain_epochs);
-    Opt(*t, "finetune_epochs", &c.train.finetune_epochs);
-    Opt(*t, "seed", &c.train.seed);
-    Opt(*t, "threads", &c.train.threads);
-    Opt(*t, "batch_size", &c.train.batch_size);
-    Opt(*t, "curriculum", &c.train.curriculum);
-    t->Finish();
-  }
+  ReadBackbone(m.Map("backbone"), &c.backbone);
+  if (auto v = m.MaybeMap("view")) ReadView(*v, &c.view);
+  ReadVolume(m.Map("volume"), &c.volume);
+  ReadEncoder3d(m.Map("encoder3d"), &c.encoder3d);
+  if (auto f = m.MaybeMap("forecast")) ReadForecast(*f, &c.forecast);
+  if (auto t = m.MaybeMap("trajectory")) ReadTrajectory(*t, &c.trajectory);
+  if (auto h = m.MaybeMap("occ_head")) ReadOccHead(*h, &c.occ_head);
+  if (auto o = m.MaybeMap("output")) ReadOutput(*o, &c.output);
+  if (auto r = m.MaybeMap("render")) ReadRender(*r, file_label, &c.render);
+  if (auto l = m.MaybeMap("loss")) ReadLoss(*l, &c.loss);
+  if (auto t = m.MaybeMap("train")) ReadTrain(*t, &c.train);
   m.Finish();
   try {
     c.Validate();
