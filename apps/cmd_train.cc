@@ -89,8 +89,12 @@ int RunTrain(const TrainArgs& args) {
     std::cout << "epoch " << e.epoch << ": steps " << e.forecast_steps << " loss " << Fixed(e.loss);
     for (const auto& [k, v] : e.terms) std::cout << " " << k << " " << Fixed(v);
     std::cout << ", " << Fixed(e.samples_per_s, 2) << " samples/s";
-    if (e.val_miou) std::cout << ", val mIoU " << Fixed(*e.val_miou);
-    if (e.val_forecast_miou) std::cout << ", forecast mIoU " << Fixed(*e.val_forecast_miou);
+    if (e.val_miou || e.val_forecast_miou) {
+      std::cout << ", val mIoU " << (e.val_miou ? Fixed(*e.val_miou) : std::string("-")) << ", forecast mIoU "
+                << (e.val_forecast_miou ? Fixed(*e.val_forecast_miou) : std::string("-"));
+    } else {
+      std::cout << ", no validation set";
+    }
     std::cout << std::endl;
   };
   const model::TrainResult r = model::Train(config, opt, train, val.get());

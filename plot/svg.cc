@@ -266,6 +266,11 @@ std::string IntervalPlot(const PlotFrame& f, const std::vector<IntervalRow>& row
   }
   if (reference_x) xr.Add(*reference_x);
   xr.Settle(f.x_min, f.x_max);
+  if (!f.x_min && !f.x_max) {  // 5 % room so that the extreme dots do not sit on the frame
+    const double pad = 0.05 * (xr.hi - xr.lo);
+    xr.lo -= pad;
+    xr.hi += pad;
+  }
   const double row_h = 22, label_w = 170;
   const int height = static_cast<int>(kTop + kBottom + row_h * std::max<size_t>(1, rows.size()));
   const Mapping m{xr.lo, xr.hi, 0.0, static_cast<double>(std::max<size_t>(1, rows.size())), label_w, f.width_px - kRight,

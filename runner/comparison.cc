@@ -21,26 +21,38 @@ using plot::Escape;
 constexpr uint64_t kPairedBootstrapSeed = 20240601;
 
 struct Batch {
-  std::string dir;
+  std::string dir;    ///< the run folder (or the folder of a bare summary.json)
   std::string label;
-  RunConfig config;
+  std::string suite;
+  std::string perception = "&ndash;";
+  bool has_report = false;
   nlohmann::json summary;
   std::map<std::string, const nlohmann::json*> run_by_id;  // ok runs of summary["runs"]
 };
 
-Batch LoadBatch(const std::string& dir) {
+/// A run folder, or a summary.json on its own (a committed baseline).
+Batch LoadBatch(const std::string& path) {
   Batch b;
-  b.dir = dir;
-  const std::optional<RunConfig> c = ReadRunConfig(dir);
-  if (!c) throw InputError((fs::path(dir) / "run.yaml").string(), "", "missing: not a run folder of `occloop run`");
-  b.config = *c;
-  const std::string summary_path = (fs::path(dir) / "summary.json").string();
+  const bool bare = fs::is_regular_file(path);
+  b.dir = bare ? fs::path(path).parent_path().string() : path;
+  const std::string summary_path = bare ? path : (fs::path(path) / "summary.json").string();
+  const std::optional<RunConfig> c = bare ? std::nullopt : ReadRunConfig(path);
+  if (!bare && !c) throw InputError((fs::path(path) / "run.yaml").string(), "", "missing: not a run folder of `occloop run`");
   if (!FileExists(summary_path)) throw InputError(summary_path, "", "missing: the batch has not finished");
   b.summary = ReadJsonFile(summary_path);
-  if (!b.summary.is_object() || !b.summary.contains("metrics") || !b.summary.contains("runs")) {
+  if (!b.summary.is_object() || !b.summary.contains("metrics") || !b.summary.contains("runs") ||
+      !b.summary["runs"].is_array()) {
     throw InputError(summary_path, "metrics", "a summary.json of `occloop run` (with \"metrics\" and \"runs\")");
   }
-  b.label = b.config.planner + (b.config.model.empty() ? "" : " " + ModelSpecLabel(b.config.model));
+  if (c) {
+    b.label = c->planner + (c->model.empty() ? "" : " " + ModelSpecLabel(c->model));
+    b.suite = c->suite_name;
+    b.perception = Escape(c->perception);
+    b.has_report = FileExists((fs::path(path) / "report.html").string());
+  } else {
+    b.label = b.summary.value("planner", std::string("?")) + " (" + fs::path(b.dir).filename().string() + ")";
+    b.suite = b.summary.value("suite", std::string());
+  }
   return b;
 }
 
@@ -104,14 +116,16 @@ std::string BatchesTable(const std::vector<Batch>& batches, const std::string& o
                   "<th>runs ok</th><th>runs failed</th></tr>\n";
   for (size_t i = 0; i < batches.size(); ++i) {
     const Batch& b = batches[i];
-    std::error_code ec;
-    fs::path rel = fs::relative(fs::path(b.dir) / "report.html", out_dir, ec);
-    const std::string link = ec ? (fs::path(b.dir) / "report.html").string() : rel.string();
+    std::string folder = Escape(b.dir);
+    if (b.has_report) {
+      std::error_code ec;
+      const fs::path rel = fs::relative(fs::path(b.dir) / "report.html", out_dir, ec);
+      folder = "<a href=\"" + Escape(ec ? (fs::path(b.dir) / "report.html").string() : rel.string()) + "\">" + folder + "</a>";
+    }
     h += "<tr><td class=\"l\">" + std::string(1, static_cast<char>('A' + i)) + ": " + Escape(b.label) +
-         (i == 0 ? " (reference)" : "") + "</td><td class=\"l\"><a href=\"" + Escape(link) + "\">" + Escape(b.dir) +
-         "</a></td><td class=\"l\">" + Escape(b.config.perception) + "</td><td>" +
-         std::to_string(b.summary.value("runs_ok", 0)) + "</td><td>" + std::to_string(b.summary.value("runs_failed", 0)) +
-         "</td></tr>\n";
+         (i == 0 ? " (reference)" : "") + "</td><td class=\"l\">" + folder + "</td><td class=\"l\">" + b.perception +
+         "</td><td>" + std::to_string(b.summary.value("runs_ok", 0)) + "</td><td>" +
+         std::to_string(b.summary.value("runs_failed", 0)) + "</td></tr>\n";
   }
   return h + "</table>\n";
 }
@@ -191,21 +205,20 @@ std::string ComparisonHtml(const std::vector<std::string>& run_dirs, const std::
   batches.reserve(run_dirs.size());
   for (const std::string& d : run_dirs) batches.push_back(LoadBatch(d));
   for (Batch& b : batches) IndexRuns(&b);
-  for (const Batch& b : batches) {
-    if (b.config.suite_name != batches[0].config.suite_name) {
-      throw InputError((fs::path(b.dir) / "run.yaml").string(), "suite",
-                       "the suite of " + batches[0].dir + " (\"" + batches[0].config.suite_name + "\"), got \"" +
-                           b.config.suite_name + "\"");
+  for (size_t i = 1; i < batches.size(); ++i) {
+    if (batches[i].suite != batches[0].suite) {
+      throw InputError(run_dirs[i], "suite",
+                       "the suite of " + run_dirs[0] + " (\"" + batches[0].suite + "\"), got \"" + batches[i].suite + "\"");
     }
   }
   const std::vector<std::string> metrics = MeasuredMetrics(batches);
   const std::vector<std::string> types = ScenarioTypes(batches);
   std::string h = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>occloop: comparison on " +
-                  Escape(batches[0].config.suite_name) + "</title>\n<style>body{font-family:sans-serif;margin:1.5em}"
+                  Escape(batches[0].suite) + "</title>\n<style>body{font-family:sans-serif;margin:1.5em}"
                   "table{border-collapse:collapse;margin-bottom:1.2em}td,th{border:1px solid #bbb;padding:2px 6px;"
                   "text-align:right}th{background:#eee}td.l,th.l{text-align:left}td.sig{background:#ffe9a8}"
                   "svg.plot{display:block;margin:0.6em 0}</style></head><body>\n";
-  h += "<h1>Comparison on " + Escape(batches[0].config.suite_name) + "</h1>\n" + BatchesTable(batches, out_dir);
+  h += "<h1>Comparison on " + Escape(batches[0].suite) + "</h1>\n" + BatchesTable(batches, out_dir);
   h += "<p>Paired differences: runs paired by scenario and seed (only runs ok in both), mean and 95 % bootstrap CI "
        "over the pairs; highlighted where the CI excludes 0.</p>\n";
   h += "<h2>Suite metrics</h2>\n" + SuiteTable(batches, metrics);

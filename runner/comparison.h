@@ -1,8 +1,8 @@
 // Several batches of one suite side by side (`occloop report RUN_DIR... --out
 // DIR`, and `occloop check` on failure): DIR/index.html, static, no scripts.
 //
-// Each batch is a run folder of `occloop run` (run.yaml, summary.json). The
-// first is the reference. For every suite metric: each batch's mean and 95 %
+// Each batch is a run folder of `occloop run` (run.yaml, summary.json), or a
+// summary.json on its own (a committed baseline). The first is the reference. For every suite metric: each batch's mean and 95 %
 // CI (from its summary.json), and for each later batch the paired
 // difference to the first: the runs are paired by run_id (scenario and seed;
 // only runs ok in both count), the difference's mean and a 95 % bootstrap CI
@@ -18,8 +18,9 @@
 
 namespace occloop {
 
+/// `batches`: run folders or summary.json files.
 /// @throws InputError naming run.yaml or summary.json when a folder is not a
-/// run folder, or when the folders ran different suites.
+/// run folder, or when the batches ran different suites.
 std::string ComparisonHtml(const std::vector<std::string>& run_dirs, const std::string& out_dir);
 
 /// Writes <out_dir>/index.html (creating out_dir). Returns its path.

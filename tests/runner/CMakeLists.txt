@@ -26,3 +26,24 @@ target_compile_definitions(runner_loop_test PRIVATE OCCLOOP_BIN="$<TARGET_FILE:o
 add_dependencies(runner_loop_test occloop)
 add_test(NAME runner_loop_test COMMAND runner_loop_test WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(runner_loop_test PROPERTIES TIMEOUT 400 ENVIRONMENT "SUMO_HOME=/usr/share/sumo" LABELS "slow")
+
+# report.html, scenario pages, `occloop report` comparisons and `occloop check`'s
+# comparison page, through the built `occloop` binary on the smoke suite.
+add_executable(report_test report_test.cc)
+target_link_libraries(report_test PRIVATE occloop_test_main occloop_core occloop_warnings)
+target_compile_definitions(report_test PRIVATE OCCLOOP_BIN="$<TARGET_FILE:occloop>")
+add_dependencies(report_test occloop)
+add_test(NAME report_test COMMAND report_test WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(report_test PROPERTIES TIMEOUT 300 ENVIRONMENT "SUMO_HOME=/usr/share/sumo" LABELS "slow")
+
+# The report and a scenario page in headless Chromium (label "browser";
+# skipped, and reported as skipped, where Chromium is not installed).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_executable(report_browser_test report_browser_test.cc)
+target_link_libraries(report_browser_test PRIVATE occloop_test_main occloop_core ${OpenCV_LIBS} occloop_warnings)
+target_include_directories(report_browser_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(report_browser_test PRIVATE OCCLOOP_BIN="$<TARGET_FILE:occloop>")
+add_dependencies(report_browser_test occloop)
+add_test(NAME report_browser_test COMMAND report_browser_test WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(report_browser_test PROPERTIES TIMEOUT 300 ENVIRONMENT "SUMO_HOME=/usr/share/sumo"
+  LABELS "browser;slow" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -71,6 +71,8 @@ TEST_F(TrainCliTest, PretrainFinetuneResumeAndDeterminism) {
   EXPECT_NE(pre_line.find("silog"), std::string::npos) << p.out;
   EXPECT_NE(pre_line.find("sem"), std::string::npos) << p.out;
   EXPECT_EQ(pre_line.find("focal"), std::string::npos) << p.out;  // no 3D labels in pre-training
+  EXPECT_TRUE(std::regex_search(p.out, std::regex("epoch 1: [^\n]* samples/s, no validation set\n"))) << p.out;  // no --val: said, not a sentinel
+  EXPECT_EQ(p.out.find("-1.0"), std::string::npos) << p.out;
   EXPECT_NE(p.err.find("samples/s ETA"), std::string::npos) << p.err;  // progress line
   ASSERT_TRUE(FileExists(pre));
 
