@@ -39,6 +39,9 @@ struct RasteriserConfig {
   Vec3 sun_dir_W{-0.45, -0.55, 0.70};  ///< towards the sun (world frame; normalised on use)
   double ambient = 0.42;  ///< ambient light, diffuse = 1 - ambient
   double static_tile_m = 40.0;  ///< static geometry is cut into tiles this size for frustum culling
+  /// Draw and read back the RGB attachment only (CameraImages::depth_m and
+  /// ::semantic stay empty): what a camera-only model needs.
+  bool rgb_only = false;
 };
 
 class Rasteriser {

@@ -242,7 +242,9 @@ class Rasteriser::Impl {
       throw std::runtime_error("OSMesa: framebuffer incomplete (status " + std::to_string(status) + ") at " +
                                std::to_string(w) + "x" + std::to_string(h));
     }
-    const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+    // RGB only: the depth and class attachments stay unwritten (GL_NONE).
+    const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, config_.rgb_only ? static_cast<GLenum>(GL_NONE) : static_cast<GLenum>(GL_COLOR_ATTACHMENT1),
+                            config_.rgb_only ? static_cast<GLenum>(GL_NONE) : static_cast<GLenum>(GL_COLOR_ATTACHMENT2)};
     glDrawBuffers(3, bufs);
   }
 
@@ -271,8 +273,10 @@ class Rasteriser::Impl {
     const GLfloat zero[4] = {0, 0, 0, 0};
     const GLuint free_id[4] = {kFreeLabel, 0, 0, 0};
     glClearBufferfv(GL_COLOR, 0, sky);
-    glClearBufferfv(GL_COLOR, 1, zero);
-    glClearBufferuiv(GL_COLOR, 2, free_id);
+    if (!config_.rgb_only) {
+      glClearBufferfv(GL_COLOR, 1, zero);
+      glClearBufferuiv(GL_COLOR, 2, free_id);
+    }
     glClearDepth(1.0);
     glClear(GL_DEPTH_BUFFER_BIT);
   }
@@ -371,16 +375,18 @@ class Rasteriser::Impl {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
-    glReadBuffer(GL_COLOR_ATTACHMENT1);
-    glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, depth.data());
-    glReadBuffer(GL_COLOR_ATTACHMENT2);
-    glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_BYTE, sem.data());
+    if (!config_.rgb_only) {
+      glReadBuffer(GL_COLOR_ATTACHMENT1);
+      glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, depth.data());
+      glReadBuffer(GL_COLOR_ATTACHMENT2);
+      glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_BYTE, sem.data());
+    }
     const GLenum err = glGetError();
     if (err != GL_NO_ERROR) throw std::runtime_error("OSMesa: GL error " + std::to_string(err) + " while rendering " + out->camera_name);
     // GL rows run bottom-up; images are top row first.
     out->rgb.resize(n * 3);
-    out->depth_m.resize(n);
-    out->semantic.resize(n);
+    out->depth_m.resize(config_.rgb_only ? 0 : n);
+    out->semantic.resize(config_.rgb_only ? 0 : n);
     for (int row = 0; row < h; ++row) {
       const size_t src = static_cast<size_t>(h - 1 - row) * w, dst = static_cast<size_t>(row) * w;
       const uint8_t* in = &rgba[src * 4];
@@ -390,6 +396,7 @@ class Rasteriser::Impl {
         o[3 * x + 1] = in[4 * x + 1];
         o[3 * x + 2] = in[4 * x + 2];
       }
+      if (config_.rgb_only) continue;
       std::copy_n(depth.begin() + src, w, out->depth_m.begin() + dst);
       std::copy_n(sem.begin() + src, w, out->semantic.begin() + dst);
     }

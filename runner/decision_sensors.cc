@@ -67,7 +67,14 @@ model::RouteCommand RouteCommandAt(const StaticMap& map, const EgoState& ego, do
 // ---- DecisionSensors ----
 
 DecisionSensors::DecisionSensors(const StaticMap& map, const CameraRig& rig, int voxeliser_threads)
-    : rig_(rig), scene_(map), rasteriser_(std::make_unique<Rasteriser>()), voxeliser_([&] {
+    : rig_(rig),
+      scene_(map),
+      rasteriser_(std::make_unique<Rasteriser>([] {
+        RasteriserConfig c;
+        c.rgb_only = true;  // the model and the video read RGB only
+        return c;
+      }())),
+      voxeliser_([&] {
         VoxeliserConfig c;
         c.threads = voxeliser_threads;
         return c;

@@ -25,6 +25,19 @@ Rasteriser& R() {
   return r;
 }
 
+void BM_SixViewsRgbOnly(benchmark::State& state) {
+  static Rasteriser rgb_only([] {
+    RasteriserConfig c;
+    c.rgb_only = true;
+    return c;
+  }());
+  const CameraRig rig = NuScenesRig().Scaled(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  std::vector<CameraImages> views;
+  rgb_only.Render(F().scene, rig, &views);
+  for (auto _ : state) rgb_only.Render(F().scene, rig, &views);
+}
+BENCHMARK(BM_SixViewsRgbOnly)->Args({352, 128})->Args({1600, 900})->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_SixViews(benchmark::State& state) {
   const CameraRig rig = NuScenesRig().Scaled(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   std::vector<CameraImages> views;

@@ -64,6 +64,16 @@ TEST(Rasteriser, DeterministicBytesAndShading) {
     EXPECT_EQ(first[c].depth_m, third[c].depth_m) << first[c].camera_name;
     EXPECT_EQ(first[c].semantic, third[c].semantic) << first[c].camera_name;
   }
+  // RGB only: the same RGB bytes, no depth or class images.
+  RasteriserConfig rgb_config;
+  rgb_config.rgb_only = true;
+  Rasteriser c(rgb_config);
+  const auto rgb_only = c.Render(scene, rig);
+  for (size_t k = 0; k < 6; ++k) {
+    EXPECT_EQ(rgb_only[k].rgb, first[k].rgb) << first[k].camera_name;
+    EXPECT_TRUE(rgb_only[k].depth_m.empty());
+    EXPECT_TRUE(rgb_only[k].semantic.empty());
+  }
   // Lit: the sunlit and shaded sides of the house differ in brightness even
   // though the facade has one colour. CAM_FRONT_LEFT sees its south and west faces.
   const CameraImages& fl = first[5];
