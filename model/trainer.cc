@@ -193,6 +193,449 @@ std::string FormatDuration(double s) {
   return buf;
 }
 
+// ---- Train's steps ----
+
+using Clock = std::chrono::steady_clock;
+using LossTerms = std::map<std::string, torch::Tensor>;
+
+/// Adds v to term k (the first addition sets it).
+void AddTerm(LossTerms* terms, const std::string& k, const torch::Tensor& v) {
+  (*terms)[k] = terms->count(k) ? (*terms)[k] + v : v;
+}
+
+/// Where a call starts: after start_epoch whole epochs and, when samples > 0,
+/// that many samples into the next one (sums: their loss sums).
+struct StartPoint {
+  int start_epoch = 0;
+  int64_t samples = 0;
+  std::map<std::string, double> sums;
+};
+
+/// Loads what the run starts from: with opt.resume and an existing
+/// opt.out_path, its weights and AdamW state; else opt.init_path's weights
+/// when given. @throws InputError for a checkpoint of another stage.
+StartPoint LoadStart(const TrainOptions& opt, const std::string& stage, PreWorldNetImpl& net,
+                     torch::optim::AdamW* optimizer) {
+  StartPoint start;
+  if (opt.resume && FileExists(opt.out_path)) {
+    CheckpointMeta meta = ReadCheckpointMeta(opt.out_path);
+    if (meta.stage != stage) {
+      throw InputError(opt.out_path, "stage", "resuming a " + stage + " run from a " + meta.stage + " checkpoint");
+    }
+    LoadCheckpointWeights(opt.out_path, net, optimizer);
+    start.start_epoch = meta.epoch;
+    start.samples = meta.epoch_samples;
+    start.sums = meta.epoch_sums;
+    if (start.samples > 0) {
+      Log().info("[{}] resuming from {} in epoch {} after {} samples", stage, opt.out_path, start.start_epoch + 1,
+                 start.samples);
+    } else {
+      Log().info("[{}] resuming from {} after epoch {}", stage, opt.out_path, start.start_epoch);
+    }
+  } else if (!opt.init_path.empty()) {
+    LoadCheckpointWeights(opt.init_path, net, nullptr);
+    Log().info("[{}] initialised from {}", stage, opt.init_path);
+  }
+  return start;
+}
+
+/// What every epoch and batch of one Train call uses.
+struct RunContext {
+  const PreWorldConfig& config;
+  const TrainOptions& opt;
+  const std::string& stage;  ///< TrainStageName(opt.stage)
+  PreWorldNetImpl& net;
+  torch::optim::AdamW& optimizer;
+  std::vector<torch::Tensor>& params;
+  const ClassWeights& cw;
+  const SampleSource& train;
+  int total_epochs;
+  Clock::time_point call_start;
+};
+
+/// One epoch while it runs.
+struct EpochRun {
+  int epoch = 0;
+  int steps_cfg = 0;          ///< forecast steps the curriculum supervises (capped by max_forecast_steps)
+  std::vector<size_t> order;  ///< the epoch's shuffled sample order
+  EpochStats stats;           ///< loss sums until the epoch ends
+  size_t done = 0;            ///< samples of this epoch trained on
+  size_t first = 0;           ///< where this call started the epoch
+  Clock::time_point t0, last_log;
+};
+
+/// The epoch's curriculum and shuffled order, the net in train mode; when the
+/// call resumes mid-way through this epoch, the samples and loss sums done.
+/// @throws InputError for a mid-epoch checkpoint past the epoch's end.
+EpochRun StartEpoch(const RunContext& ctx, int epoch, const StartPoint& start) {
+  const PreWorldConfig& config = ctx.config;
+  EpochRun e;
+  e.epoch = epoch;
+  const int curriculum = CurriculumSteps(config.train.curriculum, ctx.opt.stage, epoch, ctx.total_epochs);
+  e.steps_cfg = ctx.opt.max_forecast_steps >= 0 ? std::min(curriculum, ctx.opt.max_forecast_steps) : curriculum;
+  e.order.resize(ctx.train.size());
+  std::iota(e.order.begin(), e.order.end(), 0);
+  std::mt19937_64 shuffle_rng(static_cast<uint64_t>(config.train.seed) * 1000003ULL + epoch);
+  std::shuffle(e.order.begin(), e.order.end(), shuffle_rng);
+  e.stats.epoch = epoch;
+  e.stats.forecast_steps = e.steps_cfg;
+  e.t0 = Clock::now();
+  e.last_log = e.t0;
+  ctx.net.train();
+  if (epoch == start.start_epoch + 1 && start.samples > 0) {
+    if (start.samples >= static_cast<int64_t>(e.order.size())) {
+      throw InputError(ctx.opt.out_path, "epoch_samples", "a mid-epoch checkpoint after " + std::to_string(start.samples) +
+                                                              " samples of an epoch of " + std::to_string(e.order.size()));
+    }
+    e.done = static_cast<size_t>(start.samples);
+    e.stats.loss = start.sums.count("loss") ? start.sums.at("loss") : 0.0;
+    for (const auto& [k, v] : start.sums)
+      if (k != "loss") e.stats.terms[k] = v;
+  }
+  e.first = e.done;
+  return e;
+}
+
+/// Up to batch_size consecutive samples of the shuffled order that share a
+/// rig (one lift geometry per forward), their network inputs, and each one's
+/// RNG (from the seed, the epoch and the sample's index).
+struct Batch {
+  std::vector<TrainingSample> samples;
+  std::vector<NetInputs> inputs;
+  std::vector<std::mt19937_64> rngs;
+};
+
+/// The batch starting at e.done. @throws InputError for an invalid sample.
+Batch NextBatch(const RunContext& ctx, const EpochRun& e) {
+  Batch batch;
+  while (e.done + batch.samples.size() < e.order.size() &&
+         static_cast<int>(batch.samples.size()) < ctx.config.train.batch_size) {
+    const size_t index = e.order[e.done + batch.samples.size()];
+    TrainingSample s = ctx.train.Get(index);
+    Observation obs = ObservationFromSample(s);
+    Status st = ValidateObservation(obs, 0);
+    if (!st.ok()) throw InputError(s.token, "sample", st.message());
+    if (!batch.samples.empty() && RigNumbers(s.rig) != RigNumbers(batch.samples.front().rig)) break;
+    batch.inputs.push_back(BuildNetInputs(ctx.net, obs));
+    batch.rngs.emplace_back(static_cast<uint64_t>(ctx.config.train.seed) * 0x9E3779B97F4A7C15ULL ^
+                            (static_cast<uint64_t>(e.epoch) << 32) ^ index);
+    batch.samples.push_back(std::move(s));
+  }
+  return batch;
+}
+
+/// Forecast steps supervised per sample: the curriculum's, capped by the
+/// future keyframes; fine-tuning also by the future waypoints and the first
+/// future keyframe without 3D labels.
+/// @throws InputError when fine-tuning a sample without current 3D labels.
+std::vector<int> SupervisedSteps(const std::vector<TrainingSample>& samples, int steps_cfg, TrainStage stage) {
+  std::vector<int> K(samples.size());
+  for (size_t b = 0; b < samples.size(); ++b) {
+    const TrainingSample& s = samples[b];
+    K[b] = std::min<int>(steps_cfg, static_cast<int>(s.future.size()));
+    if (stage == TrainStage::kFinetune) {
+      K[b] = std::min(K[b], s.num_future_waypoints);
+      for (int k = 0; k < K[b]; ++k)
+        if (!s.future[k].has_occupancy) {
+          K[b] = k;
+          break;
+        }
+      if (!s.current.has_occupancy) throw InputError(s.token, "occupancy", "fine-tuning needs 3D labels");
+    }
+  }
+  return K;
+}
+
+/// The batch's volumes: the current one and one per forecast step up to the
+/// largest supervised step.
+struct ForwardPass {
+  std::vector<int> K;                  ///< supervised forecast steps per sample
+  torch::Tensor depth_probs;           ///< [B, N, D, h, w] of the current keyframes, with the LSS depth loss
+  torch::Tensor ego;                   ///< the ego feature
+  std::vector<torch::Tensor> volumes;  ///< [B, C, X, Y, Z] per step
+};
+
+ForwardPass RunForward(const RunContext& ctx, const Batch& batch, int steps_cfg, bool lss_depth) {
+  ForwardPass f;
+  std::vector<torch::Tensor> ims, poses, states;
+  for (const auto& in : batch.inputs) {
+    ims.push_back(in.images);
+    poses.push_back(in.X_hist_cur);
+    states.push_back(in.ego_state);
+  }
+  auto volume = ctx.net.EncodeVolume(torch::cat(ims), torch::cat(poses), lss_depth ? &f.depth_probs : nullptr);
+  f.ego = ctx.net.EgoFeature(torch::cat(states));
+  f.K = SupervisedSteps(batch.samples, steps_cfg, ctx.opt.stage);
+  const int K_max = *std::max_element(f.K.begin(), f.K.end());
+  f.volumes = {volume};
+  for (int step = 1; step <= K_max; ++step) f.volumes.push_back(ctx.net.ForecastStep(f.volumes.back(), f.ego));
+  return f;
+}
+
+/// Fine-tuning's occupancy logits per [sample][step], [1, 18, X, Y, Z]. The
+/// occupancy head runs once on the volumes of every supervised (sample, step)
+/// stacked along the batch dimension, so its batch norm normalises with
+/// statistics over all of them, the quantity its running averages (used by
+/// Predict at every horizon) estimate. Per-step calls normalise each step by
+/// its own statistics, which the recursion learns to exploit: the step
+/// volumes drift in scale, and eval-mode predictions (running statistics)
+/// part from train-mode ones.
+std::vector<std::vector<torch::Tensor>> FinetuneLogits(PreWorldNetImpl& net, const ForwardPass& f) {
+  const int64_t B = static_cast<int64_t>(f.K.size());
+  std::vector<std::vector<torch::Tensor>> logits(B);
+  std::vector<torch::Tensor> parts;
+  for (int64_t b = 0; b < B; ++b)
+    for (int step = 0; step <= f.K[b]; ++step) parts.push_back(f.volumes[step].narrow(0, b, 1));
+  auto all = net.OccupancyLogits(torch::cat(parts)).split(1, 0);
+  size_t i = 0;
+  for (int64_t b = 0; b < B; ++b)
+    for (int step = 0; step <= f.K[b]; ++step) logits[b].push_back(all[i++]);
+  return logits;
+}
+
+/// Pre-training's rendering losses of sample b at `step`: rays from the
+/// step's keyframe and its neighbours t + step +- n, in t + step's ego frame,
+/// rendered through fields[b].
+void AddRenderingLosses(const RunContext& ctx, const TrainingSample& s, int step, const torch::Tensor& fields, int64_t b,
+                        std::mt19937_64& rng, LossTerms* mine) {
+  const PreWorldConfig& config = ctx.config;
+  const auto& L = config.loss;
+  const TrainingFrame& frame = *FrameAt(s, step);
+  std::vector<RaySource> sources = {{&frame, Isometry3::Identity(), 1.0, false}};
+  const Isometry3 X_GW = frame.X_WE.inverse();
+  for (int n = 1; n <= config.render.neighbor_frames; ++n)
+    for (int rel : {step - n, step + n})
+      if (const TrainingFrame* f = FrameAt(s, rel))
+        sources.push_back({f, X_GW * f->X_WE, config.render.neighbor_weight, true});
+  RayBatch rays = SampleRays(sources, s.rig, config.render.rays_per_step, ctx.cw.ray_balance, rng);
+  if (!rays.origins.defined()) return;
+  RenderOutput r = RenderFields(fields[b], rays.origins, rays.dirs, config.render, ctx.net.out_grid);
+  AddTerm(mine, "silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
+  AddTerm(mine, "sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, ctx.cw.semantic));
+  AddTerm(mine, "rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
+  if (L.distortion > 0) {
+    // On the contracted distance, as NerfHead: s = u / (1 + u), ds = delta / (R (1 + u)^2).
+    const double R = config.render.contraction_radius_m;
+    const auto u = r.t / R;
+    AddTerm(mine, "dist",
+            L.distortion * DistortionLoss(r.weights, ContractedDistance(r.t, R), r.delta / (R * (1 + u).pow(2))));
+  }
+  if (L.entropy > 0) AddTerm(mine, "entropy", L.entropy * TransmittanceEntropyLoss(r.transmittance_last));
+}
+
+/// Fine-tuning's occupancy losses of one step's logits `lg` against the
+/// frame's 3D labels.
+void AddOccupancyLosses(const RunContext& ctx, const torch::Tensor& lg, const TrainingFrame& frame, LossTerms* mine) {
+  const auto& L = ctx.config.loss;
+  auto target = DownsampleLabels(frame.occupancy, ctx.net.out_grid).unsqueeze(0);
+  AddTerm(mine, "focal", L.focal * FocalLoss(lg, target, ctx.cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
+  AddTerm(mine, "lovasz", L.lovasz * LovaszSoftmax(torch::softmax(lg, 1), target, kFreeLabel));
+  AddTerm(mine, "sem_scal", L.sem_scal * SemScalLoss(lg, target));
+  AddTerm(mine, "geo_scal", L.geo_scal * GeoScalLoss(lg, target, kFreeLabel));
+}
+
+/// The trajectory loss in both stages (the authors'), on each step's offset
+/// (offsets: [B, 2] of the step; sample b's row).
+void AddTrajectoryLoss(const LossConfig& L, const TrainingSample& s, int step, const torch::Tensor& offsets, int64_t b,
+                       LossTerms* mine) {
+  if (!(step > 0 && step <= s.num_future_waypoints && L.trajectory > 0)) return;
+  const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
+  const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
+  auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
+  AddTerm(mine, "traj", L.trajectory * TrajectoryL2Loss(offsets.narrow(0, b, 1).unsqueeze(1), gt_t));
+}
+
+/// Each sample's loss terms summed over its supervised steps. Step-major:
+/// each step's fields are rendered before the next step's are computed
+/// (computing all steps' fields first measured 14 ms per Fields call against
+/// 3.8 ms).
+std::vector<LossTerms> StepLosses(const RunContext& ctx, Batch& batch, const ForwardPass& f) {
+  const auto& L = ctx.config.loss;
+  const bool pretrain = ctx.opt.stage == TrainStage::kPretrain;
+  const std::vector<std::vector<torch::Tensor>> logits =
+      pretrain ? std::vector<std::vector<torch::Tensor>>(f.K.size()) : FinetuneLogits(ctx.net, f);
+  const int64_t B = static_cast<int64_t>(batch.samples.size());
+  const int K_max = *std::max_element(f.K.begin(), f.K.end());
+  std::vector<LossTerms> per_sample(B);
+  for (int step = 0; step <= K_max; ++step) {
+    const torch::Tensor fields = pretrain ? ctx.net.Fields(f.volumes[step]) : torch::Tensor();
+    const torch::Tensor offsets =
+        step > 0 && L.trajectory > 0 ? ctx.net.TrajectoryOffset(f.volumes[step], f.ego) : torch::Tensor();
+    for (int64_t b = 0; b < B; ++b) {
+      if (step > f.K[b]) continue;
+      const TrainingSample& s = batch.samples[b];
+      if (pretrain) {
+        AddRenderingLosses(ctx, s, step, fields, b, batch.rngs[b], &per_sample[b]);
+      } else {
+        AddOccupancyLosses(ctx, logits[b][step], *FrameAt(s, step), &per_sample[b]);
+      }
+      AddTrajectoryLoss(L, s, step, offsets, b, &per_sample[b]);
+    }
+  }
+  return per_sample;
+}
+
+/// Each sample's loss: the mean over its supervised steps of its terms (plus,
+/// with lss_depth, the LSS depth loss of its current keyframe's images),
+/// added to `stats` and, as tensors, to `terms`. Returns how many samples had
+/// a loss.
+int64_t SumSampleLosses(const RunContext& ctx, const Batch& batch, const ForwardPass& f, bool lss_depth,
+                        std::vector<LossTerms>* per_sample, EpochStats* stats, LossTerms* terms) {
+  int64_t supervised = 0;
+  for (size_t b = 0; b < batch.samples.size(); ++b) {
+    const TrainingSample& s = batch.samples[b];
+    auto& mine = (*per_sample)[b];
+    if (mine.empty()) continue;
+    for (auto& [k, v] : mine) v = v / (f.K[b] + 1);
+    if (lss_depth) {
+      const auto probs = f.depth_probs[b];
+      mine["lss_depth"] = ctx.config.loss.lss_depth *
+                          LssDepthLoss(probs, LssDepthBins(s.current, s.rig, probs.size(2), probs.size(3), ctx.config.view));
+    }
+    for (auto& [k, v] : mine) {
+      const double x = v.item<double>();
+      stats->loss += x;
+      stats->terms[k] += x;
+      AddTerm(terms, k, v);
+    }
+    ++supervised;
+  }
+  return supervised;
+}
+
+/// One AdamW step on the mean of the supervised samples' losses, the
+/// gradients clipped to grad_clip.
+void OptimiserStep(const RunContext& ctx, const LossTerms& terms, int64_t supervised) {
+  torch::Tensor total;
+  for (auto& [k, v] : terms) total = total.defined() ? total + v : v;
+  total = total / static_cast<double>(supervised);
+  ctx.optimizer.zero_grad();
+  total.backward();
+  torch::nn::utils::clip_grad_norm_(ctx.params, ctx.config.train.grad_clip);
+  ctx.optimizer.step();
+}
+
+/// One optimiser step on the next batch (each sample's loss the mean over
+/// its supervised steps, the step's the mean over its samples); adds the
+/// losses to e->stats and the batch's samples to e->done.
+void TrainBatch(const RunContext& ctx, EpochRun* e) {
+  Batch batch = NextBatch(ctx, *e);
+  const bool lss_depth = ctx.opt.stage == TrainStage::kPretrain && ctx.config.loss.lss_depth > 0;
+  const ForwardPass f = RunForward(ctx, batch, e->steps_cfg, lss_depth);
+  std::vector<LossTerms> per_sample = StepLosses(ctx, batch, f);
+  LossTerms terms;
+  const int64_t supervised = SumSampleLosses(ctx, batch, f, lss_depth, &per_sample, &e->stats, &terms);
+  e->done += batch.samples.size();
+  if (supervised > 0) OptimiserStep(ctx, terms, supervised);
+}
+
+/// Mid-epoch checkpoints (and the time limit's): the next call resumes at
+/// e.done. Returns true when the time limit stops the call (result says where).
+bool MidEpochCheckpoint(const RunContext& ctx, const EpochRun& e, Clock::time_point now, Clock::time_point* last_save,
+                        TrainResult* result) {
+  const TrainOptions& opt = ctx.opt;
+  const bool out_of_time =
+      opt.time_limit_s > 0 && std::chrono::duration<double>(now - ctx.call_start).count() >= opt.time_limit_s;
+  const bool save_due = opt.checkpoint_every_s > 0 &&
+                        std::chrono::duration<double>(now - *last_save).count() >= opt.checkpoint_every_s;
+  if (!(e.done < e.order.size() && (out_of_time || save_due))) return false;
+  CheckpointMeta meta{ctx.config, ctx.stage, e.epoch - 1, 0, {}};
+  meta.epoch_samples = static_cast<int64_t>(e.done);
+  meta.epoch_sums = e.stats.terms;
+  meta.epoch_sums["loss"] = e.stats.loss;
+  SaveCheckpoint(opt.out_path, meta, ctx.net, &ctx.optimizer);
+  *last_save = now;
+  if (!out_of_time) return false;
+  Log().info("[{}] time limit: stopped in epoch {} after {} of {} samples; {} written, --resume continues", ctx.stage,
+             e.epoch, e.done, e.order.size(), opt.out_path);
+  result->stopped_by_time_limit = true;
+  result->stopped_epoch = e.epoch;
+  result->stopped_samples = static_cast<int64_t>(e.done);
+  result->stopped_epoch_size = static_cast<int64_t>(e.order.size());
+  return true;
+}
+
+/// The progress line: loss terms so far, samples/s and the stage's ETA.
+void LogProgress(const RunContext& ctx, const EpochRun& e, double elapsed_s) {
+  const double sps = (e.done - e.first) / std::max(elapsed_s, 1e-9);
+  const double remaining =
+      ((ctx.total_epochs - e.epoch) * static_cast<double>(e.order.size()) + (e.order.size() - e.done)) / sps;
+  std::string t;
+  for (auto& [k, v] : e.stats.terms) t += fmt::format(" {} {:.4f}", k, v / e.done);
+  Log().info("[{}] epoch {}/{} sample {}/{} steps {} loss {:.4f} ({} ) {:.2f} samples/s ETA {}", ctx.stage, e.epoch,
+             ctx.total_epochs, e.done, e.order.size(), e.steps_cfg, e.stats.loss / e.done, t, sps,
+             FormatDuration(remaining));
+}
+
+/// The validation scores of EpochStats on `validation`; leaves the net in
+/// train mode.
+void ValidateEpoch(const RunContext& ctx, const SampleSource& validation, EpochStats* stats) {
+  OccupancyConfusion current;
+  ForecastAccumulator forecast;
+  const OccupancySource src =
+      ctx.opt.stage == TrainStage::kFinetune ? OccupancySource::kHead : OccupancySource::kSelfSupervised;
+  for (size_t i = 0; i < validation.size(); ++i) {
+    TrainingSample s = validation.Get(i);
+    if (!s.current.has_occupancy) continue;
+    Prediction p;
+    Status st = PredictWithNet(ctx.net, src, ObservationFromSample(s), &p);
+    if (!st.ok()) throw InputError(s.token, "sample", st.message());
+    const std::vector<uint8_t>& mask = s.current.camera_mask;
+    current.Add(p.occupancy.grids[0].labels, s.current.occupancy.labels, mask.empty() ? nullptr : &mask);
+    std::array<const std::vector<uint8_t>*, ForecastAccumulator::kHorizons> pred{}, gt{};
+    bool all_future = true;
+    for (int h = 1; h <= ForecastAccumulator::kHorizons; ++h) {
+      const size_t fi = static_cast<size_t>(2 * h - 1);  // keyframes at 0.5 s: t + h s
+      all_future = all_future && fi < s.future.size() && s.future[fi].has_occupancy;
+      if (!all_future) break;
+      pred[h - 1] = &p.occupancy.grids[h].labels;
+      gt[h - 1] = &s.future[fi].occupancy.labels;
+    }
+    if (all_future) forecast.Add(pred, gt);
+  }
+  if (current.samples() > 0) stats->val_miou = current.MeanIoU();
+  if (forecast.horizon(0).samples() > 0) stats->val_forecast_miou = forecast.AvgMeanIoU();
+  ctx.net.train();
+}
+
+/// The epoch's means, its checkpoint, validation and summary line.
+void FinishEpoch(const RunContext& ctx, EpochRun* e, const SampleSource* validation, Clock::time_point* last_save,
+                 TrainResult* result) {
+  EpochStats& stats = e->stats;
+  const double elapsed = std::chrono::duration<double>(Clock::now() - e->t0).count();
+  stats.loss /= e->order.size();
+  for (auto& [k, v] : stats.terms) v /= e->order.size();
+  stats.samples_per_s = (e->order.size() - e->first) / std::max(elapsed, 1e-9);
+  SaveCheckpoint(ctx.opt.out_path, CheckpointMeta{ctx.config, ctx.stage, e->epoch, 0, {}}, ctx.net, &ctx.optimizer);
+  *last_save = Clock::now();
+  if (validation && validation->size() > 0) ValidateEpoch(ctx, *validation, &stats);
+  auto score = [](const std::optional<double>& v) { return v ? fmt::format("{:.4f}", *v) : std::string("-"); };
+  Log().info("[{}] epoch {}/{} done: loss {:.4f}, {:.2f} samples/s{}", ctx.stage, e->epoch, ctx.total_epochs, stats.loss,
+             stats.samples_per_s,
+             validation ? ", val mIoU " + score(stats.val_miou) + ", forecast mIoU " + score(stats.val_forecast_miou)
+                        : std::string(" (no validation set)"));
+  if (ctx.opt.on_epoch) ctx.opt.on_epoch(stats);
+  result->epochs.push_back(stats);
+}
+
+/// Trains one epoch. Returns false when the time limit stopped the call.
+bool RunEpoch(const RunContext& ctx, int epoch, const StartPoint& start, const SampleSource* validation,
+              Clock::time_point* last_save, TrainResult* result) {
+  EpochRun e = StartEpoch(ctx, epoch, start);
+  while (e.done < e.order.size()) {
+    TrainBatch(ctx, &e);
+    const auto now = Clock::now();
+    const double elapsed = std::chrono::duration<double>(now - e.t0).count();
+    if (MidEpochCheckpoint(ctx, e, now, last_save, result)) return false;
+    if (ctx.opt.progress && (std::chrono::duration<double>(now - e.last_log).count() > 5.0 || e.done == e.order.size())) {
+      e.last_log = now;
+      LogProgress(ctx, e, elapsed);
+    }
+  }
+  FinishEpoch(ctx, &e, validation, last_save, result);
+  return true;
+}
+
 }  // namespace
 
 TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, const SampleSource& train,
@@ -206,296 +649,21 @@ TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, c
   torch::optim::AdamW optimizer(net->parameters(),
                                 torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
   const std::string stage = TrainStageName(opt.stage);
-  int start_epoch = 0;
-  int64_t resume_samples = 0;                // samples of epoch start_epoch + 1 already trained
-  std::map<std::string, double> resume_sums;  // ... and their loss sums
-  if (opt.resume && FileExists(opt.out_path)) {
-    CheckpointMeta meta = ReadCheckpointMeta(opt.out_path);
-    if (meta.stage != stage) {
-      throw InputError(opt.out_path, "stage", "resuming a " + stage + " run from a " + meta.stage + " checkpoint");
-    }
-    LoadCheckpointWeights(opt.out_path, *net, &optimizer);
-    start_epoch = meta.epoch;
-    resume_samples = meta.epoch_samples;
-    resume_sums = meta.epoch_sums;
-    if (resume_samples > 0) {
-      Log().info("[{}] resuming from {} in epoch {} after {} samples", stage, opt.out_path, start_epoch + 1,
-                 resume_samples);
-    } else {
-      Log().info("[{}] resuming from {} after epoch {}", stage, opt.out_path, start_epoch);
-    }
-  } else if (!opt.init_path.empty()) {
-    LoadCheckpointWeights(opt.init_path, *net, nullptr);
-    Log().info("[{}] initialised from {}", stage, opt.init_path);
-  }
+  const StartPoint start = LoadStart(opt, stage, *net, &optimizer);
   const int total_epochs =
       opt.epochs >= 0 ? opt.epochs
                       : (opt.stage == TrainStage::kPretrain ? config.train.pretrain_epochs : config.train.finetune_epochs);
   const ClassWeights cw = ComputeClassWeights(config, train);
-  const auto& L = config.loss;
   TrainResult result;
   result.parameters = CountParameters(*net);
   auto params = net->parameters();
-  const auto call_start = std::chrono::steady_clock::now();
-  auto last_save = call_start;
-
-  for (int epoch = start_epoch + 1; epoch <= total_epochs; ++epoch) {
-    const int curriculum = CurriculumSteps(config.train.curriculum, opt.stage, epoch, total_epochs);
-    const int steps_cfg = opt.max_forecast_steps >= 0 ? std::min(curriculum, opt.max_forecast_steps) : curriculum;
-    std::vector<size_t> order(train.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::mt19937_64 shuffle_rng(static_cast<uint64_t>(config.train.seed) * 1000003ULL + epoch);
-    std::shuffle(order.begin(), order.end(), shuffle_rng);
-    EpochStats stats;
-    stats.epoch = epoch;
-    stats.forecast_steps = steps_cfg;
-    const auto t0 = std::chrono::steady_clock::now();
-    auto last_log = t0;
-    net->train();
-    size_t done = 0;  // samples of this epoch trained on
-    if (epoch == start_epoch + 1 && resume_samples > 0) {
-      if (resume_samples >= static_cast<int64_t>(order.size())) {
-        throw InputError(opt.out_path, "epoch_samples", "a mid-epoch checkpoint after " + std::to_string(resume_samples) +
-                                                            " samples of an epoch of " + std::to_string(order.size()));
-      }
-      done = static_cast<size_t>(resume_samples);
-      stats.loss = resume_sums.count("loss") ? resume_sums.at("loss") : 0.0;
-      for (const auto& [k, v] : resume_sums)
-        if (k != "loss") stats.terms[k] = v;
-    }
-    const size_t first = done;  // where this call started the epoch
-    while (done < order.size()) {
-      // One optimiser step on up to batch_size consecutive samples of the
-      // shuffled order that share a rig (one lift geometry per forward).
-      std::vector<TrainingSample> batch;
-      std::vector<NetInputs> inputs;
-      std::vector<std::mt19937_64> rngs;
-      while (done + batch.size() < order.size() && static_cast<int>(batch.size()) < config.train.batch_size) {
-        const size_t index = order[done + batch.size()];
-        TrainingSample s = train.Get(index);
-        Observation obs = ObservationFromSample(s);
-        Status st = ValidateObservation(obs, 0);
-        if (!st.ok()) throw InputError(s.token, "sample", st.message());
-        if (!batch.empty() && RigNumbers(s.rig) != RigNumbers(batch.front().rig)) break;
-        inputs.push_back(BuildNetInputs(*net, obs));
-        rngs.emplace_back(static_cast<uint64_t>(config.train.seed) * 0x9E3779B97F4A7C15ULL ^
-                          (static_cast<uint64_t>(epoch) << 32) ^ index);
-        batch.push_back(std::move(s));
-      }
-      const int64_t B = static_cast<int64_t>(batch.size());
-      std::vector<torch::Tensor> ims, poses, states;
-      for (const auto& in : inputs) {
-        ims.push_back(in.images);
-        poses.push_back(in.X_hist_cur);
-        states.push_back(in.ego_state);
-      }
-      const bool lss_depth = opt.stage == TrainStage::kPretrain && L.lss_depth > 0;
-      torch::Tensor depth_probs;  // [B, N, D, h, w] of the current keyframes
-      auto volume = net->EncodeVolume(torch::cat(ims), torch::cat(poses), lss_depth ? &depth_probs : nullptr);
-      auto ego = net->EgoFeature(torch::cat(states));
-      // Forecast steps supervised per sample.
-      std::vector<int> K(B);
-      for (int64_t b = 0; b < B; ++b) {
-        const TrainingSample& s = batch[b];
-        K[b] = std::min<int>(steps_cfg, static_cast<int>(s.future.size()));
-        if (opt.stage == TrainStage::kFinetune) {
-          K[b] = std::min(K[b], s.num_future_waypoints);
-          for (int k = 0; k < K[b]; ++k)
-            if (!s.future[k].has_occupancy) {
-              K[b] = k;
-              break;
-            }
-          if (!s.current.has_occupancy) throw InputError(s.token, "occupancy", "fine-tuning needs 3D labels");
-        }
-      }
-      const int K_max = *std::max_element(K.begin(), K.end());
-      std::vector<torch::Tensor> volumes = {volume};  // [B, C, X, Y, Z] per step
-      for (int step = 1; step <= K_max; ++step) volumes.push_back(net->ForecastStep(volumes.back(), ego));
-      // Fine-tuning: the occupancy head runs once on the volumes of every
-      // supervised (sample, step) stacked along the batch dimension, so its
-      // batch norm normalises with statistics over all of them, the quantity
-      // its running averages (used by Predict at every horizon) estimate.
-      // Per-step calls normalise each step by its own statistics, which the
-      // recursion learns to exploit: the step volumes drift in scale, and
-      // eval-mode predictions (running statistics) part from train-mode ones.
-      std::vector<std::vector<torch::Tensor>> logits(B);  // [sample][step] [1, 18, X, Y, Z]
-      if (opt.stage == TrainStage::kFinetune) {
-        std::vector<torch::Tensor> parts;
-        for (int64_t b = 0; b < B; ++b)
-          for (int step = 0; step <= K[b]; ++step) parts.push_back(volumes[step].narrow(0, b, 1));
-        auto all = net->OccupancyLogits(torch::cat(parts)).split(1, 0);
-        size_t i = 0;
-        for (int64_t b = 0; b < B; ++b)
-          for (int step = 0; step <= K[b]; ++step) logits[b].push_back(all[i++]);
-      }
-      // Each sample's loss: the mean over its supervised steps of the
-      // weighted terms (plus the LSS depth loss of its current keyframe); the
-      // batch's: the mean over its samples. Step-major: each step's fields
-      // are rendered before the next step's are computed (computing all
-      // steps' fields first measured 14 ms per Fields call against 3.8 ms).
-      std::vector<std::map<std::string, torch::Tensor>> per_sample(B);
-      for (int step = 0; step <= K_max; ++step) {
-        const torch::Tensor fields = opt.stage == TrainStage::kPretrain ? net->Fields(volumes[step]) : torch::Tensor();
-        const torch::Tensor offsets =
-            step > 0 && L.trajectory > 0 ? net->TrajectoryOffset(volumes[step], ego) : torch::Tensor();
-        for (int64_t b = 0; b < B; ++b) {
-          if (step > K[b]) continue;
-          const TrainingSample& s = batch[b];
-          std::mt19937_64& rng = rngs[b];
-          auto& mine = per_sample[b];
-          auto add = [&](const std::string& k, const torch::Tensor& v) { mine[k] = mine.count(k) ? mine[k] + v : v; };
-          const TrainingFrame& frame = *FrameAt(s, step);
-          if (opt.stage == TrainStage::kPretrain) {
-            // The step's keyframe and its neighbours t + step +- n, in t + step's ego frame.
-            std::vector<RaySource> sources = {{&frame, Isometry3::Identity(), 1.0, false}};
-            const Isometry3 X_GW = frame.X_WE.inverse();
-            for (int n = 1; n <= config.render.neighbor_frames; ++n)
-              for (int rel : {step - n, step + n})
-                if (const TrainingFrame* f = FrameAt(s, rel))
-                  sources.push_back({f, X_GW * f->X_WE, config.render.neighbor_weight, true});
-            RayBatch rays = SampleRays(sources, s.rig, config.render.rays_per_step, cw.ray_balance, rng);
-            if (rays.origins.defined()) {
-              RenderOutput r = RenderFields(fields[b], rays.origins, rays.dirs, config.render, net->out_grid);
-              add("silog", L.silog * SilogLoss(r.range * rays.zscale, rays.depth, L.silog_variance_focus));
-              add("sem", L.semantic * SemanticCrossEntropy(r.semantic, rays.semantic, cw.semantic));
-              add("rgb", L.rgb * RgbL1Loss(r.rgb, rays.rgb));
-              if (L.distortion > 0) {
-                // On the contracted distance, as NerfHead: s = u / (1 + u), ds = delta / (R (1 + u)^2).
-                const double R = config.render.contraction_radius_m;
-                const auto u = r.t / R;
-                add("dist", L.distortion * DistortionLoss(r.weights, ContractedDistance(r.t, R),
-                                                          r.delta / (R * (1 + u).pow(2))));
-              }
-              if (L.entropy > 0) add("entropy", L.entropy * TransmittanceEntropyLoss(r.transmittance_last));
-            }
-          } else {
-            const auto& lg = logits[b][step];
-            auto target = DownsampleLabels(frame.occupancy, net->out_grid).unsqueeze(0);
-            add("focal", L.focal * FocalLoss(lg, target, cw.voxel, L.focal_gamma, L.focal_alpha, L.focal_scale));
-            add("lovasz", L.lovasz * LovaszSoftmax(torch::softmax(lg, 1), target, kFreeLabel));
-            add("sem_scal", L.sem_scal * SemScalLoss(lg, target));
-            add("geo_scal", L.geo_scal * GeoScalLoss(lg, target, kFreeLabel));
-          }
-          // The trajectory loss in both stages (the authors'), on each step's offset.
-          if (step > 0 && step <= s.num_future_waypoints && L.trajectory > 0) {
-            const Vec2 prev = step == 1 ? Vec2(0, 0) : s.future_trajectory.p_E[step - 2];
-            const Vec2 gt = s.future_trajectory.p_E[step - 1] - prev;
-            auto gt_t = torch::tensor({static_cast<float>(gt.x()), static_cast<float>(gt.y())}).view({1, 1, 2});
-            add("traj", L.trajectory * TrajectoryL2Loss(offsets.narrow(0, b, 1).unsqueeze(1), gt_t));
-          }
-        }
-      }
-      std::map<std::string, torch::Tensor> terms;
-      int64_t supervised = 0;
-      for (int64_t b = 0; b < B; ++b) {
-        const TrainingSample& s = batch[b];
-        auto& mine = per_sample[b];
-        if (mine.empty()) continue;
-        for (auto& [k, v] : mine) v = v / (K[b] + 1);
-        // The LSS depth loss is on the current keyframe's images only.
-        if (lss_depth) {
-          const auto probs = depth_probs[b];
-          mine["lss_depth"] = L.lss_depth * LssDepthLoss(probs, LssDepthBins(s.current, s.rig, probs.size(2),
-                                                                               probs.size(3), config.view));
-        }
-        for (auto& [k, v] : mine) {
-          const double x = v.item<double>();
-          stats.loss += x;
-          stats.terms[k] += x;
-          terms[k] = terms.count(k) ? terms[k] + v : v;
-        }
-        ++supervised;
-      }
-      done += batch.size();
-      if (supervised > 0) {
-        torch::Tensor total;
-        for (auto& [k, v] : terms) total = total.defined() ? total + v : v;
-        total = total / static_cast<double>(supervised);
-        optimizer.zero_grad();
-        total.backward();
-        torch::nn::utils::clip_grad_norm_(params, config.train.grad_clip);
-        optimizer.step();
-      }
-      const auto now = std::chrono::steady_clock::now();
-      const double elapsed = std::chrono::duration<double>(now - t0).count();
-      // Mid-epoch checkpoints (and the time limit's): the next call resumes at `done`.
-      const bool out_of_time =
-          opt.time_limit_s > 0 && std::chrono::duration<double>(now - call_start).count() >= opt.time_limit_s;
-      const bool save_due = opt.checkpoint_every_s > 0 &&
-                            std::chrono::duration<double>(now - last_save).count() >= opt.checkpoint_every_s;
-      if (done < order.size() && (out_of_time || save_due)) {
-        CheckpointMeta meta{config, stage, epoch - 1, 0, {}};
-        meta.epoch_samples = static_cast<int64_t>(done);
-        meta.epoch_sums = stats.terms;
-        meta.epoch_sums["loss"] = stats.loss;
-        SaveCheckpoint(opt.out_path, meta, *net, &optimizer);
-        last_save = now;
-        if (out_of_time) {
-          Log().info("[{}] time limit: stopped in epoch {} after {} of {} samples; {} written, --resume continues",
-                     stage, epoch, done, order.size(), opt.out_path);
-          result.stopped_by_time_limit = true;
-          result.stopped_epoch = epoch;
-          result.stopped_samples = static_cast<int64_t>(done);
-          result.stopped_epoch_size = static_cast<int64_t>(order.size());
-          return result;
-        }
-      }
-      if (opt.progress && (std::chrono::duration<double>(now - last_log).count() > 5.0 || done == order.size())) {
-        last_log = now;
-        const double sps = (done - first) / std::max(elapsed, 1e-9);
-        const double remaining =
-            ((total_epochs - epoch) * static_cast<double>(order.size()) + (order.size() - done)) / sps;
-        std::string t;
-        for (auto& [k, v] : stats.terms) t += fmt::format(" {} {:.4f}", k, v / done);
-        Log().info("[{}] epoch {}/{} sample {}/{} steps {} loss {:.4f} ({} ) {:.2f} samples/s ETA {}", stage, epoch,
-                   total_epochs, done, order.size(), steps_cfg, stats.loss / done, t, sps,
-                   FormatDuration(remaining));
-      }
-    }
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats.loss /= order.size();
-    for (auto& [k, v] : stats.terms) v /= order.size();
-    stats.samples_per_s = (order.size() - first) / std::max(elapsed, 1e-9);
-    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, epoch, 0, {}}, *net, &optimizer);
-    last_save = std::chrono::steady_clock::now();
-    if (validation && validation->size() > 0) {
-      OccupancyConfusion current;
-      ForecastAccumulator forecast;
-      const OccupancySource src =
-          opt.stage == TrainStage::kFinetune ? OccupancySource::kHead : OccupancySource::kSelfSupervised;
-      for (size_t i = 0; i < validation->size(); ++i) {
-        TrainingSample s = validation->Get(i);
-        if (!s.current.has_occupancy) continue;
-        Prediction p;
-        Status st = PredictWithNet(*net, src, ObservationFromSample(s), &p);
-        if (!st.ok()) throw InputError(s.token, "sample", st.message());
-        const std::vector<uint8_t>& mask = s.current.camera_mask;
-        current.Add(p.occupancy.grids[0].labels, s.current.occupancy.labels, mask.empty() ? nullptr : &mask);
-        std::array<const std::vector<uint8_t>*, ForecastAccumulator::kHorizons> pred{}, gt{};
-        bool all_future = true;
-        for (int h = 1; h <= ForecastAccumulator::kHorizons; ++h) {
-          const size_t fi = static_cast<size_t>(2 * h - 1);  // keyframes at 0.5 s: t + h s
-          all_future = all_future && fi < s.future.size() && s.future[fi].has_occupancy;
-          if (!all_future) break;
-          pred[h - 1] = &p.occupancy.grids[h].labels;
-          gt[h - 1] = &s.future[fi].occupancy.labels;
-        }
-        if (all_future) forecast.Add(pred, gt);
-      }
-      if (current.samples() > 0) stats.val_miou = current.MeanIoU();
-      if (forecast.horizon(0).samples() > 0) stats.val_forecast_miou = forecast.AvgMeanIoU();
-      net->train();
-    }
-    auto score = [](const std::optional<double>& v) { return v ? fmt::format("{:.4f}", *v) : std::string("-"); };
-    Log().info("[{}] epoch {}/{} done: loss {:.4f}, {:.2f} samples/s{}", stage, epoch, total_epochs, stats.loss,
-               stats.samples_per_s,
-               validation ? ", val mIoU " + score(stats.val_miou) + ", forecast mIoU " + score(stats.val_forecast_miou)
-                          : std::string(" (no validation set)"));
-    if (opt.on_epoch) opt.on_epoch(stats);
-    result.epochs.push_back(stats);
+  const RunContext ctx{config, opt, stage, *net, optimizer, params, cw, train, total_epochs, Clock::now()};
+  auto last_save = ctx.call_start;
+  for (int epoch = start.start_epoch + 1; epoch <= total_epochs; ++epoch) {
+    if (!RunEpoch(ctx, epoch, start, validation, &last_save, &result)) return result;
   }
-  if (total_epochs <= start_epoch && !FileExists(opt.out_path)) {
-    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, start_epoch, 0, {}}, *net, &optimizer);
+  if (total_epochs <= start.start_epoch && !FileExists(opt.out_path)) {
+    SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, start.start_epoch, 0, {}}, *net, &optimizer);
   }
   return result;
 }
