@@ -148,6 +148,25 @@ std::string NoData(const Mapping& m) {
          "\" text-anchor=\"middle\" fill=\"#888\">no data</text>";
 }
 
+// The frame of a plot with one row per category (interval plots, event
+// strips): the box, x ticks with vertical grid lines, the x label.
+std::string RowFrame(const PlotFrame& f, const Mapping& m, int height_px, int x_ticks) {
+  std::string s = "<rect x=\"" + Fmt(m.px0) + "\" y=\"" + Fmt(m.py1) + "\" width=\"" + Fmt(m.px1 - m.px0) + "\" height=\"" +
+                  Fmt(m.py0 - m.py1) + "\" fill=\"none\" stroke=\"#888\"/>";
+  const auto ticks = NiceTicks(m.x0, m.x1, x_ticks);
+  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
+  for (double t : ticks) {
+    const double px = m.X(t);
+    s += "<line x1=\"" + Fmt(px) + "\" x2=\"" + Fmt(px) + "\" y1=\"" + Fmt(m.py0) + "\" y2=\"" + Fmt(m.py1) + "\" stroke=\"#e4e4e4\"/>";
+    s += "<text x=\"" + Fmt(px) + "\" y=\"" + Fmt(m.py0 + 15) + "\" text-anchor=\"middle\">" + TickLabel(t, step) + "</text>";
+  }
+  if (!f.x_label.empty()) {
+    s += "<text x=\"" + Fmt(0.5 * (m.px0 + m.px1)) + "\" y=\"" + Fmt(height_px - 4.0) + "\" text-anchor=\"middle\">" +
+         Escape(f.x_label) + "</text>";
+  }
+  return s;
+}
+
 }  // namespace
 
 std::string Escape(const std::string& text) {
@@ -275,24 +294,11 @@ std::string IntervalPlot(const PlotFrame& f, const std::vector<IntervalRow>& row
   const int height = static_cast<int>(kTop + kBottom + row_h * std::max<size_t>(1, rows.size()));
   const Mapping m{xr.lo, xr.hi, 0.0, static_cast<double>(std::max<size_t>(1, rows.size())), label_w, f.width_px - kRight,
                   height - kBottom, kTop};
-  std::string s = Open(f, height, rows.size());
-  s += "<rect x=\"" + Fmt(m.px0) + "\" y=\"" + Fmt(m.py1) + "\" width=\"" + Fmt(m.px1 - m.px0) + "\" height=\"" +
-       Fmt(m.py0 - m.py1) + "\" fill=\"none\" stroke=\"#888\"/>";
-  const auto ticks = NiceTicks(m.x0, m.x1, 6);
-  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
-  for (double t : ticks) {
-    const double px = m.X(t);
-    s += "<line x1=\"" + Fmt(px) + "\" x2=\"" + Fmt(px) + "\" y1=\"" + Fmt(m.py0) + "\" y2=\"" + Fmt(m.py1) + "\" stroke=\"#e4e4e4\"/>";
-    s += "<text x=\"" + Fmt(px) + "\" y=\"" + Fmt(m.py0 + 15) + "\" text-anchor=\"middle\">" + TickLabel(t, step) + "</text>";
-  }
+  std::string s = Open(f, height, rows.size()) + RowFrame(f, m, height, 6);
   if (reference_x) {
     const double px = m.X(*reference_x);
     s += "<line x1=\"" + Fmt(px) + "\" x2=\"" + Fmt(px) + "\" y1=\"" + Fmt(m.py0) + "\" y2=\"" + Fmt(m.py1) +
          "\" stroke=\"#444\" stroke-dasharray=\"4,3\"/>";
-  }
-  if (!f.x_label.empty()) {
-    s += "<text x=\"" + Fmt(0.5 * (m.px0 + m.px1)) + "\" y=\"" + Fmt(height - 4.0) + "\" text-anchor=\"middle\">" +
-         Escape(f.x_label) + "</text>";
   }
   for (size_t i = 0; i < rows.size(); ++i) {
     const IntervalRow& r = rows[i];
@@ -333,20 +339,7 @@ std::string EventStripPlot(const PlotFrame& f, const std::vector<EventRow>& rows
                   height - kBottom, kTop};
   PlotFrame frame = f;
   frame.y_label.clear();
-  std::string s = Open(frame, height, drawn);
-  s += "<rect x=\"" + Fmt(m.px0) + "\" y=\"" + Fmt(m.py1) + "\" width=\"" + Fmt(m.px1 - m.px0) + "\" height=\"" +
-       Fmt(m.py0 - m.py1) + "\" fill=\"none\" stroke=\"#888\"/>";
-  const auto ticks = NiceTicks(m.x0, m.x1, 8);
-  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
-  for (double t : ticks) {
-    const double px = m.X(t);
-    s += "<line x1=\"" + Fmt(px) + "\" x2=\"" + Fmt(px) + "\" y1=\"" + Fmt(m.py0) + "\" y2=\"" + Fmt(m.py1) + "\" stroke=\"#e4e4e4\"/>";
-    s += "<text x=\"" + Fmt(px) + "\" y=\"" + Fmt(m.py0 + 15) + "\" text-anchor=\"middle\">" + TickLabel(t, step) + "</text>";
-  }
-  if (!f.x_label.empty()) {
-    s += "<text x=\"" + Fmt(0.5 * (m.px0 + m.px1)) + "\" y=\"" + Fmt(height - 4.0) + "\" text-anchor=\"middle\">" +
-         Escape(f.x_label) + "</text>";
-  }
+  std::string s = Open(frame, height, drawn) + RowFrame(frame, m, height, 8);
   for (size_t i = 0; i < rows.size(); ++i) {
     const double cy = m.py1 + row_h * (i + 0.5);
     s += "<g class=\"series\"><title>" + Escape(rows[i].label) + "</title>";

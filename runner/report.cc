@@ -86,32 +86,17 @@ std::string SuitePlots(const nlohmann::json& summary) {
 
 }  // namespace
 
-std::string HtmlEscape(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 std::string ReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                        const std::vector<EpisodeResult>& results) {
   std::string h;
-  h += "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>occloop: " + HtmlEscape(config.suite_name) + " / " +
-       HtmlEscape(config.planner) + "</title>\n";
+  h += "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>occloop: " + plot::Escape(config.suite_name) + " / " +
+       plot::Escape(config.planner) + "</title>\n";
   h += "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;margin-bottom:1.5em}"
        "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}td.l,th.l{text-align:left}"
        "tr.failed{background:#fdd}.plots{display:flex;flex-wrap:wrap;gap:0 12px}</style></head><body>\n";
-  h += "<h1>occloop: " + HtmlEscape(config.suite_name) + "</h1>\n<table>\n";
+  h += "<h1>occloop: " + plot::Escape(config.suite_name) + "</h1>\n<table>\n";
   auto row2 = [&](const std::string& k, const std::string& v) {
-    h += "<tr><th class=\"l\">" + k + "</th><td class=\"l\">" + HtmlEscape(v) + "</td></tr>\n";
+    h += "<tr><th class=\"l\">" + k + "</th><td class=\"l\">" + plot::Escape(v) + "</td></tr>\n";
   };
   row2("planner", config.planner);
   row2("perception", config.perception);
@@ -126,7 +111,7 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
   if (metrics.is_object()) {
     for (auto it = metrics.begin(); it != metrics.end(); ++it) {
       const nlohmann::json& m = it.value();
-      h += "<tr><td class=\"l\">" + HtmlEscape(it.key()) + "</td><td>" + Cell(Get(m, "mean")) + "</td><td>[" +
+      h += "<tr><td class=\"l\">" + plot::Escape(it.key()) + "</td><td>" + Cell(Get(m, "mean")) + "</td><td>[" +
            Cell(Get(m, "ci_low")) + ", " + Cell(Get(m, "ci_high")) + "]</td><td>" + Cell(Get(m, "n")) + "</td><td>" +
            (Get(m, "higher_is_better").is_boolean() && Get(m, "higher_is_better").get<bool>() ? "higher" : "lower") +
            "</td></tr>\n";
@@ -139,13 +124,13 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
   h += "<th class=\"l\">video</th></tr>\n";
   for (const EpisodeResult& r : results) {
     const std::string page_rel = "scenarios/" + r.id.run_id + "/index.html";
-    h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\"><a href=\"" + HtmlEscape(page_rel) +
-         "\">" + HtmlEscape(r.id.run_id) + "</a></td><td class=\"l\">" + HtmlEscape(r.id.scenario_type) + "</td><td class=\"l\">" +
-         (r.ok ? std::string("ok") : "failed: " + HtmlEscape(r.error)) + "</td>";
+    h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\"><a href=\"" + plot::Escape(page_rel) +
+         "\">" + plot::Escape(r.id.run_id) + "</a></td><td class=\"l\">" + plot::Escape(r.id.scenario_type) + "</td><td class=\"l\">" +
+         (r.ok ? std::string("ok") : "failed: " + plot::Escape(r.error)) + "</td>";
     for (const char* c : kRunColumns) h += "<td>" + Cell(Get(r.metrics, c)) + "</td>";
     const std::string video_rel = "scenarios/" + r.id.run_id + "/video.mp4";
     if (FileExists((std::filesystem::path(out_dir) / video_rel).string())) {
-      h += "<td class=\"l\"><a href=\"" + HtmlEscape(video_rel) + "\">video.mp4</a></td>";
+      h += "<td class=\"l\"><a href=\"" + plot::Escape(video_rel) + "\">video.mp4</a></td>";
     } else {
       h += "<td class=\"l\">&ndash;</td>";
     }

@@ -25,7 +25,4 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
 void WriteReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                      const std::vector<EpisodeResult>& results);
 
-/// Escapes &, <, >, " for HTML text and attributes.
-std::string HtmlEscape(const std::string& text);
-
 }  // namespace occloop
