@@ -271,6 +271,20 @@ Eigen::Matrix3d RotationFromWxyz(const std::array<double, 4>& q) {
   return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
 }
 
+std::optional<CameraSpec> CameraFromCalibration(const NuCalibratedSensor& cs, const NuSampleData& d, const std::string& name) {
+  if (cs.camera_intrinsic.size() != 3 || d.width <= 0 || d.height <= 0) return std::nullopt;
+  CameraSpec cam;
+  cam.name = name;
+  cam.intrinsics.fx = cs.camera_intrinsic[0][0];
+  cam.intrinsics.fy = cs.camera_intrinsic[1][1];
+  cam.intrinsics.cx = cs.camera_intrinsic[0][2];
+  cam.intrinsics.cy = cs.camera_intrinsic[1][2];
+  cam.intrinsics.width = d.width;
+  cam.intrinsics.height = d.height;
+  cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
+  return cam;
+}
+
 Isometry3 PoseFromTable(const std::array<double, 3>& translation, const std::array<double, 4>& rotation_wxyz) {
   Isometry3 X = Isometry3::Identity();
   X.linear() = RotationFromWxyz(rotation_wxyz);

@@ -16,8 +16,11 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "core/camera_rig.h"
 
 #include "core/geometry.h"
 #include "core/occupancy.h"
@@ -125,6 +128,11 @@ Eigen::Matrix3d RotationFromWxyz(const std::array<double, 4>& q);
 /// The SE(3) pose of a table row's translation and (w, x, y, z) rotation
 /// (ego_pose: ego in global; calibrated_sensor: sensor in ego).
 Isometry3 PoseFromTable(const std::array<double, 3>& translation, const std::array<double, 4>& rotation_wxyz);
+
+/// The camera of a calibrated_sensor row (intrinsics, camera-to-ego pose) at
+/// its sample_data's image size, named `name`; nullopt when the row has no
+/// 3x3 camera_intrinsic or the image size is not positive.
+std::optional<CameraSpec> CameraFromCalibration(const NuCalibratedSensor& cs, const NuSampleData& d, const std::string& name);
 
 /// The arrays of an Occ3D labels.npz.
 struct Occ3dLabelArrays {

@@ -101,23 +101,15 @@ void CheckListedScenes(const NuScenesTables& t, const std::vector<std::string>& 
 /// A camera of the rig from its keyframe sample_data `d` and calibration `cs`
 /// (intrinsics at d's width x height, X_EC). @throws InputError naming
 /// calib_file when cs has no 3x3 matrix or d no positive size.
-CameraSpec CameraFromCalibration(const std::string& name, const NuCalibratedSensor& cs, const NuSampleData& d,
-                                 const std::string& calib_file) {
-  if (cs.camera_intrinsic.size() != 3 || d.width <= 0 || d.height <= 0) {
+CameraSpec RigCamera(const std::string& name, const NuCalibratedSensor& cs, const NuSampleData& d,
+                     const std::string& calib_file) {
+  std::optional<CameraSpec> cam = CameraFromCalibration(cs, d, name);
+  if (!cam) {
     throw InputError(calib_file, "camera_intrinsic",
                      "calibrated_sensor " + cs.token + " of " + name + " (sample_data " + d.token +
                          ") needs a 3x3 matrix and a positive width and height");
   }
-  CameraSpec cam;
-  cam.name = name;
-  cam.intrinsics.fx = cs.camera_intrinsic[0][0];
-  cam.intrinsics.fy = cs.camera_intrinsic[1][1];
-  cam.intrinsics.cx = cs.camera_intrinsic[0][2];
-  cam.intrinsics.cy = cs.camera_intrinsic[1][2];
-  cam.intrinsics.width = d.width;
-  cam.intrinsics.height = d.height;
-  cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
-  return cam;
+  return *cam;
 }
 
 /// One warning summarising the skipped keyframes per reason, with the first
@@ -210,7 +202,7 @@ NuScenesSampleSource::Keyframe NuScenesSampleSource::ReadKeyframe(const NuScenes
       break;
     }
     const NuSampleData& d = *it->second;
-    rig->cameras.push_back(CameraFromCalibration(rc.name, index.calibrated_sensor(d.calibrated_sensor_token), d,
+    rig->cameras.push_back(RigCamera(rc.name, index.calibrated_sensor(d.calibrated_sensor_token), d,
                                                  dataroot_ + "/" + version_ + "/calibrated_sensor.json"));
     CameraFile f;
     f.name = rc.name;
@@ -343,9 +335,7 @@ model::TrainingSample NuScenesSampleSource::Get(size_t index) const {
   if (k0 + kHorizonWaypoints < static_cast<int>(kfs.size())) {
     const Keyframe& end = kfs[k0 + kHorizonWaypoints];
     const Vec3 d = X_EW * end.X_WE * end.X_EL.translation() - cur.X_EL.translation();
-    const double right_m = -d.y();
-    if (right_m >= 2.0) s.command = model::RouteCommand::kRight;
-    else if (right_m <= -2.0) s.command = model::RouteCommand::kLeft;
+    s.command = model::CommandFromLateralOffset(d.y());
   }
   std::vector<model::EgoMotionSample> motion;
   const int n = static_cast<int>(kfs.size());

@@ -8,6 +8,12 @@
 
 namespace occloop::model {
 
+RouteCommand CommandFromLateralOffset(double left_m) {
+  if (left_m >= 2.0) return RouteCommand::kLeft;
+  if (left_m <= -2.0) return RouteCommand::kRight;
+  return RouteCommand::kStraight;
+}
+
 EgoStateVector MakeEgoState(const std::vector<EgoMotionSample>& history, RouteCommand command) {
   if (history.empty()) throw std::invalid_argument("MakeEgoState: empty ego-motion history");
   for (const auto& s : history) {

@@ -41,6 +41,12 @@ struct ObservationFrame {
 /// Route command (AD-MLP / nuScenes planning convention).
 enum class RouteCommand { kLeft = 0, kStraight = 1, kRight = 2 };
 
+/// ST-P3's rule: the command of a point `left_m` to the left of the ego (ego
+/// frame y): left at 2 m or more, right at -2 m or less, else straight. The
+/// open-loop samples apply it to the ego's position 3 s ahead, the closed loop
+/// to the route point its lookahead reaches.
+RouteCommand CommandFromLateralOffset(double left_m);
+
 /// Number of entries of the ego-state vector: 7 rows of 3 (PreWorld's
 /// plan_head input, velocity_dim 3 x (past_frame 5 + 2)).
 constexpr int kEgoStateDim = 21;

@@ -38,13 +38,6 @@ Occ3dClass Occ3dClassOfCategory(const std::string& c) {
   return Occ3dClass::kOthers;
 }
 
-model::RouteCommand Stp3Command(const Vec2& d_E) {
-  const double right_m = -d_E.y();
-  if (right_m >= 2.0) return model::RouteCommand::kRight;
-  if (right_m <= -2.0) return model::RouteCommand::kLeft;
-  return model::RouteCommand::kStraight;
-}
-
 OpenLoopDataset::OpenLoopDataset(const std::string& dataroot, const std::string& version, const std::string& occ_dir,
                                  const std::vector<std::string>& scenes)
     : dataroot_(dataroot), occ_dir_(occ_dir) {
@@ -241,7 +234,7 @@ model::RouteCommand OpenLoopDataset::Command(size_t i) const {
   const Keyframe* end = KeyframeAt(i, kHorizonWaypoints);
   if (!cur->has_pose || !end || !end->has_pose) return model::RouteCommand::kStraight;
   const Vec3 d = cur->X_WE.inverse() * end->X_WE * end->X_EL.translation() - cur->X_EL.translation();
-  return Stp3Command(Vec2(d.x(), d.y()));
+  return model::CommandFromLateralOffset(d.y());
 }
 
 model::EgoStateVector OpenLoopDataset::EgoState(size_t i) const {
@@ -267,20 +260,12 @@ Status OpenLoopDataset::BuildObservation(size_t i, int history, model::Observati
     }
     const NuSampleData& d = *it->second;
     const NuCalibratedSensor& cs = index_->calibrated_sensor(d.calibrated_sensor_token);
-    if (cs.camera_intrinsic.size() != 3) {
+    std::optional<CameraSpec> cam = CameraFromCalibration(cs, d, ref_cam.name);
+    if (!cam) {
       return fail("camera calibration", "calibrated_sensor " + cs.token + ".camera_intrinsic: expected a 3x3 matrix for " +
-                                            ref_cam.name);
+                                            ref_cam.name + " and sample_data " + d.token + " a positive width and height");
     }
-    CameraSpec cam;
-    cam.name = ref_cam.name;
-    cam.intrinsics.fx = cs.camera_intrinsic[0][0];
-    cam.intrinsics.fy = cs.camera_intrinsic[1][1];
-    cam.intrinsics.cx = cs.camera_intrinsic[0][2];
-    cam.intrinsics.cy = cs.camera_intrinsic[1][2];
-    cam.intrinsics.width = d.width;
-    cam.intrinsics.height = d.height;
-    cam.X_EC = PoseFromTable(cs.translation, cs.rotation);
-    obs->rig.cameras.push_back(cam);
+    obs->rig.cameras.push_back(*cam);
   }
   // Frames: t, then t-1 .. t-history (the oldest available repeated).
   int last_available = 0;

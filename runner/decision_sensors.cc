@@ -59,9 +59,7 @@ model::RouteCommand RouteCommandAt(const StaticMap& map, const EgoState& ego, do
   const double s = route_s_m >= 0 ? route_s_m : route.Project(ego.X_WE.translation()).s_m;
   const double lookahead = std::max(10.0, 3.0 * std::abs(ego.speed_mps));
   const Vec2 p_E = ego.X_WE.Inverse() * route.PointAt(s + lookahead);
-  if (p_E.y() > 2.0) return model::RouteCommand::kLeft;
-  if (p_E.y() < -2.0) return model::RouteCommand::kRight;
-  return model::RouteCommand::kStraight;
+  return model::CommandFromLateralOffset(p_E.y());
 }
 
 // ---- DecisionSensors ----

@@ -839,3 +839,17 @@ TEST(TorchScriptTest, LoadsAnExternalModuleWithTheDocumentedContract) {
 
 }  // namespace
 }  // namespace occloop::model
+
+namespace occloop::model {
+namespace {
+// ST-P3's command rule at and around its 2 m thresholds (ego frame, y left).
+TEST(RouteCommandRule, TwoMetresLeftOrRight) {
+  EXPECT_EQ(CommandFromLateralOffset(2.0), RouteCommand::kLeft);
+  EXPECT_EQ(CommandFromLateralOffset(1.999), RouteCommand::kStraight);
+  EXPECT_EQ(CommandFromLateralOffset(0.0), RouteCommand::kStraight);
+  EXPECT_EQ(CommandFromLateralOffset(-1.999), RouteCommand::kStraight);
+  EXPECT_EQ(CommandFromLateralOffset(-2.0), RouteCommand::kRight);
+  EXPECT_EQ(CommandFromLateralOffset(-35.0), RouteCommand::kRight);
+}
+}  // namespace
+}  // namespace occloop::model
