@@ -18,21 +18,21 @@ std::string GatedPlanner::name() const { return inner_->name() + "+gate"; }
 
 void GatedPlanner::Reset() {
   inner_->Reset();
-  last_ = GateDecision{};
+  last_gate_ = GateResult{};
   decisions_ = rejected_ = fallback_used_ = emergency_stops_ = 0;
 }
 
-Trajectory GatedPlanner::Plan(const PlannerInput& input) {
+PlanResult GatedPlanner::Plan(const PlannerInput& input) {
   const auto start = std::chrono::steady_clock::now();
   GateDecision rec;
   rec.t_s = input.t_s;
-  rec.candidate = inner_->Plan(input);
+  rec.candidate = inner_->Plan(input).trajectory;
   gate_.Prepare(input);
-  rec.gate = gate_.Check(rec.candidate);
-  rec.accepted = rec.gate.accepted;
-  rec.reason = rec.gate.reason;
-  rec.first_failure_s = rec.gate.first_failure_s;
-  rec.gate_time_us = rec.gate.check_time_us;
+  last_gate_ = gate_.Check(rec.candidate);
+  rec.accepted = last_gate_.accepted;
+  rec.reason = last_gate_.reason;
+  rec.first_failure_s = last_gate_.first_failure_s;
+  rec.gate_ms = 1e-3 * last_gate_.check_time_us;
   ++decisions_;
   if (rec.accepted) {
     rec.chosen = rec.candidate;
@@ -41,12 +41,11 @@ Trajectory GatedPlanner::Plan(const PlannerInput& input) {
     ++rejected_;
     rec.fallback_ran = true;
     const FallbackResult fb = fallback_.Plan(gate_, input);
-    rec.fallback_status = fb.status;
-    rec.fallback_status_name = FallbackStatusName(fb.status);
+    rec.fallback_status = FallbackStatusName(fb.status);
     rec.fallback_detail = fb.detail;
     rec.fallback_iterations = fb.iterations;
     rec.budget_exceeded = fb.budget_exceeded;
-    rec.fallback_time_ms = fb.planning_time_ms;
+    rec.fallback_ms = fb.planning_time_ms;
     if (fb.has_trajectory) {
       rec.chosen = fb.trajectory;
       rec.source = "fallback";
@@ -58,8 +57,10 @@ Trajectory GatedPlanner::Plan(const PlannerInput& input) {
     }
   }
   rec.planning_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  last_ = rec;
-  return rec.chosen;
+  PlanResult result;
+  result.trajectory = rec.chosen;
+  result.gate = std::move(rec);
+  return result;
 }
 
 }  // namespace occloop

@@ -9,8 +9,8 @@
 //   else                        -> chosen = EmergencyStopTrajectory(speed,
 //                                  GateConfig.max_decel_mps2)      (source "emergency_stop")
 //
-// Every decision leaves a GateDecision (last_record()) the runner copies
-// into its per-decision records. MakePlanner("idm+gate") and
+// Every decision's PlanResult carries its GateDecision (planner/planner.h),
+// which the runner records. MakePlanner("idm+gate") and
 // MakePlanner("constant-velocity+gate") build one with default configs.
 #pragma once
 
@@ -23,28 +23,6 @@
 
 namespace occloop {
 
-struct GateDecision {
-  double t_s = 0.0;
-  Trajectory candidate;            ///< what the inner planner proposed (ego frame)
-  Trajectory chosen;               ///< what the ego follows (ego frame)
-  bool accepted = false;           ///< the gate accepted the candidate
-  std::string reason;              ///< gate reason for the candidate ("" when accepted)
-  double first_failure_s = -1.0;   ///< gate: tau of the candidate's first failure
-  GateResult gate;                 ///< the candidate's full gate result
-  std::string source;              ///< "candidate", "fallback", "emergency_stop"
-  bool fallback_ran = false;
-  FallbackStatus fallback_status = FallbackStatus::kInfeasible;  ///< meaningful when fallback_ran
-  std::string fallback_status_name;  ///< FallbackStatusName, "" when the fallback did not run
-  std::string fallback_detail;     ///< FallbackResult.detail (iterations; "budget_exceeded" when the clock fired)
-  long fallback_iterations = 0;    ///< FallbackResult.iterations (deterministic)
-  /// The fallback's wall-clock safety net fired before its iteration cap:
-  /// this decision depends on machine speed (FallbackResult.budget_exceeded).
-  bool budget_exceeded = false;
-  double gate_time_us = 0.0;       ///< timings: wall clock, not deterministic
-  double fallback_time_ms = 0.0;
-  double planning_time_ms = 0.0;   ///< whole Plan() call, inner planner included
-};
-
 /// Owns the inner planner; not copyable, movable.
 class GatedPlanner final : public Planner {
  public:
@@ -56,10 +34,10 @@ class GatedPlanner final : public Planner {
   std::string name() const override;
   void Reset() override;
   /// @throws std::invalid_argument for a null map (from the inner planner or the gate).
-  Trajectory Plan(const PlannerInput& input) override;
+  PlanResult Plan(const PlannerInput& input) override;
 
-  /// The record of the latest Plan() call (default-constructed before the first).
-  const GateDecision& last_record() const { return last_; }
+  /// The gate's full verdict on the latest candidate (all four checks).
+  const GateResult& last_gate_result() const { return last_gate_; }
   /// Decisions since Reset(), and how they were resolved.
   long decisions() const { return decisions_; }
   long rejected() const { return rejected_; }
@@ -73,7 +51,7 @@ class GatedPlanner final : public Planner {
   std::unique_ptr<Planner> inner_;
   SafetyGate gate_;
   FallbackPlanner fallback_;
-  GateDecision last_;
+  GateResult last_gate_;
   long decisions_ = 0, rejected_ = 0, fallback_used_ = 0, emergency_stops_ = 0;
 };
 

@@ -123,7 +123,7 @@ IdmLead IdmPlanner::FindLead(const PlannerInput& input) const {
   return lead;
 }
 
-Trajectory IdmPlanner::Plan(const PlannerInput& input) {
+PlanResult IdmPlanner::Plan(const PlannerInput& input) {
   const IdmLead lead = FindLead(input);  // validates input
   const Polyline2& route = input.map->route_W();
   const auto pr = route::Project(route, input.ego.X_WE.translation(), input.route_progress_m);
@@ -166,7 +166,7 @@ Trajectory IdmPlanner::Plan(const PlannerInput& input) {
     const double offset = lateral0 * std::max(0.0, 1.0 - s_at[k] / params_.offset_fade_m);
     traj.p_E[k] = X_EW * (route::PointAt(route, s) + offset * normal);
   }
-  return traj;
+  return {traj, std::nullopt};
 }
 
 }  // namespace occloop

@@ -60,7 +60,7 @@ class IdmPlanner final : public Planner {
   explicit IdmPlanner(IdmParams params = {});
   std::string name() const override { return "idm"; }
   /// @throws std::invalid_argument for a null map or a map without a route.
-  Trajectory Plan(const PlannerInput& input) override;
+  PlanResult Plan(const PlannerInput& input) override;
   /// The lead obstacle for this input (what Plan reacts to).
   IdmLead FindLead(const PlannerInput& input) const;
   /// IDM acceleration for speed v, gap s and lead speed v_lead (no lead: gap = inf).

@@ -14,9 +14,9 @@ Perceived OraclePerception::Perceive(const WorldState& world, const StaticMap& /
   return p;
 }
 
-Trajectory ConstantVelocityPlanner::Plan(const PlannerInput& input) {
+PlanResult ConstantVelocityPlanner::Plan(const PlannerInput& input) {
   if (input.map == nullptr) throw std::invalid_argument("ConstantVelocityPlanner::Plan: PlannerInput.map is null");
-  return ConstantVelocityTrajectory(input.ego.speed_mps, input.ego.yaw_rate_rps);
+  return {ConstantVelocityTrajectory(input.ego.speed_mps, input.ego.yaw_rate_rps), std::nullopt};
 }
 
 namespace {

@@ -22,7 +22,6 @@
 #include "planner/planner.h"
 #include "planner/tracker.h"
 #include "runner/decision_sensors.h"
-#include "runner/gate_record.h"
 #include "runner/model_planner.h"
 #include "model/registry.h"
 #include "runner/model_fault.h"
@@ -80,7 +79,7 @@ nlohmann::json StatusJson(const Status& st) {
 /// and steps.jsonl, and what the gate (if any) decided.
 struct PlanOutcome {
   DecisionRecord record;
-  runner_internal::GateOutcome gate;
+  std::optional<GateDecision> gate;  ///< a gated planner's decision
 };
 
 /// The decisions of a planner run (expert runs have none): sensors, the model
@@ -88,11 +87,12 @@ struct PlanOutcome {
 /// Decide call per 0.5 s decision; timings and step lines go to a LoopOutput.
 class Decider {
  public:
-  /// `planner` is the run's planner (Reset already), `model_planner` its model
+  /// `planner` is the run's planner (Reset already); a model's trajectory
+  /// reaches it as PlannerInput::proposal.
   /// stage when it has one. `map` is borrowed and must outlive the Decider.
   /// @throws std::logic_error when the options use a model but ls.model is null.
   Decider(const StaticMap& map, const LoopSetup& ls, std::unique_ptr<Planner> planner,
-          ModelTrajectoryPlanner* model_planner, LoopOutput* out);
+          LoopOutput* out);
 
   /// One decision at `state` (`route_s_m`: the ego's arc length on the route,
   /// negative when unknown): the chosen trajectory goes to `tracker`, the
@@ -115,7 +115,7 @@ class Decider {
   const StaticMap& map_;
   const LoopOptions& lo_;
   std::unique_ptr<Planner> planner_;
-  ModelTrajectoryPlanner* model_planner_ = nullptr;
+  std::optional<Trajectory> proposal_;  ///< this decision's model trajectory (none after a failure)
   model::WorldModel* model_ = nullptr;
   bool render_on_ = false;
   OraclePerception oracle_;
@@ -127,8 +127,8 @@ class Decider {
 };
 
 Decider::Decider(const StaticMap& map, const LoopSetup& ls, std::unique_ptr<Planner> planner,
-                 ModelTrajectoryPlanner* model_planner, LoopOutput* out)
-    : map_(map), lo_(ls.loop), planner_(std::move(planner)), model_planner_(model_planner), model_(ls.model) {
+                 LoopOutput* out)
+    : map_(map), lo_(ls.loop), planner_(std::move(planner)), model_(ls.model) {
   // Sensors, model history and video (only when something needs them).
   const bool sensors_on = lo_.needs_sensors();
   if (lo_.uses_model() && model_ == nullptr) throw std::logic_error("RunLoop: --model given but no model loaded");
@@ -207,13 +207,8 @@ nlohmann::json Decider::Predict(const WorldState& state, double route_s_m, LoopO
   const Clock::time_point ts = Clock::now();
   out->scorer.Add(sensors_->labels(), prediction ? &*prediction : nullptr);
   out->score.Add(1e3 * SecondsSince(ts));
-  if (model_planner_ != nullptr) {
-    if (prediction) {
-      model_planner_->SetNext(prediction->trajectory);
-    } else {
-      model_planner_->SetFailed();
-    }
-  }
+  proposal_.reset();
+  if (prediction) proposal_ = prediction->trajectory;
   return {{"status", StatusJson(st)}, {"command", static_cast<int>(command)}, {"latency_ms", model_ms}};
 }
 
@@ -243,23 +238,24 @@ PlanOutcome Decider::Plan(const WorldState& state, double route_s_m, const Perce
   input.map = &map_;
   input.signals = state.signals;
   if (route_s_m >= 0) input.route_progress_m = route_s_m;
+  if (proposal_) input.proposal = &*proposal_;
   PlanOutcome plan;
   DecisionRecord& record = plan.record;
   record.t_s = state.t_s;
-  record.candidate = planner_->Plan(input);
-  record.chosen = record.candidate;
-  plan.gate = runner_internal::ReadGateOutcome(*planner_);
-  const runner_internal::GateOutcome& gate = plan.gate;
-  if (gate.gated) {
+  PlanResult result = planner_->Plan(input);
+  record.candidate = result.trajectory;
+  record.chosen = result.trajectory;
+  plan.gate = std::move(result.gate);
+  if (plan.gate) {
     // The gate already chose (candidate, fallback or emergency stop).
+    const GateDecision& gate = *plan.gate;
     record.candidate = gate.candidate;
-    record.chosen = gate.chosen;
     record.gate_accepted = gate.accepted;
     record.reject_reason = gate.reason;
     record.fallback_status = gate.fallback_status;
-    record.emergency_stop = gate.emergency_stop;
+    record.emergency_stop = gate.emergency_stop();
     out->gate.Add(gate.gate_ms);
-    if (!gate.fallback_status.empty()) out->fallback.Add(gate.fallback_ms);
+    if (gate.fallback_ran) out->fallback.Add(gate.fallback_ms);
   } else if (!record.candidate.AllFinite()) {
     // An expected outcome (a model's NaN), not a crash: stop the ego.
     record.gate_accepted = false;
@@ -271,9 +267,9 @@ PlanOutcome Decider::Plan(const WorldState& state, double route_s_m, const Perce
 }
 
 nlohmann::json Decider::StepLine(const WorldState& state, const PlanOutcome& plan, const nlohmann::json& model_line) const {
-  const runner_internal::GateOutcome& gate = plan.gate;
   nlohmann::json line = {{"t_s", state.t_s}, {"ego", EgoJson(state.ego)}, {"decision", plan.record.ToJson()}};
-  if (gate.gated) {
+  if (plan.gate) {
+    const GateDecision& gate = *plan.gate;
     line["gate"] = {{"source", gate.source},
                     {"first_failure_s", gate.first_failure_s},
                     {"fallback_detail", gate.fallback_detail},
@@ -292,7 +288,7 @@ void Decider::AddVideoFrame(const WorldState& state, const Perceived& perceived,
   const DecisionRecord& record = plan.record;
   const OccupancyGrid* shown =
       perceived.occupancy && !perceived.occupancy->grids.empty() ? &perceived.occupancy->grids[0] : nullptr;
-  std::string caption = plan.gate.gated ? plan.gate.source : (record.emergency_stop ? "emergency_stop" : "candidate");
+  std::string caption = plan.gate ? plan.gate->source : (record.emergency_stop ? "emergency_stop" : "candidate");
   if (!record.reject_reason.empty()) caption += " (" + record.reject_reason + ")";
   video_path_W_.push_back(state.ego.X_WE);
   VideoOverlay overlay;
@@ -308,9 +304,8 @@ void Decider::AddVideoFrame(const WorldState& state, const Perceived& perceived,
 LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* expert) {
   const bool expert_mode = setup.expert_drives_ego;
   std::unique_ptr<Planner> planner;
-  ModelTrajectoryPlanner* model_planner = nullptr;
   if (!expert_mode) {
-    planner = MakeRunnerPlanner(ls.planner, &model_planner);
+    planner = MakeRunnerPlanner(ls.planner);
     planner->Reset();
   }
   Tracker tracker;
@@ -320,7 +315,7 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
   ClosedLoopRecorder recorder(map);
   LoopOutput out;
   std::unique_ptr<Decider> decider;
-  if (!expert_mode) decider = std::make_unique<Decider>(map, ls, std::move(planner), model_planner, &out);
+  if (!expert_mode) decider = std::make_unique<Decider>(map, ls, std::move(planner), &out);
 
   const WorldState* state = &sim->state();
   recorder.AddStep(*state);

@@ -8,24 +8,21 @@
 
 namespace occloop {
 
-void ModelTrajectoryPlanner::SetFailed() {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (Vec2& p : next_.p_E) p = Vec2(nan, nan);
-}
-
-Trajectory ModelTrajectoryPlanner::Plan(const PlannerInput& input) {
+PlanResult ModelTrajectoryPlanner::Plan(const PlannerInput& input) {
   if (input.map == nullptr) throw std::invalid_argument("ModelTrajectoryPlanner::Plan: null map");
-  return next_;
+  PlanResult r;
+  if (input.proposal != nullptr) {
+    r.trajectory = *input.proposal;
+  } else {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (Vec2& p : r.trajectory.p_E) p = Vec2(nan, nan);
+  }
+  return r;
 }
 
-std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name, ModelTrajectoryPlanner** model_planner) {
-  *model_planner = nullptr;
-  if (name == kModelPlanner || name == kModelGatedPlanner) {
-    auto inner = std::make_unique<ModelTrajectoryPlanner>();
-    *model_planner = inner.get();
-    if (name == kModelPlanner) return inner;
-    return std::make_unique<GatedPlanner>(std::move(inner));
-  }
+std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name) {
+  if (name == kModelPlanner) return std::make_unique<ModelTrajectoryPlanner>();
+  if (name == kModelGatedPlanner) return std::make_unique<GatedPlanner>(std::make_unique<ModelTrajectoryPlanner>());
   return MakePlanner(name);
 }
 

@@ -1,6 +1,6 @@
 // The planners the runner builds: MakePlanner's, plus "model" and
 // "model+gate" (runner/loop_options.h), whose candidate is the world model's
-// trajectory handed over before each decision.
+// trajectory (PlannerInput::proposal).
 #pragma once
 
 #include <memory>
@@ -11,24 +11,19 @@
 
 namespace occloop {
 
-/// Returns the trajectory set by SetNext() (the model's waypoints, or NaN
-/// waypoints after a model error so that the gate rejects it as "nan").
+/// Drives the world model's trajectory: input.proposal, or NaN waypoints when
+/// there is none (the model failed) so that a gate rejects it as "nan" and an
+/// ungated run stops.
 class ModelTrajectoryPlanner final : public Planner {
  public:
   std::string name() const override { return "model"; }
-  void SetNext(const Trajectory& trajectory) { next_ = trajectory; }
-  /// Sets NaN waypoints: the model produced nothing usable.
-  void SetFailed();
-  Trajectory Plan(const PlannerInput& input) override;
-
- private:
-  Trajectory next_;
+  /// @throws std::invalid_argument for a null map.
+  PlanResult Plan(const PlannerInput& input) override;
 };
 
 /// MakePlanner(name), or for "model" / "model+gate" a ModelTrajectoryPlanner
-/// (bare, or inside a GatedPlanner with default configs); *model_planner
-/// points at it then (null otherwise; owned by the returned planner).
+/// (bare, or inside a GatedPlanner with default configs).
 /// @throws std::invalid_argument for an unknown name.
-std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name, ModelTrajectoryPlanner** model_planner);
+std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name);
 
 }  // namespace occloop

@@ -205,23 +205,27 @@ TEST(GatedPlanner, AcceptsFallsBackAndStops) {
     const StaticMap map = StraightRoad(2);
     GatedPlanner p(std::make_unique<ConstantVelocityPlanner>());
     EXPECT_EQ(p.name(), "constant-velocity+gate");
-    p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
-    EXPECT_TRUE(p.last_record().accepted);
-    EXPECT_EQ(p.last_record().source, "candidate");
-    EXPECT_FALSE(p.last_record().fallback_ran);
+    const PlanResult r = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
+    ASSERT_TRUE(r.gate.has_value());
+    EXPECT_TRUE(r.gate->accepted);
+    EXPECT_EQ(r.gate->source, "candidate");
+    EXPECT_FALSE(r.gate->fallback_ran);
+    EXPECT_TRUE(p.last_gate_result().accepted);
   }
   // Blocked lane: constant velocity is rejected, the fallback drives around.
   {
     const StaticMap map = BlockedLane();
     GatedPlanner p(std::make_unique<ConstantVelocityPlanner>());
-    const Trajectory chosen = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
-    const GateDecision& r = p.last_record();
+    const PlanResult res = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
+    ASSERT_TRUE(res.gate.has_value());
+    const GateDecision& r = *res.gate;
     EXPECT_FALSE(r.accepted);
     EXPECT_EQ(r.reason, "collision");
+    EXPECT_EQ(p.last_gate_result().reason, "collision");
     EXPECT_TRUE(r.fallback_ran);
-    EXPECT_EQ(r.fallback_status_name, "exact") << r.fallback_detail;
+    EXPECT_EQ(r.fallback_status, "exact") << r.fallback_detail;
     EXPECT_EQ(r.source, "fallback");
-    EXPECT_EQ(chosen.p_E[5], r.chosen.p_E[5]);
+    EXPECT_EQ(res.trajectory.p_E[5], r.chosen.p_E[5]);
     EXPECT_EQ(r.candidate.p_E[5], ConstantVelocityTrajectory(8.0).p_E[5]);
     EXPECT_EQ(p.decisions(), 1);
     EXPECT_EQ(p.fallback_used(), 1);
@@ -229,16 +233,15 @@ TEST(GatedPlanner, AcceptsFallsBackAndStops) {
   // Boxed in: the fallback runs to its iteration cap, then an emergency stop.
   {
     const StaticMap map = BoxedIn();
-    FallbackConfig fc;
-    fc.budget_ms = 10000.0;  // the cap, not a loaded machine's clock, ends the search
-    GatedPlanner p(std::make_unique<ConstantVelocityPlanner>(), GateConfig{}, fc);
-    const Trajectory chosen = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
-    EXPECT_EQ(p.last_record().source, "emergency_stop");
-    EXPECT_EQ(p.last_record().fallback_status, FallbackStatus::kTimeout);
-    EXPECT_EQ(p.last_record().fallback_status_name, "timeout");
-    EXPECT_EQ(p.last_record().fallback_iterations, fc.max_iterations);
-    EXPECT_FALSE(p.last_record().budget_exceeded);
-    EXPECT_EQ(chosen.p_E[5], EmergencyStopTrajectory(8.0, 8.0).p_E[5]);
+    GatedPlanner p(std::make_unique<ConstantVelocityPlanner>());
+    const PlanResult res = p.Plan(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map));
+    ASSERT_TRUE(res.gate.has_value());
+    EXPECT_EQ(res.gate->source, "emergency_stop");
+    EXPECT_TRUE(res.gate->emergency_stop());
+    EXPECT_EQ(res.gate->fallback_status, "timeout");
+    EXPECT_EQ(res.gate->fallback_iterations, FallbackConfig{}.max_iterations);
+    EXPECT_FALSE(res.gate->budget_exceeded);
+    EXPECT_EQ(res.trajectory.p_E[5], EmergencyStopTrajectory(8.0, 8.0).p_E[5]);
     EXPECT_EQ(p.emergency_stops(), 1);
     p.Reset();
     EXPECT_EQ(p.decisions(), 0);
@@ -262,7 +265,7 @@ Drive DriveBlockedLane(Planner* planner, double seconds) {
   Drive out;
   for (int i = 0; i < static_cast<int>(std::lround(seconds / kSimStep_s)); ++i) {
     const double t = StepToTime(i);
-    if (i % kStepsPerKeyframe == 0) tracker.SetTrajectory(planner->Plan(Input(ego, &perceived, &map, t)), ego.X_WE, t);
+    if (i % kStepsPerKeyframe == 0) tracker.SetTrajectory(planner->Plan(Input(ego, &perceived, &map, t)).trajectory, ego.X_WE, t);
     const TrackerOutput o = tracker.Step(ego, t);
     ego = EgoAt(o.X_WE, o.speed_mps);
     out.collided |= BoxesCollide(ego.box_W, digger);

@@ -32,7 +32,7 @@ TEST(IdmPlanner, AccelerationMatchesTheFormula) {
 TEST(IdmPlanner, FollowsTheRouteFromRest) {
   const StaticMap map = StraightRoad(1);
   IdmPlanner idm;
-  const Trajectory t = idm.Plan(Input(EgoAt(Pose2(10, 0, 0), 0.0), nullptr, &map));
+  const Trajectory t = idm.Plan(Input(EgoAt(Pose2(10, 0, 0), 0.0), nullptr, &map)).trajectory;
   // From rest a ~ 1 m/s^2: s(3 s) ~ 4.5 m (the (v/v0)^4 term is < 1e-4 at v <= 3).
   EXPECT_NEAR(t.p_E[5].x(), 4.5, 0.02);
   EXPECT_NEAR(t.p_E[0].x(), 0.125, 0.01);
@@ -42,7 +42,7 @@ TEST(IdmPlanner, FollowsTheRouteFromRest) {
 TEST(IdmPlanner, FadesALateralOffsetTowardsTheCentreline) {
   const StaticMap map = StraightRoad(1);
   IdmPlanner idm;
-  const Trajectory t = idm.Plan(Input(EgoAt(Pose2(0, 0.6, 0), 10.0), nullptr, &map));
+  const Trajectory t = idm.Plan(Input(EgoAt(Pose2(0, 0.6, 0), 10.0), nullptr, &map)).trajectory;
   // Offset -0.6 (ego frame) fades to 0 over 15 m; beyond 15 m the waypoints lie on y = 0 (world).
   EXPECT_LT(t.p_E[0].y(), 0.0);
   EXPECT_GT(t.p_E[0].y(), -0.6);
@@ -95,7 +95,7 @@ LoopResult DriveIdm(const StaticMap& map, const Perceived& perceived, EgoState e
       PlannerInput in = Input(ego, &perceived, &map, t);
       in.signals = signals;
       for (auto& s : in.signals) s.distance_m -= ego.X_WE.x;  // lights at fixed world x
-      tracker.SetTrajectory(idm.Plan(in), ego.X_WE, t);
+      tracker.SetTrajectory(idm.Plan(in).trajectory, ego.X_WE, t);
     }
     const TrackerOutput o = tracker.Step(ego, t);
     ego = EgoAt(o.X_WE, o.speed_mps);

@@ -29,7 +29,9 @@ TEST(ConstantVelocityPlanner, HoldsSpeedAndYawRate) {
   EgoState ego = testing::EgoAt(Pose2(3, 0, 0), 8.0);
   ego.yaw_rate_rps = 0.2;
   ConstantVelocityPlanner p;
-  const Trajectory t = p.Plan(testing::Input(ego, nullptr, &map));
+  const PlanResult r = p.Plan(testing::Input(ego, nullptr, &map));
+  EXPECT_FALSE(r.gate.has_value()) << "an ungated planner";
+  const Trajectory& t = r.trajectory;
   const Trajectory expected = ConstantVelocityTrajectory(8.0, 0.2);
   for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_EQ(t.p_E[k], expected.p_E[k]);
   PlannerInput no_map;

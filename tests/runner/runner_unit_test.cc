@@ -7,6 +7,8 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "runner/batch.h"
+#include "runner/model_planner.h"
+#include "runner/video.h"
 #include "runner/progress.h"
 #include "runner/results.h"
 #include "runner/summary.h"
@@ -49,6 +51,43 @@ EpisodeResult Ok(int index, const std::string& scenario, const std::string& type
                {"comfortable", true},
                {"ade_m", nullptr}};
   return r;
+}
+
+// The model's planners drive PlannerInput::proposal; without one (the model
+// failed) the waypoints are NaN, which a gate rejects as "nan".
+TEST(RunnerModelPlannerTest, DrivesTheProposalOrNaN) {
+  const StaticMap map({}, {}, Polyline2({{0, 0}, {100, 0}}));
+  PlannerInput in;
+  in.map = &map;
+  Trajectory proposal;
+  for (int k = 0; k < kHorizonWaypoints; ++k) proposal.p_E[k] = Vec2(5.0 * (k + 1), 0.1 * k);
+  in.proposal = &proposal;
+  std::unique_ptr<Planner> bare = MakeRunnerPlanner("model");
+  EXPECT_EQ(bare->Plan(in).trajectory.p_E[5], proposal.p_E[5]);
+  EXPECT_FALSE(bare->Plan(in).gate.has_value());
+  in.proposal = nullptr;
+  EXPECT_FALSE(bare->Plan(in).trajectory.AllFinite());
+  std::unique_ptr<Planner> gated = MakeRunnerPlanner("model+gate");
+  EXPECT_EQ(gated->name(), "model+gate");
+  const PlanResult r = gated->Plan(in);
+  ASSERT_TRUE(r.gate.has_value());
+  EXPECT_FALSE(r.gate->accepted);
+  EXPECT_EQ(r.gate->reason, "nan");
+  EXPECT_THROW(MakeRunnerPlanner("nobody"), std::invalid_argument);
+}
+
+// The video's status text is word-wrapped to the column's width.
+TEST(RunnerVideoTest, WrapTextFitsTheWidth) {
+  const std::vector<std::string> lines = WrapText("emergency_stop (collision)", 0.45, 140);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0], "emergency_stop");
+  EXPECT_EQ(lines[1], "(collision)");
+  EXPECT_EQ(WrapText("fallback", 0.45, 140), std::vector<std::string>{"fallback"});
+  // A word wider than the column is cut, never dropped.
+  std::string joined;
+  for (const std::string& l : WrapText("abcdefghijklmnopqrstuvwxyz", 0.45, 60)) joined += l;
+  EXPECT_EQ(joined, "abcdefghijklmnopqrstuvwxyz");
+  EXPECT_TRUE(WrapText("", 0.45, 60).empty());
 }
 
 TEST(RunnerShardTest, ParsesAndSelectsByModulo) {
