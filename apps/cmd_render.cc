@@ -9,6 +9,7 @@
 #include "apps/command_registry.h"
 #include "core/camera_rig.h"
 #include "core/error.h"
+#include "core/image_size.h"
 #include "core/log.h"
 #include "render/contact_sheet.h"
 #include "render/rasteriser.h"

@@ -1,9 +1,9 @@
 // `occloop worker` (hidden): the worker process of `occloop run`
 // (runner/worker.h has the protocol). Not meant to be run by hand.
 #include "apps/command_registry.h"
+#include "core/image_size.h"
 #include "core/log.h"
 #include "model/registry.h"
-#include "render/rasteriser.h"
 #include "runner/worker.h"
 
 namespace occloop::apps {

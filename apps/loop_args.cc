@@ -1,8 +1,8 @@
 #include "apps/loop_args.h"
 
 #include "core/error.h"
+#include "core/image_size.h"
 #include "model/registry.h"
-#include "render/rasteriser.h"
 #include "runner/episode.h"
 
 namespace occloop::apps {

@@ -12,7 +12,7 @@ endforeach()
 string(APPEND split_body "  };\n  return kTexts;\n}\n}  // namespace occloop\n")
 file(CONFIGURE OUTPUT ${split_cc} CONTENT "${split_body}" @ONLY)
 
-add_library(occloop_datasets nuscenes.cc sample_source.cc map_mask.cc splits.cc ${split_cc})
+add_library(occloop_datasets nuscenes.cc nuscenes_export.cc sample_source.cc map_mask.cc splits.cc ${split_cc})
 target_include_directories(occloop_datasets PUBLIC ${OCCLOOP_ROOT})
 # sample_source.h returns model/training_data.h's plain TrainingSample (model/ never
 # includes datasets/, so this adds no cycle); OpenCV decodes the images.

@@ -4,7 +4,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -28,17 +27,6 @@ void CheckSize(const CameraImages& im, size_t channels, size_t have, const char*
   }
 }
 }  // namespace
-
-void ParseResolution(const std::string& text, int* width, int* height) {
-  int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w <= 0 || h <= 0 || w > 8192 ||
-      h > 8192) {
-    throw std::invalid_argument("resolution must be WIDTHxHEIGHT with positive sizes up to 8192, got '" + text + "'");
-  }
-  *width = w;
-  *height = h;
-}
 
 void WriteRgbImage(const std::string& path, const CameraImages& im, int jpeg_quality) {
   CheckSize(im, 3, im.rgb.size(), "rgb");

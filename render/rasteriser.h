@@ -78,9 +78,6 @@ class Rasteriser {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Parses "1600x900". @throws std::invalid_argument naming the text otherwise.
-void ParseResolution(const std::string& text, int* width, int* height);
-
 /// Writes RGB as PNG/JPEG (by extension), semantics as 8-bit PNG and depth as
 /// 16-bit PNG in millimetres (0 = no surface, saturating at 65.535 m).
 /// @throws std::runtime_error when the image cannot be written.

@@ -1,5 +1,5 @@
 occloop_add_test(NAME datasets_test
-  SOURCES npz_test.cc nuscenes_test.cc
+  SOURCES npz_test.cc nuscenes_test.cc nuscenes_export_test.cc
   LIBS occloop_datasets occloop_core)
 # The gen round trip drives the occloop binary and replays the drive in-process.
 occloop_add_test(NAME datasets_gen_test

@@ -1,5 +1,9 @@
 occloop_add_test(NAME runner_unit_test SOURCES runner_unit_test.cc LIBS occloop_runner TIMEOUT 60)
 
+# runner/gen_export.h on the smoke suite (1 s per scene at 176x64), in-process
+# and with forked workers; no occloop binary.
+occloop_add_test(NAME runner_gen_export_test SOURCES gen_export_test.cc LIBS occloop_runner occloop_datasets TIMEOUT 300)
+
 # Runs the built `occloop` binary on scenarios/suites/smoke.yaml (batches,
 # workers, crashes, resume, shards). One ctest entry for the whole binary (not
 # one per test case) so the batch outputs its cases share are computed once.
