@@ -1,5 +1,7 @@
 #include "runner/decision_sensors.h"
 
+#include "runner/loop_options.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -112,6 +114,36 @@ OccupancyForecast DecisionSensors::OracleForecast() {
   }
   voxelise_ms_ += MsSince(t0);
   return f;
+}
+
+// ---- Perceptions ----
+
+Perceived OracleOccupancyPerception::Perceive(const WorldState& world, const StaticMap& map) {
+  Perceived p;
+  p.t_s = world.t_s;
+  p.occupancy = sensors_->OracleForecast();
+  return p;
+}
+
+Perceived ModelOccupancyPerception::Perceive(const WorldState& world, const StaticMap& map) {
+  Perceived p;
+  p.t_s = world.t_s;
+  if (*latest_) p.occupancy = **latest_;
+  return p;
+}
+
+std::unique_ptr<Perception> MakeLoopPerception(const std::string& name, DecisionSensors* sensors,
+                                               const std::optional<OccupancyForecast>* model_occupancy) {
+  if (name == kOraclePerception) return std::make_unique<OraclePerception>();
+  if (name == kOracleOccupancyPerception) {
+    if (sensors == nullptr) throw std::invalid_argument("MakeLoopPerception: oracle-occupancy needs the sensors");
+    return std::make_unique<OracleOccupancyPerception>(sensors);
+  }
+  if (name == kModelPerception) {
+    if (model_occupancy == nullptr) throw std::invalid_argument("MakeLoopPerception: model perception needs a model");
+    return std::make_unique<ModelOccupancyPerception>(model_occupancy);
+  }
+  throw std::invalid_argument("MakeLoopPerception: unknown perception \"" + name + "\"");
 }
 
 // ---- ObservationHistory ----

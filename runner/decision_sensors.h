@@ -9,6 +9,10 @@
 //   OccupancyScorer     online scoring of the model's occupancy: current
 //                       prediction vs GT (mask_camera), and forecasts at 1/2/3 s
 //                       against the GT voxelised when that future keyframe arrives.
+//   MakeLoopPerception  the Perception of each --perception name: "oracle"
+//                       (planner/planner.h OraclePerception), "oracle-occupancy"
+//                       (the sensors' ground-truth forecast), "model" (the world
+//                       model's latest occupancy).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -16,6 +20,8 @@
 #include <array>
 #include <deque>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "core/camera_rig.h"
@@ -24,6 +30,7 @@
 #include "core/world_state.h"
 #include "metrics/occupancy.h"
 #include "model/world_model.h"
+#include "planner/planner.h"
 #include "render/rasteriser.h"
 #include "render/scene.h"
 #include "render/voxeliser.h"
@@ -41,10 +48,10 @@ OccupancyGrid ResampleGridToPose(const OccupancyGrid& src, const Pose2& X_WE_tar
 /// and everything else unchanged except t_s += h.
 WorldState ExtrapolateAgents(const WorldState& state, double h_s);
 
-/// Route command from the route centreline: the point `lookahead` ahead of
-/// the ego's arc length (max(10 m, 3 s at the current speed)) in the ego frame;
-/// lateral > 2 m: left, < -2 m: right, else straight (the nuScenes planning
-/// convention on the 3 s endpoint). Straight when there is no route.
+/// Route command from the route centreline: model::CommandFromLateralOffset of
+/// the point `lookahead` ahead of the ego's arc length (max(10 m, 3 s at the
+/// current speed)) in the ego frame (the rule the open-loop samples apply to
+/// the 3 s endpoint). Straight when there is no route.
 model::RouteCommand RouteCommandAt(const StaticMap& map, const EgoState& ego, double route_s_m);
 
 class DecisionSensors {
@@ -82,6 +89,40 @@ class DecisionSensors {
   Occ3dLabels labels_;
   double render_ms_ = 0.0, voxelise_ms_ = 0.0;
 };
+
+/// "oracle-occupancy": the voxelised ground truth at t and its constant-velocity
+/// forecast to +1, +2, +3 s (DecisionSensors::OracleForecast; call
+/// ComputeGroundTruth first), no agent list.
+class OracleOccupancyPerception final : public Perception {
+ public:
+  /// `sensors` is borrowed and must outlive the perception.
+  explicit OracleOccupancyPerception(DecisionSensors* sensors) : sensors_(sensors) {}
+  std::string name() const override { return "oracle-occupancy"; }
+  Perceived Perceive(const WorldState& world, const StaticMap& map) override;
+
+ private:
+  DecisionSensors* sensors_;
+};
+
+/// "model": the world model's occupancy forecast of its latest successful
+/// prediction (none before the first), no agent list.
+class ModelOccupancyPerception final : public Perception {
+ public:
+  /// `latest` is borrowed and must outlive the perception.
+  explicit ModelOccupancyPerception(const std::optional<OccupancyForecast>* latest) : latest_(latest) {}
+  std::string name() const override { return "model"; }
+  Perceived Perceive(const WorldState& world, const StaticMap& map) override;
+
+ private:
+  const std::optional<OccupancyForecast>* latest_;
+};
+
+/// The Perception of a --perception name (runner/loop_options.h), built once
+/// per episode; `sensors` and `model_occupancy` are borrowed (null when the
+/// name does not need them). @throws std::invalid_argument for an unknown
+/// name or a missing source.
+std::unique_ptr<Perception> MakeLoopPerception(const std::string& name, DecisionSensors* sensors,
+                                               const std::optional<OccupancyForecast>* model_occupancy);
 
 /// Keeps the keyframes the model sees and builds its Observation.
 class ObservationHistory {

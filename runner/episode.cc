@@ -118,7 +118,7 @@ class Decider {
   std::optional<Trajectory> proposal_;  ///< this decision's model trajectory (none after a failure)
   model::WorldModel* model_ = nullptr;
   bool render_on_ = false;
-  OraclePerception oracle_;
+  std::unique_ptr<Perception> perception_;
   std::unique_ptr<DecisionSensors> sensors_;
   std::unique_ptr<ObservationHistory> history_;
   std::unique_ptr<EpisodeVideo> video_;
@@ -139,6 +139,7 @@ Decider::Decider(const StaticMap& map, const LoopSetup& ls, std::unique_ptr<Plan
   if (sensors_on && !ls.video_path.empty()) {
     video_ = std::make_unique<EpisodeVideo>(ls.video_path, lo_.render_width, lo_.render_height);
   }
+  perception_ = MakeLoopPerception(lo_.perception, sensors_.get(), &last_model_occupancy_);
   out->scored = model_ != nullptr;
 }
 
@@ -213,19 +214,9 @@ nlohmann::json Decider::Predict(const WorldState& state, double route_s_m, LoopO
 }
 
 Perceived Decider::Perceive(const WorldState& state, LoopOutput* out) {
-  Perceived perceived;
-  perceived.t_s = state.t_s;
-  if (lo_.perception == kOracleOccupancyPerception) {
-    perceived.occupancy = sensors_->OracleForecast();
-    out->voxelise.Add(sensors_->last_voxelise_ms());
-    return perceived;
-  }
+  Perceived perceived = perception_->Perceive(state, map_);
+  // Ground truth and (oracle-occupancy) its forecast: one voxelise time per decision.
   if (sensors_) out->voxelise.Add(sensors_->last_voxelise_ms());
-  if (lo_.perception == kModelPerception) {
-    if (last_model_occupancy_) perceived.occupancy = *last_model_occupancy_;
-  } else {
-    perceived = oracle_.Perceive(state, map_);
-  }
   return perceived;
 }
 

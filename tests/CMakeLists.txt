@@ -42,6 +42,13 @@ foreach(dir core sim scenarios planner metrics render datasets model train plot 
   add_subdirectory(${dir})
 endforeach()
 
+# No function body over 120 lines outside tests (scripts/function-lengths.py).
+find_program(OCCLOOP_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME function_lengths
+  COMMAND ${OCCLOOP_PYTHON3} ${OCCLOOP_ROOT}/scripts/function-lengths.py --limit 120
+          apps bench core datasets metrics model openloop planner plot render runner scenarios sim
+  WORKING_DIRECTORY ${OCCLOOP_ROOT})
+
 # Fuzzing (tests/fuzz, a clang project of its own): ctest builds it under
 # build/fuzz, then runs each target for 15 s over its committed corpus (new
 # inputs go to a scratch folder, never into the corpus). Label "fuzz".

@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "runner/batch.h"
+#include "runner/decision_sensors.h"
 #include "runner/model_planner.h"
 #include "runner/video.h"
 #include "runner/progress.h"
@@ -74,6 +75,32 @@ TEST(RunnerModelPlannerTest, DrivesTheProposalOrNaN) {
   EXPECT_FALSE(r.gate->accepted);
   EXPECT_EQ(r.gate->reason, "nan");
   EXPECT_THROW(MakeRunnerPlanner("nobody"), std::invalid_argument);
+}
+
+// Each --perception name has its Perception, chosen once per episode.
+TEST(RunnerPerceptionTest, OnePerceptionPerName) {
+  const StaticMap map({}, {}, Polyline2({{0, 0}, {100, 0}}));
+  WorldState w;
+  w.t_s = 2.5;
+  AgentState a;
+  a.id = "car0";
+  w.agents.push_back(a);
+  EXPECT_EQ(MakeLoopPerception("oracle", nullptr, nullptr)->Perceive(w, map).agents.size(), 1u);
+  std::optional<OccupancyForecast> latest;
+  std::unique_ptr<Perception> model = MakeLoopPerception("model", nullptr, &latest);
+  EXPECT_EQ(model->name(), "model");
+  Perceived p = model->Perceive(w, map);
+  EXPECT_FALSE(p.occupancy.has_value()) << "no prediction yet";
+  EXPECT_TRUE(p.agents.empty());
+  EXPECT_EQ(p.t_s, 2.5);
+  latest = OccupancyForecast{};
+  latest->grids.resize(4);
+  p = model->Perceive(w, map);
+  ASSERT_TRUE(p.occupancy.has_value());
+  EXPECT_EQ(p.occupancy->grids.size(), 4u);
+  EXPECT_THROW(MakeLoopPerception("oracle-occupancy", nullptr, nullptr), std::invalid_argument);
+  EXPECT_THROW(MakeLoopPerception("model", nullptr, nullptr), std::invalid_argument);
+  EXPECT_THROW(MakeLoopPerception("lidar", nullptr, nullptr), std::invalid_argument);
 }
 
 // The video's status text is word-wrapped to the column's width.
