@@ -38,6 +38,26 @@ function(occloop_add_test)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# occloop_add_cli_test(NAME name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...] [TIMEOUT s] [PROPERTIES ...])
+# A test binary that runs the built `occloop` (OCCLOOP_BIN) and registers as
+# ONE ctest entry, so the batch outputs its cases share are computed once.
+function(occloop_add_cli_test)
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROPERTIES" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE occloop_test_main occloop_core ${T_LIBS} occloop_warnings)
+  target_compile_definitions(${T_NAME} PRIVATE OCCLOOP_BIN="$<TARGET_FILE:occloop>")
+  add_dependencies(${T_NAME} occloop)
+  add_test(NAME ${T_NAME} COMMAND ${T_NAME} WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  if(NOT T_LABELS)
+    set(T_LABELS slow)
+  endif()
+  set_tests_properties(${T_NAME} PROPERTIES TIMEOUT ${T_TIMEOUT} ENVIRONMENT "SUMO_HOME=/usr/share/sumo"
+    LABELS "${T_LABELS}" ${T_PROPERTIES})
+endfunction()
+
 foreach(dir core sim scenarios planner metrics render datasets model train plot runner openloop regression apps)
   add_subdirectory(${dir})
 endforeach()

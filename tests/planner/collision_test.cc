@@ -6,17 +6,14 @@
 
 #include <cmath>
 
+#include "tests/planner/scene_util.h"
+
 namespace occloop {
 namespace {
 
+// A box standing on the ground (tests/planner/scene_util.h).
 Box MakeBox(double x, double y, double yaw, double length, double width, double height = 1.5) {
-  Box b;
-  b.center = Vec3(x, y, 0.5 * height);
-  b.yaw = yaw;
-  b.length = length;
-  b.width = width;
-  b.height = height;
-  return b;
+  return testing::GroundBox(x, y, yaw, length, width, height);
 }
 
 std::string Both(const Box& a, const Box& b) { return "a = " + a.DebugString() + "\nb = " + b.DebugString(); }
