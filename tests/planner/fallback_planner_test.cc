@@ -27,6 +27,18 @@ StaticMap BoxedIn() {
   return StraightRoad(2, {{"wall", Occ3dClass::kBarrier, GroundBox(15, 1.6, kPi / 2, 7.0, 0.6, 1.2)}});
 }
 
+/// The ego at the origin at 8 m/s on `map`, nothing perceived, and a gate
+/// prepared for it: the setting of most fallback tests.
+struct GatedScene {
+  explicit GatedScene(StaticMap m) : map(std::move(m)), in(Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map)) {
+    gate.Prepare(in);
+  }
+  StaticMap map;
+  Perceived perceived;
+  PlannerInput in;
+  SafetyGate gate;
+};
+
 TEST(EmergencyStop, BrakesAlongTheHeading) {
   const Trajectory t = EmergencyStopTrajectory(10.0, 8.0);  // at rest after 1.25 s, 6.25 m
   EXPECT_EQ(t.p_E[0], Vec2(10 * 0.5 - 4 * 0.25, 0));
@@ -37,11 +49,9 @@ TEST(EmergencyStop, BrakesAlongTheHeading) {
 }
 
 TEST(FallbackPlanner, FindsAPathAroundABlockedLaneInAtLeast99Of100SeededRuns) {
-  const StaticMap map = BlockedLane();
-  const Perceived perceived;
-  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
-  SafetyGate gate;
-  gate.Prepare(in);
+  GatedScene scene(BlockedLane());
+  const PlannerInput& in = scene.in;
+  SafetyGate& gate = scene.gate;
   ASSERT_EQ(gate.Check(ConstantVelocityTrajectory(8.0)).reason, "collision");
   int solved = 0;
   std::vector<double> times;
@@ -65,11 +75,9 @@ TEST(FallbackPlanner, FindsAPathAroundABlockedLaneInAtLeast99Of100SeededRuns) {
 }
 
 TEST(FallbackPlanner, SameSeedSameTrajectory) {
-  const StaticMap map = BlockedLane();
-  const Perceived perceived;
-  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
-  SafetyGate gate;
-  gate.Prepare(in);
+  GatedScene scene(BlockedLane());
+  const PlannerInput& in = scene.in;
+  SafetyGate& gate = scene.gate;
   FallbackConfig config;
   config.seed = 7;
   config.budget_ms = 1000.0;  // generous: the search ends by finding the goal, not by the clock
@@ -81,17 +89,14 @@ TEST(FallbackPlanner, SameSeedSameTrajectory) {
 }
 
 TEST(FallbackPlanner, ReportsTimeoutWhenBoxedInAtTheIterationCapNotTheClock) {
-  const StaticMap map = BoxedIn();
-  const Perceived perceived;
-  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
-  SafetyGate gate;
-  gate.Prepare(in);
-  // The default cap is 500 iterations. The safety net is widened here so that
-  // a loaded test machine cannot reach it first (how long 500 iterations take
-  // is a benchmark: bench_planner, and the fallback times on the default suite).
+  GatedScene scene(BoxedIn());
+  const PlannerInput& in = scene.in;
+  SafetyGate& gate = scene.gate;
+  // The default: a cap of 500 iterations and no clock (how long 500 iterations
+  // take is a benchmark: bench_planner, and the fallback times on the default suite).
   FallbackConfig config;
   ASSERT_EQ(config.max_iterations, 500);
-  config.budget_ms = 10000.0;
+  ASSERT_EQ(config.budget_ms, 0.0);
   const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
   EXPECT_EQ(r.status, FallbackStatus::kTimeout) << FallbackStatusName(r.status) << ": " << r.detail;
   EXPECT_FALSE(r.has_trajectory);
@@ -106,11 +111,9 @@ TEST(FallbackPlanner, ReportsTimeoutWhenBoxedInAtTheIterationCapNotTheClock) {
 }
 
 TEST(FallbackPlanner, TheClockIsASafetyNetThatReportsBudgetExceeded) {
-  const StaticMap map = BoxedIn();
-  const Perceived perceived;
-  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
-  SafetyGate gate;
-  gate.Prepare(in);
+  GatedScene scene(BoxedIn());
+  const PlannerInput& in = scene.in;
+  SafetyGate& gate = scene.gate;
   FallbackConfig config;
   config.max_iterations = 0;  // clock only
   config.budget_ms = 20.0;
@@ -145,15 +148,12 @@ TEST(FallbackStatus, OneVocabularyForPlannerRunnerAndMetrics) {
 }
 
 TEST(FallbackPlanner, ApproximatePathStopsShortOfTheBlockageWhenEnabled) {
-  const StaticMap map = BoxedIn();  // wall face at x = 14.7
-  const Perceived perceived;
-  const PlannerInput in = Input(EgoAt(Pose2(0, 0, 0), 8.0), &perceived, &map);
-  SafetyGate gate;
-  gate.Prepare(in);
+  GatedScene scene(BoxedIn());  // wall face at x = 14.7
+  const PlannerInput& in = scene.in;
+  SafetyGate& gate = scene.gate;
   FallbackConfig config;
   config.use_approximate = true;
   config.max_iterations = 300;
-  config.budget_ms = 10000.0;
   const FallbackResult r = FallbackPlanner(config).Plan(gate, in);
   ASSERT_EQ(r.status, FallbackStatus::kApproximate) << r.detail;
   ASSERT_TRUE(r.has_trajectory);
