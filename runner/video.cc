@@ -55,16 +55,6 @@ std::vector<std::string> WrapText(const std::string& text, double scale, int wid
   return lines;
 }
 
-namespace {
-// Points of the frame into a region of interest starting at (x0, y0).
-std::vector<cv::Point> ShiftPoints(std::vector<cv::Point> pts, int x0, int y0) {
-  for (cv::Point& p : pts) {
-    p.x -= x0;
-    p.y -= y0;
-  }
-  return pts;
-}
-}  // namespace
 
 std::vector<uint8_t> BevImage(const OccupancyGrid& grid) {
   const OccGridSpec& s = grid.spec;
@@ -92,6 +82,13 @@ struct EpisodeVideo::Impl {
   int cam_w = 0, cam_h = 0, cell_h = 0, width = 0, height = 0, bev = 0;
   cv::VideoWriter writer;
   cv::Mat frame;
+
+  /// The six views as a 3 x 2 mosaic at the top.
+  void DrawCameras(const std::vector<CameraImages>& views);
+  /// One bird's-eye view at column x0: the grid, the ego box, the overlay's paths.
+  void DrawBev(const OccupancyGrid* grid, int x0, const char* title, const VideoOverlay& overlay);
+  /// The time, the wrapped caption and the legend, right of the two views.
+  void DrawStatus(double t_s, const std::string& caption);
 };
 
 EpisodeVideo::EpisodeVideo(const std::string& path, int camera_width, int camera_height) : impl_(std::make_unique<Impl>()) {
@@ -126,6 +123,90 @@ EpisodeVideo::~EpisodeVideo() {
 int EpisodeVideo::width() const { return impl_->width; }
 int EpisodeVideo::height() const { return impl_->height; }
 
+void EpisodeVideo::Impl::DrawCameras(const std::vector<CameraImages>& views) {
+  // Rig order: FRONT, FRONT_RIGHT, BACK_RIGHT, BACK, BACK_LEFT, FRONT_LEFT.
+  const int layout[6] = {5, 0, 1, 4, 3, 2};
+  for (int cell = 0; cell < 6; ++cell) {
+    const CameraImages& v = views[static_cast<size_t>(layout[cell])];
+    if (v.width != cam_w || v.height != cam_h || v.rgb.size() != static_cast<size_t>(v.width) * v.height * 3) {
+      throw std::invalid_argument("EpisodeVideo: view " + v.camera_name + " is " + std::to_string(v.width) + "x" +
+                                  std::to_string(v.height) + ", expected " + std::to_string(cam_w) + "x" + std::to_string(cam_h));
+    }
+    const cv::Mat rgb(v.height, v.width, CV_8UC3, const_cast<uint8_t*>(v.rgb.data()));
+    cv::Mat bgr, scaled;
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    cv::resize(bgr, scaled, cv::Size(kCellWidth, cell_h), 0, 0, cv::INTER_AREA);
+    scaled.copyTo(frame(cv::Rect((cell % 3) * kCellWidth, (cell / 3) * cell_h, kCellWidth, cell_h)));
+  }
+}
+
+void EpisodeVideo::Impl::DrawBev(const OccupancyGrid* grid, int x0, const char* title, const VideoOverlay& overlay) {
+  const int band_y = 2 * cell_h, bev_y = band_y + kLabelBand;
+  cv::putText(frame, title, cv::Point(x0 + 4, band_y + 17), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1,
+              cv::LINE_AA);
+  const cv::Rect roi(x0, bev_y, bev, bev);
+  if (grid == nullptr) {
+    frame(roi).setTo(cv::Scalar(30, 30, 30));
+    cv::putText(frame, "no occupancy", cv::Point(x0 + bev / 2 - 55, bev_y + bev / 2), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(200, 200, 200), 1, cv::LINE_AA);
+    return;
+  }
+  std::vector<uint8_t> rgb = BevImage(*grid);
+  const cv::Mat img(grid->spec.nx, grid->spec.ny, CV_8UC3, rgb.data());
+  cv::Mat bgr, scaled;
+  cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
+  cv::resize(bgr, scaled, cv::Size(bev, bev), 0, 0, cv::INTER_NEAREST);
+  scaled.copyTo(frame(roi));
+  // Ego-frame metres to pixels of the region (x forward = up, y left = left).
+  const double px_per_m = bev / (grid->spec.x_max_m - grid->spec.x_min_m);
+  auto pixel = [&](const Vec2& p_E) {
+    return cv::Point(static_cast<int>(std::lround(bev / 2.0 - p_E.y() * px_per_m)),
+                     static_cast<int>(std::lround(bev / 2.0 - p_E.x() * px_per_m)));
+  };
+  cv::Mat region = frame(roi);
+  std::vector<cv::Point> ego;  // the ego box, rear axle at the grid centre
+  for (const Vec2& c : EgoBox(Pose2()).Corners2()) ego.push_back(pixel(c));
+  cv::polylines(region, ego, true, cv::Scalar(255, 255, 255), 1);
+  // The trajectories (BGR colours); the planned ones start at the rear axle.
+  auto draw_path = [&](const std::vector<Vec2>& p_E, bool from_ego, const cv::Scalar& color) {
+    std::vector<cv::Point> pts;
+    if (from_ego) pts.push_back(pixel(Vec2(0, 0)));
+    for (const Vec2& p : p_E) pts.push_back(pixel(p));
+    if (pts.size() >= 2) cv::polylines(region, pts, false, color, 2, cv::LINE_AA);
+  };
+  draw_path(overlay.driven_E, false, cv::Scalar(255, 255, 0));
+  draw_path(overlay.candidate_E, true, cv::Scalar(0, 140, 255));
+  draw_path(overlay.chosen_E, true, cv::Scalar(0, 220, 0));
+}
+
+void EpisodeVideo::Impl::DrawStatus(double t_s, const std::string& caption) {
+  const int bev_y = 2 * cell_h + kLabelBand;
+  const int text_x = 2 * bev + 8;
+  char t_text[64];
+  std::snprintf(t_text, sizeof(t_text), "t = %.1f s", t_s);
+  cv::putText(frame, t_text, cv::Point(text_x, bev_y + 24), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 1,
+              cv::LINE_AA);
+  // The caption, word-wrapped to the text column; then the overlay's legend.
+  constexpr double kCaptionScale = 0.45;
+  int y = bev_y + 52;
+  for (const std::string& line : WrapText(caption, kCaptionScale, width - text_x - 6)) {
+    if (y > height - 80) break;
+    cv::putText(frame, line, cv::Point(text_x, y), cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, cv::Scalar(220, 220, 220), 1,
+                cv::LINE_AA);
+    y += 20;
+  }
+  const std::pair<const char*, cv::Scalar> legend[] = {{"candidate", cv::Scalar(0, 140, 255)},
+                                                       {"driven choice", cv::Scalar(0, 220, 0)},
+                                                       {"path so far", cv::Scalar(255, 255, 0)}};
+  int ly = height - 60;
+  for (const auto& [label, color] : legend) {
+    cv::line(frame, cv::Point(text_x, ly - 4), cv::Point(text_x + 18, ly - 4), color, 2, cv::LINE_AA);
+    cv::putText(frame, label, cv::Point(text_x + 24, ly), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(220, 220, 220), 1,
+                cv::LINE_AA);
+    ly += 18;
+  }
+}
+
 void EpisodeVideo::AddFrame(const std::vector<CameraImages>& views, const OccupancyGrid* perceived,
                             const OccupancyGrid& ground_truth, double t_s, const std::string& caption,
                             const VideoOverlay& overlay) {
@@ -133,88 +214,10 @@ void EpisodeVideo::AddFrame(const std::vector<CameraImages>& views, const Occupa
   if (!m.writer.isOpened()) throw std::logic_error("EpisodeVideo::AddFrame after Close");
   if (views.size() != 6) throw std::invalid_argument("EpisodeVideo: expected 6 views, got " + std::to_string(views.size()));
   m.frame.setTo(cv::Scalar(0, 0, 0));
-  // Rig order: FRONT, FRONT_RIGHT, BACK_RIGHT, BACK, BACK_LEFT, FRONT_LEFT.
-  const int layout[6] = {5, 0, 1, 4, 3, 2};
-  for (int cell = 0; cell < 6; ++cell) {
-    const CameraImages& v = views[static_cast<size_t>(layout[cell])];
-    if (v.width != m.cam_w || v.height != m.cam_h || v.rgb.size() != static_cast<size_t>(v.width) * v.height * 3) {
-      throw std::invalid_argument("EpisodeVideo: view " + v.camera_name + " is " + std::to_string(v.width) + "x" +
-                                  std::to_string(v.height) + ", expected " + std::to_string(m.cam_w) + "x" + std::to_string(m.cam_h));
-    }
-    const cv::Mat rgb(v.height, v.width, CV_8UC3, const_cast<uint8_t*>(v.rgb.data()));
-    cv::Mat bgr, scaled;
-    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-    cv::resize(bgr, scaled, cv::Size(kCellWidth, m.cell_h), 0, 0, cv::INTER_AREA);
-    scaled.copyTo(m.frame(cv::Rect((cell % 3) * kCellWidth, (cell / 3) * m.cell_h, kCellWidth, m.cell_h)));
-  }
-  const int band_y = 2 * m.cell_h;
-  const int bev_y = band_y + kLabelBand;
-  auto draw_bev = [&](const OccupancyGrid* grid, int x0, const char* title) {
-    cv::putText(m.frame, title, cv::Point(x0 + 4, band_y + 17), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1,
-                cv::LINE_AA);
-    const cv::Rect roi(x0, bev_y, m.bev, m.bev);
-    if (grid == nullptr) {
-      m.frame(roi).setTo(cv::Scalar(30, 30, 30));
-      cv::putText(m.frame, "no occupancy", cv::Point(x0 + m.bev / 2 - 55, bev_y + m.bev / 2), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                  cv::Scalar(200, 200, 200), 1, cv::LINE_AA);
-      return;
-    }
-    std::vector<uint8_t> rgb = BevImage(*grid);
-    const cv::Mat img(grid->spec.nx, grid->spec.ny, CV_8UC3, rgb.data());
-    cv::Mat bgr, scaled;
-    cv::cvtColor(img, bgr, cv::COLOR_RGB2BGR);
-    cv::resize(bgr, scaled, cv::Size(m.bev, m.bev), 0, 0, cv::INTER_NEAREST);
-    scaled.copyTo(m.frame(roi));
-    // The ego box (rear axle at the grid centre), in pixels.
-    const double px_per_m = m.bev / (grid->spec.x_max_m - grid->spec.x_min_m);
-    const Box ego = EgoBox(Pose2());
-    std::vector<cv::Point> poly;
-    for (const Vec2& c : ego.Corners2()) {
-      poly.emplace_back(x0 + static_cast<int>(std::lround(m.bev / 2.0 - c.y() * px_per_m)),
-                        bev_y + static_cast<int>(std::lround(m.bev / 2.0 - c.x() * px_per_m)));
-    }
-    cv::polylines(m.frame, poly, true, cv::Scalar(255, 255, 255), 1);
-    // The trajectories, from the rear axle (BGR colours).
-    auto draw_path = [&](const std::vector<Vec2>& p_E, bool from_ego, const cv::Scalar& bgr) {
-      std::vector<cv::Point> pts;
-      if (from_ego) pts.emplace_back(x0 + m.bev / 2, bev_y + m.bev / 2);
-      for (const Vec2& p : p_E) {
-        pts.emplace_back(x0 + static_cast<int>(std::lround(m.bev / 2.0 - p.y() * px_per_m)),
-                         bev_y + static_cast<int>(std::lround(m.bev / 2.0 - p.x() * px_per_m)));
-      }
-      if (pts.size() >= 2) cv::polylines(m.frame(roi), ShiftPoints(pts, x0, bev_y), false, bgr, 2, cv::LINE_AA);
-    };
-    draw_path(overlay.driven_E, false, cv::Scalar(255, 255, 0));
-    draw_path(overlay.candidate_E, true, cv::Scalar(0, 140, 255));
-    draw_path(overlay.chosen_E, true, cv::Scalar(0, 220, 0));
-  };
-  draw_bev(perceived, 0, "perceived / predicted");
-  draw_bev(&ground_truth, m.bev, "ground truth");
-  char t_text[64];
-  std::snprintf(t_text, sizeof(t_text), "t = %.1f s", t_s);
-  const int text_x = 2 * m.bev + 8;
-  cv::putText(m.frame, t_text, cv::Point(text_x, bev_y + 24), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 1,
-              cv::LINE_AA);
-  // The caption, word-wrapped to the text column; then the overlay's legend.
-  constexpr double kCaptionScale = 0.45;
-  const int text_w = m.width - text_x - 6;
-  int y = bev_y + 52;
-  for (const std::string& line : WrapText(caption, kCaptionScale, text_w)) {
-    if (y > m.height - 80) break;
-    cv::putText(m.frame, line, cv::Point(text_x, y), cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, cv::Scalar(220, 220, 220), 1,
-                cv::LINE_AA);
-    y += 20;
-  }
-  const std::pair<const char*, cv::Scalar> legend[] = {{"candidate", cv::Scalar(0, 140, 255)},
-                                                       {"driven choice", cv::Scalar(0, 220, 0)},
-                                                       {"path so far", cv::Scalar(255, 255, 0)}};
-  int ly = m.height - 60;
-  for (const auto& [label, bgr] : legend) {
-    cv::line(m.frame, cv::Point(text_x, ly - 4), cv::Point(text_x + 18, ly - 4), bgr, 2, cv::LINE_AA);
-    cv::putText(m.frame, label, cv::Point(text_x + 24, ly), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(220, 220, 220), 1,
-                cv::LINE_AA);
-    ly += 18;
-  }
+  m.DrawCameras(views);
+  m.DrawBev(perceived, 0, "perceived / predicted", overlay);
+  m.DrawBev(&ground_truth, m.bev, "ground truth", overlay);
+  m.DrawStatus(t_s, caption);
   m.writer.write(m.frame);
   ++frames_;
 }
