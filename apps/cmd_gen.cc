@@ -41,7 +41,7 @@ int RunGen(const GenExportOptions& options) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << options.out_dir << "/" << result.version << ": " << result.scenes << " scenes, " << result.keyframes
             << " keyframes, " << result.annotations << " annotations; " << wall << " s";
-  if (!plan.todo.empty() && wall > 0) std::cout << " (" << result.new_keyframes / wall << " keyframes/s)";
+  if (!plan.pending.empty() && wall > 0) std::cout << " (" << result.new_keyframes / wall << " keyframes/s)";
   std::cout << "\n";
   return 0;
 }

@@ -194,20 +194,20 @@ std::unordered_set<std::string> ReplayJournal(const std::string& journal_path, C
   return done;
 }
 
-/// Threads that evaluate the `todo` samples, each with its own predictor,
+/// Threads that evaluate the pending samples, each with its own predictor,
 /// claiming slots in order at most 2 x jobs ahead of the commit; the
 /// committing thread takes the scores in slot order.
 class SamplePipeline {
  public:
   /// All arguments are borrowed and must outlive the pipeline.
-  SamplePipeline(const OpenLoopDataset& data, const std::vector<size_t>& todo, const OpenLoopOptions& o,
+  SamplePipeline(const OpenLoopDataset& data, const std::vector<size_t>& pending, const OpenLoopOptions& o,
                  const PredictorFactory& predictors)
-      : data_(data), todo_(todo), o_(o), predictors_(predictors), window_(2 * static_cast<size_t>(o.jobs)) {}
+      : data_(data), pending_(pending), o_(o), predictors_(predictors), window_(2 * static_cast<size_t>(o.jobs)) {}
 
-  /// Starts min(jobs, todo) threads (none when there is nothing to do).
+  /// Starts min(jobs, pending) threads (none when there is nothing to do).
   void Start() {
-    const int nthreads = static_cast<int>(std::min<size_t>(o_.jobs, std::max<size_t>(1, todo_.size())));
-    for (int w = 0; w < nthreads && !todo_.empty(); ++w) threads_.emplace_back([this] { Work(); });
+    const int nthreads = static_cast<int>(std::min<size_t>(o_.jobs, std::max<size_t>(1, pending_.size())));
+    for (int w = 0; w < nthreads && !pending_.empty(); ++w) threads_.emplace_back([this] { Work(); });
   }
 
   /// Waits for the score of `slot`. False when the pipeline stopped first;
@@ -259,11 +259,11 @@ class SamplePipeline {
       size_t slot;
       {
         std::unique_lock<std::mutex> lock(mu_);
-        cv_.wait(lock, [&] { return stop_ || next_slot_ >= todo_.size() || next_slot_ < committed_ + window_; });
-        if (stop_ || next_slot_ >= todo_.size()) return;
+        cv_.wait(lock, [&] { return stop_ || next_slot_ >= pending_.size() || next_slot_ < committed_ + window_; });
+        if (stop_ || next_slot_ >= pending_.size()) return;
         slot = next_slot_++;
       }
-      SampleScore s = EvaluateSample(data_, todo_[slot], predictor.get(), o_);
+      SampleScore s = EvaluateSample(data_, pending_[slot], predictor.get(), o_);
       {
         std::lock_guard<std::mutex> lock(mu_);
         ready_.emplace(slot, std::move(s));
@@ -273,7 +273,7 @@ class SamplePipeline {
   }
 
   const OpenLoopDataset& data_;
-  const std::vector<size_t>& todo_;
+  const std::vector<size_t>& pending_;
   const OpenLoopOptions& o_;
   const PredictorFactory& predictors_;
   const size_t window_;
@@ -337,16 +337,16 @@ OpenLoopRunResult RunOpenLoop(const OpenLoopOptions& options, const PredictorFac
     done = ReplayJournal(journal_path, &scores);
     scores.result.resumed = done.size();
   }
-  std::vector<size_t> todo;
+  std::vector<size_t> pending;
   for (size_t i = 0; i < n; ++i) {
-    if (!done.count(data.token(i))) todo.push_back(i);
+    if (!done.count(data.token(i))) pending.push_back(i);
   }
 
   std::FILE* journal = std::fopen(journal_path.c_str(), "ab");
   if (!journal) throw std::runtime_error("cannot open " + journal_path + " for appending");
-  SamplePipeline pipeline(data, todo, o, predictors);
+  SamplePipeline pipeline(data, pending, o, predictors);
   pipeline.Start();
-  const std::string error = CommitInOrder(&pipeline, todo.size(), journal, journal_path, &scores, progress);
+  const std::string error = CommitInOrder(&pipeline, pending.size(), journal, journal_path, &scores, progress);
   pipeline.StopAndJoin();
   ::fsync(::fileno(journal));
   std::fclose(journal);

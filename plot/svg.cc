@@ -102,10 +102,10 @@ std::string Draw(const Series& se, const Mapping& m) {
                              (se.dashed ? " stroke-dasharray=\"5,3\"" : "");
   std::string pts;
   int in_run = 0;
+  std::string last_x, last_y;  // the run's last point, formatted
   auto flush = [&] {
     if (in_run >= 2) s += "<polyline fill=\"none\" " + stroke + " points=\"" + pts + "\"/>";
-    if (in_run == 1) s += "<circle r=\"1.5\" fill=\"" + Escape(se.color) + "\" cx=\"" + pts.substr(0, pts.find(',')) + "\" cy=\"" +
-                          pts.substr(pts.find(',') + 1) + "\"/>";
+    if (in_run == 1) s += "<circle r=\"1.5\" fill=\"" + Escape(se.color) + "\" cx=\"" + last_x + "\" cy=\"" + last_y + "\"/>";
     pts.clear();
     in_run = 0;
   };
@@ -120,8 +120,10 @@ std::string Draw(const Series& se, const Mapping& m) {
       s += "<circle r=\"2\" fill=\"" + Escape(se.color) + "\" cx=\"" + Fmt(px) + "\" cy=\"" + Fmt(py) + "\"/>";
       continue;
     }
-    if (se.step && in_run > 0) pts += " " + Fmt(px) + "," + pts.substr(pts.rfind(',') + 1);
-    pts += (pts.empty() ? "" : " ") + Fmt(px) + "," + Fmt(py);
+    if (se.step && in_run > 0) pts += " " + Fmt(px) + "," + last_y;  // hold the previous value
+    last_x = Fmt(px);
+    last_y = Fmt(py);
+    pts += (pts.empty() ? "" : " ") + last_x + "," + last_y;
     ++in_run;
   }
   if (!se.points) flush();

@@ -10,6 +10,7 @@
 #include "core/io.h"
 #include "metrics/aggregate.h"
 #include "plot/svg.h"
+#include "runner/report.h"
 #include "runner/results.h"
 
 namespace occloop {
@@ -68,12 +69,7 @@ double Value(const nlohmann::json& run, const std::string& metric) {
   return it != v.end() && it->is_number() ? it->get<double>() : std::nan("");
 }
 
-std::string Num(double v, int precision = 3) {
-  if (!std::isfinite(v)) return "&ndash;";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", precision, v);
-  return buf;
-}
+std::string Num(double v) { return HtmlNumber(nlohmann::json(v)); }
 
 std::string MeanCi(const nlohmann::json& stats) {
   auto num = [&](const char* k) { return stats.contains(k) && stats[k].is_number() ? stats[k].get<double>() : std::nan(""); };

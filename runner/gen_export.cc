@@ -43,12 +43,12 @@ GenSceneReport RunScene(const GenExportOptions& options, const GenExportPlan& pl
   return report;
 }
 
-// The body of worker `worker` of `workers`: its share of plan.todo. Never returns.
+// The body of worker `worker` of `workers`: its share of plan.pending. Never returns.
 [[noreturn]] void ServeGenWorker(const GenExportOptions& options, const GenExportPlan& plan, size_t worker,
                                  size_t workers, const std::function<void(const GenSceneReport&)>& on_scene) {
   int rc = 0;
-  for (size_t n = worker; n < plan.todo.size(); n += workers) {
-    const GenSceneReport report = RunScene(options, plan, plan.todo[n]);
+  for (size_t n = worker; n < plan.pending.size(); n += workers) {
+    const GenSceneReport report = RunScene(options, plan, plan.pending[n]);
     if (!report.ok) rc = 1;
     if (on_scene) on_scene(report);
   }
@@ -59,9 +59,9 @@ GenSceneReport RunScene(const GenExportOptions& options, const GenExportPlan& pl
 // Forks the workers and waits for them; returns how many failed.
 size_t RunWorkers(const GenExportOptions& options, const GenExportPlan& plan,
                   const std::function<void(const GenSceneReport&)>& on_scene) {
-  const size_t workers = std::max<size_t>(1, std::min<size_t>(static_cast<size_t>(options.jobs), plan.todo.size()));
+  const size_t workers = std::max<size_t>(1, std::min<size_t>(static_cast<size_t>(options.jobs), plan.pending.size()));
   std::vector<pid_t> pids;
-  for (size_t w = 0; w < workers && !plan.todo.empty(); ++w) {
+  for (size_t w = 0; w < workers && !plan.pending.empty(); ++w) {
     const pid_t pid = ::fork();
     if (pid < 0) throw std::runtime_error("gen: fork failed");
     if (pid == 0) ServeGenWorker(options, plan, w, workers, on_scene);
@@ -84,7 +84,7 @@ NuScenesTables MergeParts(const GenExportOptions& options, const Suite& suite) {
 
 size_t NewKeyframes(const GenExportPlan& plan, const NuScenesTables& all) {
   size_t keyframes = 0;
-  for (size_t i : plan.todo) {
+  for (size_t i : plan.pending) {
     for (const NuScene& s : all.scene) {
       if (s.name == plan.suite.entries[i].run_id()) keyframes += s.nbr_samples;
     }
@@ -116,7 +116,7 @@ GenExportPlan PlanGenExport(const GenExportOptions& options) {
   MakeDirs(options.out_dir);
   for (size_t i = 0; i < plan.suite.entries.size(); ++i) {
     if (PartDone(options, plan.suite.entries[i])) ++plan.done_before;
-    else plan.todo.push_back(i);
+    else plan.pending.push_back(i);
   }
   return plan;
 }

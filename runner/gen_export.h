@@ -41,7 +41,7 @@ struct GenExportOptions {
 /// The scenes of an export and which of them an earlier call finished.
 struct GenExportPlan {
   Suite suite;
-  std::vector<size_t> todo;  ///< suite indices without a `done` part, ascending
+  std::vector<size_t> pending;  ///< suite indices without a `done` part, ascending
   size_t done_before = 0;    ///< entries already done
 };
 
@@ -67,11 +67,11 @@ struct GenExportResult {
   /// Filled when every scene is done and the tables were written:
   std::string version;         ///< "v1.0-<suite name>", under out_dir
   size_t scenes = 0, keyframes = 0, annotations = 0;
-  size_t new_keyframes = 0;    ///< keyframes of the scenes of plan.todo
+  size_t new_keyframes = 0;    ///< keyframes of the scenes of plan.pending
   bool complete() const { return failed == 0; }
 };
 
-/// Generates plan.todo in min(jobs, todo) forked workers (entry n of todo goes
+/// Generates plan.pending in min(jobs, pending) forked workers (entry n of pending goes
 /// to worker n % workers), calling on_scene (optional) in the worker after
 /// each scene. A failing scene is reported and leaves no `done` marker; the
 /// others go on. When every entry is done, the parts are merged and written

@@ -12,20 +12,6 @@ namespace occloop {
 
 namespace {
 
-std::string Cell(const nlohmann::json& v, int precision = 3) {
-  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
-  if (!v.is_number()) return "&ndash;";
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) return "&ndash;";
-  char buf[64];
-  if (v.is_number_integer()) {
-    std::snprintf(buf, sizeof(buf), "%lld", static_cast<long long>(v.get<int64_t>()));
-  } else {
-    std::snprintf(buf, sizeof(buf), "%.*f", precision, x);
-  }
-  return buf;
-}
-
 nlohmann::json Get(const nlohmann::json& j, const std::string& key) {
   if (!j.is_object()) return nullptr;
   auto it = j.find(key);
@@ -86,6 +72,20 @@ std::string SuitePlots(const nlohmann::json& summary) {
 
 }  // namespace
 
+std::string HtmlNumber(const nlohmann::json& v, int precision) {
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  if (!v.is_number()) return "&ndash;";
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) return "&ndash;";
+  char buf[64];
+  if (v.is_number_integer()) {
+    std::snprintf(buf, sizeof(buf), "%lld", static_cast<long long>(v.get<int64_t>()));
+  } else {
+    std::snprintf(buf, sizeof(buf), "%.*f", precision, x);
+  }
+  return buf;
+}
+
 std::string ReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                        const std::vector<EpisodeResult>& results) {
   std::string h;
@@ -111,8 +111,8 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
   if (metrics.is_object()) {
     for (auto it = metrics.begin(); it != metrics.end(); ++it) {
       const nlohmann::json& m = it.value();
-      h += "<tr><td class=\"l\">" + plot::Escape(it.key()) + "</td><td>" + Cell(Get(m, "mean")) + "</td><td>[" +
-           Cell(Get(m, "ci_low")) + ", " + Cell(Get(m, "ci_high")) + "]</td><td>" + Cell(Get(m, "n")) + "</td><td>" +
+      h += "<tr><td class=\"l\">" + plot::Escape(it.key()) + "</td><td>" + HtmlNumber(Get(m, "mean")) + "</td><td>[" +
+           HtmlNumber(Get(m, "ci_low")) + ", " + HtmlNumber(Get(m, "ci_high")) + "]</td><td>" + HtmlNumber(Get(m, "n")) + "</td><td>" +
            (Get(m, "higher_is_better").is_boolean() && Get(m, "higher_is_better").get<bool>() ? "higher" : "lower") +
            "</td></tr>\n";
     }
@@ -127,7 +127,7 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
     h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\"><a href=\"" + plot::Escape(page_rel) +
          "\">" + plot::Escape(r.id.run_id) + "</a></td><td class=\"l\">" + plot::Escape(r.id.scenario_type) + "</td><td class=\"l\">" +
          (r.ok ? std::string("ok") : "failed: " + plot::Escape(r.error)) + "</td>";
-    for (const char* c : kRunColumns) h += "<td>" + Cell(Get(r.metrics, c)) + "</td>";
+    for (const char* c : kRunColumns) h += "<td>" + HtmlNumber(Get(r.metrics, c)) + "</td>";
     const std::string video_rel = "scenarios/" + r.id.run_id + "/video.mp4";
     if (FileExists((std::filesystem::path(out_dir) / video_rel).string())) {
       h += "<td class=\"l\"><a href=\"" + plot::Escape(video_rel) + "\">video.mp4</a></td>";

@@ -21,6 +21,11 @@ namespace occloop {
 std::string ReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                        const std::vector<EpisodeResult>& results);
 
+/// A metric value as the pages print it: "yes"/"no" for booleans, integers as
+/// they are, other numbers with `precision` decimals, "&ndash;" for null or
+/// non-finite values.
+std::string HtmlNumber(const nlohmann::json& v, int precision = 3);
+
 /// Writes <out_dir>/report.html and each run folder's index.html atomically.
 void WriteReportHtml(const std::string& out_dir, const RunConfig& config, const nlohmann::json& summary,
                      const std::vector<EpisodeResult>& results);

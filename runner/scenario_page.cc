@@ -11,7 +11,9 @@
 
 #include "core/error.h"
 #include "core/io.h"
+#include "planner/fallback_planner.h"
 #include "plot/svg.h"
+#include "runner/report.h"
 
 namespace occloop {
 namespace {
@@ -75,15 +77,6 @@ std::vector<DecisionLine> ReadDecisions(const std::string& path) {
   return out;
 }
 
-std::string Num(const nlohmann::json& v, int precision = 3) {
-  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
-  if (v.is_number_integer()) return std::to_string(v.get<long long>());
-  if (!v.is_number() || !std::isfinite(v.get<double>())) return "&ndash;";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", precision, v.get<double>());
-  return buf;
-}
-
 std::string Row(const std::string& k, const std::string& v_html) {
   return "<tr><th class=\"l\">" + Escape(k) + "</th><td class=\"l\">" + v_html + "</td></tr>\n";
 }
@@ -108,7 +101,7 @@ std::string MetricsTable(const nlohmann::json& m) {
   std::string h = "<table>\n<tr><th class=\"l\">metric</th><th>value</th></tr>\n";
   for (const char* k : kKeyMetrics) {
     if (!m.contains(k)) continue;
-    h += "<tr><td class=\"l\">" + std::string(k) + "</td><td>" + Num(m[k]) + "</td></tr>\n";
+    h += "<tr><td class=\"l\">" + std::string(k) + "</td><td>" + HtmlNumber(m[k]) + "</td></tr>\n";
   }
   return h + "</table>\n";
 }
@@ -165,7 +158,7 @@ std::string BevSection(const nlohmann::json& tl, const std::vector<DecisionLine>
     const double tc = col.value("t_s", 0.0);
     for (size_t k = 0; k < t.size() && k < driven.x.size(); ++k) {
       if (std::abs(t[k] - tc) < 1e-6) {
-        points.push_back({driven.x[k], driven.y[k], "#d62728", "collision at " + Num(tc, 1) + " s"});
+        points.push_back({driven.x[k], driven.y[k], "#d62728", "collision at " + HtmlNumber(tc, 1) + " s"});
         break;
       }
     }
@@ -197,12 +190,11 @@ std::string TimeSeriesSection(const nlohmann::json& tl, const std::vector<plot::
     const char* key;
     const char* title;
     const char* unit;
-    std::optional<double> cap;  // values above are drawn at the cap (TTC: none beyond the horizon)
   };
-  const Spec specs[] = {{"speed_mps", "Speed", "m/s", std::nullopt},
-                        {"accel_mps2", "Acceleration (smoothed, as the comfort metric)", "m/s\xc2\xb2", std::nullopt},
-                        {"ttc_s", "Time to collision (gaps: none on a collision course)", "s", std::nullopt},
-                        {"nearest_agent_m", "Gap to the nearest agent", "m", std::nullopt}};
+  const Spec specs[] = {{"speed_mps", "Speed", "m/s"},
+                        {"accel_mps2", "Acceleration (smoothed, as the comfort metric)", "m/s\xc2\xb2"},
+                        {"ttc_s", "Time to collision (gaps: none on a collision course)", "s"},
+                        {"nearest_agent_m", "Gap to the nearest agent", "m"}};
   std::string h = "<h2>Over time</h2>\n<p>Red lines: collisions; orange: emergency stops.</p>\n";
   for (const Spec& s : specs) {
     plot::Series se(s.title);
@@ -226,7 +218,7 @@ std::string GateSection(const std::vector<DecisionLine>& decisions, const nlohma
   plot::EventRow accepted("accepted"), fb_ok("fallback succeeded"), fb_fail("fallback failed"), stop("emergency stop");
   std::map<std::string, plot::EventRow> rejected;
   for (const DecisionLine& d : decisions) {
-    const std::string at = Num(d.t_s, 1) + " s";
+    const std::string at = HtmlNumber(d.t_s, 1) + " s";
     if (d.accepted) {
       accepted.events.push_back({d.t_s, 0, "#2ca02c", at});
       continue;
@@ -235,7 +227,7 @@ std::string GateSection(const std::vector<DecisionLine>& decisions, const nlohma
     plot::EventRow& row = rejected[reason];
     row.label = "rejected: " + reason;
     row.events.push_back({d.t_s, 0, "#d62728", at});
-    const bool ok = d.fallback_status == "exact" || d.fallback_status == "approximate";
+    const bool ok = IsFallbackSuccessName(d.fallback_status);
     (ok ? fb_ok : fb_fail).events.push_back({d.t_s, 0, ok ? "#1f77b4" : "#7f7f7f", at + ": " + d.fallback_status});
     if (d.emergency_stop) stop.events.push_back({d.t_s, 0, "#ff7f0e", at});
   }
@@ -274,18 +266,18 @@ std::string EventsSection(const nlohmann::json& m, const nlohmann::json& tl) {
        "<th class=\"l\">at fault</th><th>ego speed (m/s)</th></tr>\n";
   int rows = 0;
   for (const auto& c : collisions) {
-    h += "<tr><td>" + Num(c.value("t_s", 0.0), 1) + "</td><td class=\"l\">collision</td><td class=\"l\">" +
+    h += "<tr><td>" + HtmlNumber(c.value("t_s", 0.0), 1) + "</td><td class=\"l\">collision</td><td class=\"l\">" +
          Escape(c.value("other_id", std::string())) + " (" + Escape(c.value("other_class", std::string())) +
          ")</td><td class=\"l\">" + Escape(c.value("kind", std::string())) + "</td><td class=\"l\">" +
-         (c.value("at_fault", false) ? "yes" : "no") + "</td><td>" + Num(c.value("ego_speed_mps", 0.0), 1) + "</td></tr>\n";
+         (c.value("at_fault", false) ? "yes" : "no") + "</td><td>" + HtmlNumber(c.value("ego_speed_mps", 0.0), 1) + "</td></tr>\n";
     ++rows;
   }
   for (double t : Column(tl, "red_light_t_s")) {
-    h += "<tr><td>" + Num(t, 1) + "</td><td class=\"l\">red-light violation</td><td></td><td></td><td class=\"l\">yes</td><td></td></tr>\n";
+    h += "<tr><td>" + HtmlNumber(t, 1) + "</td><td class=\"l\">red-light violation</td><td></td><td></td><td class=\"l\">yes</td><td></td></tr>\n";
     ++rows;
   }
   for (const auto& [a, b] : OffroadSpans(tl)) {
-    h += "<tr><td>" + Num(a, 1) + "</td><td class=\"l\">off the drivable area until " + Num(b, 1) +
+    h += "<tr><td>" + HtmlNumber(a, 1) + "</td><td class=\"l\">off the drivable area until " + HtmlNumber(b, 1) +
          " s</td><td></td><td></td><td></td><td></td></tr>\n";
     ++rows;
   }

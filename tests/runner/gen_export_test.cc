@@ -41,7 +41,7 @@ TEST(GenExport, WorkersExportTheSuiteAndResume) {
   const GenExportPlan plan = PlanGenExport(o);
   ASSERT_EQ(plan.suite.entries.size(), kScenes);
   EXPECT_EQ(plan.done_before, 0u);
-  EXPECT_EQ(plan.todo, (std::vector<size_t>{0, 1, 2}));
+  EXPECT_EQ(plan.pending, (std::vector<size_t>{0, 1, 2}));
 
   const GenExportResult r = ExportDataset(o, plan);
   ASSERT_TRUE(r.complete()) << r.failed << " failed";
@@ -78,7 +78,7 @@ TEST(GenExport, WorkersExportTheSuiteAndResume) {
   const std::string before = Table(o, r.version, "sample_annotation");
   const GenExportPlan again = PlanGenExport(o);
   EXPECT_EQ(again.done_before, kScenes);
-  EXPECT_TRUE(again.todo.empty());
+  EXPECT_TRUE(again.pending.empty());
   const GenExportResult r2 = ExportDataset(o, again);
   ASSERT_TRUE(r2.complete());
   EXPECT_EQ(r2.new_keyframes, 0u);
@@ -102,7 +102,7 @@ TEST(GenExport, MissingPartLeavesTheTreeUnmergedUntilRerun) {
   EXPECT_EQ(GenerateScene(o, plan.suite.entries[0], 0), kKeyframesPerScene);
   EXPECT_EQ(ReadFileToString(o.out_dir + "/.parts/" + plan.suite.entries[0].run_id() + "/done"), "3\n");
   GenExportPlan partial = plan;
-  partial.todo.clear();  // nothing run: two entries stay without a part
+  partial.pending.clear();  // nothing run: two entries stay without a part
   const GenExportResult r = ExportDataset(o, partial);
   EXPECT_FALSE(r.complete());
   EXPECT_EQ(r.failed, 2u);
@@ -111,7 +111,7 @@ TEST(GenExport, MissingPartLeavesTheTreeUnmergedUntilRerun) {
   // The rerun plans only the two missing scenes.
   const GenExportPlan rerun = PlanGenExport(o);
   EXPECT_EQ(rerun.done_before, 1u);
-  EXPECT_EQ(rerun.todo, (std::vector<size_t>{1, 2}));
+  EXPECT_EQ(rerun.pending, (std::vector<size_t>{1, 2}));
 }
 
 TEST(GenExport, OptionsAreValidated) {
