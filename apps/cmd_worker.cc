@@ -4,6 +4,7 @@
 #include "core/image_size.h"
 #include "core/log.h"
 #include "model/registry.h"
+#include "planner/planner_config.h"
 #include "runner/worker.h"
 
 namespace occloop::apps {
@@ -22,9 +23,13 @@ const CommandRegistrar kRegistrar("worker", [](CLI::App& app, int* exit_code) {
   cmd->add_option("--render-size", *render_size, "WxH");
   cmd->add_option("--model-threads", options->loop.model_threads, "Torch threads");
   cmd->add_flag("--video", options->loop.video, "video.mp4 per run");
+  cmd->add_option("--planner-config", options->loop.planner_config_file, "Gate, fallback and tracker settings (YAML)");
   cmd->callback([&app, options, render_size, exit_code] {
     SetLogLevel(app.get_option("--log-level")->as<std::string>());
     if (!render_size->empty()) ParseResolution(*render_size, &options->loop.render_width, &options->loop.render_height);
+    if (!options->loop.planner_config_file.empty()) {
+      options->loop.planner_config = LoadPlannerConfig(options->loop.planner_config_file);
+    }
     *exit_code = ServeWorkerOnStdio(*options);
   });
   return cmd;

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "core/image_size.h"
 #include "model/registry.h"
+#include "planner/planner_config.h"
 #include "runner/episode.h"
 
 namespace occloop::apps {
@@ -39,6 +40,9 @@ void AddLoopOptions(CLI::App* cmd, LoopArgs* a) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--video", a->loop.video, "Write video.mp4 per run (camera mosaic + BEV of perceived vs GT occupancy)");
+  cmd->add_option("--planner-config", a->planner_config_file,
+                  "YAML of the safety gate, fallback and tracker settings (sections gate:, fallback:, tracker:; "
+                  "docs/planner-config.md; `occloop planner-config` prints the defaults)");
 }
 
 /// Resolves the planner name and the render size. @throws std::invalid_argument (exit 2 via main).
@@ -48,6 +52,10 @@ void FinishLoopArgs(LoopArgs* a, CLI::Option* planner_opt, std::string* planner)
     throw InputError("--no-gate", *planner, "--no-gate drives the model raw: it goes with --model and no --planner (or --planner model)");
   }
   if (!a->render_size.empty()) ParseResolution(a->render_size, &a->loop.render_width, &a->loop.render_height);
+  if (!a->planner_config_file.empty()) {
+    a->loop.planner_config = LoadPlannerConfig(a->planner_config_file);
+    a->loop.planner_config_file = a->planner_config_file;
+  }
   a->loop.planner = *planner;
   a->loop.Resolve();
 }

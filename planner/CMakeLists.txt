@@ -14,7 +14,8 @@ add_library(occloop_planner
   idm_planner.cc
   safety_gate.cc
   fallback_planner.cc
-  gated_planner.cc)
+  gated_planner.cc
+  planner_config.cc)
 target_include_directories(occloop_planner PUBLIC ${OCCLOOP_ROOT})
 target_include_directories(occloop_planner SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(occloop_planner

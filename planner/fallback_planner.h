@@ -70,6 +70,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/name_value.h"
 #include "core/trajectory.h"
 #include "planner/planner.h"
 #include "planner/safety_gate.h"
@@ -115,7 +116,35 @@ struct FallbackConfig {
   double validity_resolution_m = 0.25; ///< spacing of validity checks along motions
   double clearance_m = 0.2;            ///< ego box inflation during the search
 
-  /// @throws std::invalid_argument naming the first bad field and its value.
+  /// Every field, once (core/name_value.h): the `fallback:` section of a
+  /// --planner-config file and of run.yaml (docs/planner-config.md).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OCCLOOP_NVP(budget_ms));
+    a->Visit(OCCLOOP_NVP(max_iterations));
+    a->Visit(OCCLOOP_NVP(seed));
+    a->Visit(OCCLOOP_NVP(min_speed_mps));
+    a->Visit(OCCLOOP_NVP(max_speed_mps));
+    a->Visit(OCCLOOP_NVP(max_curvature_per_m));
+    a->Visit(OCCLOOP_NVP(max_lateral_accel_mps2));
+    a->Visit(OCCLOOP_NVP(accel_mps2));
+    a->Visit(OCCLOOP_NVP(decel_mps2));
+    a->Visit(OCCLOOP_NVP(goal_min_progress_m));
+    a->Visit(OCCLOOP_NVP(goal_lateral_m));
+    a->Visit(OCCLOOP_NVP(goal_heading_rad));
+    a->Visit(OCCLOOP_NVP(use_approximate));
+    a->Visit(OCCLOOP_NVP(min_approx_progress_m));
+    a->Visit(OCCLOOP_NVP(behind_m));
+    a->Visit(OCCLOOP_NVP(ahead_m));
+    a->Visit(OCCLOOP_NVP(sample_lateral_m));
+    a->Visit(OCCLOOP_NVP(sample_heading_rad));
+    a->Visit(OCCLOOP_NVP(range_m));
+    a->Visit(OCCLOOP_NVP(validity_resolution_m));
+    a->Visit(OCCLOOP_NVP(clearance_m));
+  }
+
+  /// @throws std::invalid_argument naming the first bad field and its value
+  ///   ("FallbackConfig.range_m must be > 0, got 0").
   void Validate() const;
 };
 

@@ -11,7 +11,8 @@
 //
 // Every decision's PlanResult carries its GateDecision (planner/planner.h),
 // which the runner records. MakePlanner("idm+gate") and
-// MakePlanner("constant-velocity+gate") build one with default configs.
+// MakePlanner("constant-velocity+gate") build one with default configs, or
+// with a PlannerConfig's (planner/planner_config.h, --planner-config).
 #pragma once
 
 #include <memory>

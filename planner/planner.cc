@@ -4,6 +4,7 @@
 
 #include "planner/gated_planner.h"
 #include "planner/idm_planner.h"
+#include "planner/planner_config.h"
 
 namespace occloop {
 
@@ -33,12 +34,14 @@ std::vector<std::string> PlannerNames() {
   return {"constant-velocity", "idm", std::string("constant-velocity") + kGateSuffix, std::string("idm") + kGateSuffix};
 }
 
-std::unique_ptr<Planner> MakePlanner(const std::string& name) {
+std::unique_ptr<Planner> MakePlanner(const std::string& name) { return MakePlanner(name, PlannerConfig{}); }
+
+std::unique_ptr<Planner> MakePlanner(const std::string& name, const PlannerConfig& config) {
   const std::string suffix = kGateSuffix;
   std::unique_ptr<Planner> planner;
   if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
     std::unique_ptr<Planner> base = MakeBasePlanner(name.substr(0, name.size() - suffix.size()));
-    if (base) planner = std::make_unique<GatedPlanner>(std::move(base));
+    if (base) planner = std::make_unique<GatedPlanner>(std::move(base), config.gate, config.fallback);
   } else {
     planner = MakeBasePlanner(name);
   }

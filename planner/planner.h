@@ -106,10 +106,17 @@ class ConstantVelocityPlanner final : public Planner {
 ///   "constant-velocity+gate", "idm+gate" the same wrapped in GatedPlanner
 ///                                        (planner/gated_planner.h: safety gate,
 ///                                        OMPL fallback, emergency stop) with
-///                                        default GateConfig / FallbackConfig.
+///                                        default GateConfig / FallbackConfig
+///                                        (or a PlannerConfig's).
 /// A "+gate" planner's PlanResult carries its GateDecision.
 std::vector<std::string> PlannerNames();
 /// @throws std::invalid_argument for an unknown name (message lists the known ones).
 std::unique_ptr<Planner> MakePlanner(const std::string& name);
+
+struct PlannerConfig;  // planner/planner_config.h
+/// The same, a "+gate" planner with config.gate and config.fallback
+/// (config.tracker is the runner's: it builds the Tracker).
+/// @throws std::invalid_argument for an unknown name or an invalid config.
+std::unique_ptr<Planner> MakePlanner(const std::string& name, const PlannerConfig& config);
 
 }  // namespace occloop

@@ -57,6 +57,7 @@
 #include <string>
 #include <vector>
 
+#include "core/name_value.h"
 #include "core/occupancy.h"
 #include "core/static_map.h"
 #include "core/trajectory.h"
@@ -124,7 +125,28 @@ struct GateConfig {
   /// start pose invalid. Later grids are checked in full.
   bool clear_own_footprint_now = true;
 
-  /// @throws std::invalid_argument naming the first bad field and its value.
+  /// Every field, once (core/name_value.h): the `gate:` section of a
+  /// --planner-config file and of run.yaml (docs/planner-config.md).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OCCLOOP_NVP(sample_dt_s));
+    a->Visit(OCCLOOP_NVP(ego_z_min_m));
+    a->Visit(OCCLOOP_NVP(ego_z_max_m));
+    a->Visit(OCCLOOP_NVP(max_curvature_per_m));
+    a->Visit(OCCLOOP_NVP(max_accel_mps2));
+    a->Visit(OCCLOOP_NVP(max_decel_mps2));
+    a->Visit(OCCLOOP_NVP(max_jerk_mps3));
+    a->Visit(OCCLOOP_NVP(max_speed_mps));
+    a->Visit(OCCLOOP_NVP(min_segment_for_curvature_m));
+    a->Visit(OCCLOOP_NVP(check_occupancy));
+    a->Visit(OCCLOOP_NVP(check_agents));
+    a->Visit(OCCLOOP_NVP(check_drivable));
+    a->Visit(OCCLOOP_NVP(check_kinematics));
+    a->Visit(OCCLOOP_NVP(clear_own_footprint_now));
+  }
+
+  /// @throws std::invalid_argument naming the first bad field and its value
+  ///   ("GateConfig.max_speed_mps must be > 0, got -1").
   void Validate() const;
 };
 

@@ -81,19 +81,24 @@ struct Path {
 
 }  // namespace
 
-Tracker::Tracker(TrackerLimits limits) : limits_(limits) {
-  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!positive(limits_.max_accel_mps2) || !positive(limits_.max_decel_mps2) ||
-      !positive(limits_.max_curvature_per_m) || !positive(limits_.max_yaw_rate_rps) ||
-      !positive(limits_.max_speed_mps) || !positive(limits_.lookahead_min_m) || !(limits_.lookahead_time_s >= 0.0)) {
+void TrackerLimits::Validate() const {
+  const auto require = [](bool ok, const char* field, double value, const char* expected) {
+    if (ok) return;
     std::ostringstream os;
-    os << "TrackerLimits must be positive, got max_accel_mps2=" << limits_.max_accel_mps2
-       << " max_decel_mps2=" << limits_.max_decel_mps2 << " max_curvature_per_m=" << limits_.max_curvature_per_m
-       << " max_yaw_rate_rps=" << limits_.max_yaw_rate_rps << " max_speed_mps=" << limits_.max_speed_mps
-       << " lookahead_min_m=" << limits_.lookahead_min_m << " lookahead_time_s=" << limits_.lookahead_time_s;
+    os << "TrackerLimits." << field << " must be " << expected << ", got " << value;
     throw std::invalid_argument(os.str());
-  }
+  };
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  require(positive(max_accel_mps2), "max_accel_mps2", max_accel_mps2, "> 0");
+  require(positive(max_decel_mps2), "max_decel_mps2", max_decel_mps2, "> 0");
+  require(positive(max_curvature_per_m), "max_curvature_per_m", max_curvature_per_m, "> 0");
+  require(positive(max_yaw_rate_rps), "max_yaw_rate_rps", max_yaw_rate_rps, "> 0");
+  require(positive(max_speed_mps), "max_speed_mps", max_speed_mps, "> 0");
+  require(positive(lookahead_min_m), "lookahead_min_m", lookahead_min_m, "> 0");
+  require(std::isfinite(lookahead_time_s) && lookahead_time_s >= 0.0, "lookahead_time_s", lookahead_time_s, ">= 0");
 }
+
+Tracker::Tracker(TrackerLimits limits) : limits_(limits) { limits_.Validate(); }
 
 void Tracker::SetTrajectory(const Trajectory& trajectory, const Pose2& X_WE_decision, double t_decision_s) {
   if (!trajectory.AllFinite()) {

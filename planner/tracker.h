@@ -3,6 +3,7 @@
 // acceleration, deceleration, steering curvature and yaw rate).
 #pragma once
 
+#include "core/name_value.h"
 #include "core/trajectory.h"
 #include "core/world_state.h"
 
@@ -16,6 +17,24 @@ struct TrackerLimits {
   double max_speed_mps = 35.0;
   double lookahead_min_m = 3.0;         ///< pure-pursuit look-ahead floor
   double lookahead_time_s = 0.8;        ///< look-ahead = max(min, speed * time)
+
+  /// Every field, once (core/name_value.h): the `tracker:` section of a
+  /// --planner-config file and of run.yaml (docs/planner-config.md).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OCCLOOP_NVP(max_accel_mps2));
+    a->Visit(OCCLOOP_NVP(max_decel_mps2));
+    a->Visit(OCCLOOP_NVP(max_curvature_per_m));
+    a->Visit(OCCLOOP_NVP(max_yaw_rate_rps));
+    a->Visit(OCCLOOP_NVP(max_speed_mps));
+    a->Visit(OCCLOOP_NVP(lookahead_min_m));
+    a->Visit(OCCLOOP_NVP(lookahead_time_s));
+  }
+
+  /// Every limit finite and > 0, lookahead_time_s finite and >= 0.
+  /// @throws std::invalid_argument naming the first bad field and its value
+  ///   ("TrackerLimits.max_accel_mps2 must be > 0, got 0").
+  void Validate() const;
 };
 
 struct TrackerOutput {
@@ -37,7 +56,7 @@ struct TrackerOutput {
 /// Value type (copyable); Step is const, so one tracker serves one ego.
 class Tracker {
  public:
-  /// @throws std::invalid_argument when a limit is not positive (values in the message).
+  /// @throws std::invalid_argument when limits do not validate (TrackerLimits::Validate).
   explicit Tracker(TrackerLimits limits = {});
 
   /// Sets the trajectory to follow from now on; X_WE_decision is the ego

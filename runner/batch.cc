@@ -209,6 +209,9 @@ void CheckResumeMatches(const RunConfig& previous, const RunConfig& now, const s
   const std::string shard_was = std::to_string(previous.shard_index) + "/" + std::to_string(previous.shard_count);
   const std::string shard_is = std::to_string(now.shard_index) + "/" + std::to_string(now.shard_count);
   if (shard_was != shard_is) mismatch("shard", shard_was, shard_is);
+  if (const std::optional<SerializedDifference> d = FirstDifference(previous.planner_config, now.planner_config)) {
+    mismatch("planner_config." + d->key, d->a, d->b);
+  }
 }
 
 /// "2", "0.5": shortest form, for messages that must not vary.
@@ -274,6 +277,7 @@ RunConfig MakeRunConfig(const BatchOptions& options, const Suite& suite, const L
   config.shard_count = options.shard.count;
   config.resume = options.resume;
   config.cache_dir = cache_dir;
+  config.planner_config = loop.planner_config;
   for (int index : selected) {
     const SuiteEntry& entry = suite.entries[static_cast<size_t>(index)];
     config.runs.push_back({index, entry.run_id(), entry.scenario_file, entry.seed});
@@ -323,6 +327,10 @@ std::vector<std::string> WorkerArgs(const BatchOptions& options, const LoopOptio
     worker_args.push_back(std::to_string(loop.render_width) + "x" + std::to_string(loop.render_height));
   }
   if (loop.video) worker_args.push_back("--video");
+  if (!loop.planner_config_file.empty()) {
+    worker_args.push_back("--planner-config");
+    worker_args.push_back(loop.planner_config_file);
+  }
   return worker_args;
 }
 
@@ -690,6 +698,10 @@ MergeReport MergeRuns(const std::vector<std::string>& source_dirs, const std::st
         throw InputError(run_yaml, "suite", "expected suite \"" + first->suite_name + "\" with " +
                                                 std::to_string(first->suite_entries) + " entries like " + source_dirs.front());
       }
+      if (const std::optional<SerializedDifference> d = FirstDifference(first->planner_config, c->planner_config)) {
+        throw InputError(run_yaml, "planner_config." + d->key,
+                         "expected \"" + d->a + "\" like " + source_dirs.front() + ", got \"" + d->b + "\"");
+      }
     }
     for (const RunConfig::Run& run : c->runs) {
       const std::string run_dir = RunDir(dir, run.run_id);
@@ -721,6 +733,7 @@ MergeReport MergeRuns(const std::vector<std::string>& source_dirs, const std::st
   merged.video = first->video;
   merged.jobs = first->jobs;
   merged.cache_dir = first->cache_dir;
+  merged.planner_config = first->planner_config;
   std::sort(merged.runs.begin(), merged.runs.end(), [](const RunConfig::Run& a, const RunConfig::Run& b) { return a.index < b.index; });
 
   MakeDirs(out_dir);

@@ -296,10 +296,10 @@ LoopOutput RunLoop(const SimSetup& setup, const LoopSetup& ls, const ExpertLog* 
   const bool expert_mode = setup.expert_drives_ego;
   std::unique_ptr<Planner> planner;
   if (!expert_mode) {
-    planner = MakeRunnerPlanner(ls.planner);
+    planner = MakeRunnerPlanner(ls.planner, ls.loop.planner_config);
     planner->Reset();
   }
-  Tracker tracker;
+  Tracker tracker(ls.loop.planner_config.tracker);
 
   std::unique_ptr<TrafficSim> sim = TrafficSim::Start(setup);
   const StaticMap& map = sim->static_map();

@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include "planner/planner_config.h"
+
 namespace occloop {
 
 inline constexpr const char* kModelPlanner = "model";
@@ -41,6 +43,12 @@ struct LoopOptions {
   int render_height = 0;
   int model_threads = 1;         ///< torch intra-op threads (fixed: results must not depend on -j)
   bool video = false;            ///< write video.mp4 per run
+  /// The gate, fallback and tracker settings (--planner-config,
+  /// docs/planner-config.md); the defaults without a file.
+  PlannerConfig planner_config;
+  /// The file planner_config was read from ("" = none): what an exec'd
+  /// worker is handed (`occloop worker --planner-config FILE`).
+  std::string planner_config_file;
 
   bool uses_model() const { return !model_spec.empty(); }
   bool model_planner() const { return planner == kModelPlanner || planner == kModelGatedPlanner; }

@@ -20,10 +20,12 @@ PlanResult ModelTrajectoryPlanner::Plan(const PlannerInput& input) {
   return r;
 }
 
-std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name) {
+std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name, const PlannerConfig& config) {
   if (name == kModelPlanner) return std::make_unique<ModelTrajectoryPlanner>();
-  if (name == kModelGatedPlanner) return std::make_unique<GatedPlanner>(std::make_unique<ModelTrajectoryPlanner>());
-  return MakePlanner(name);
+  if (name == kModelGatedPlanner) {
+    return std::make_unique<GatedPlanner>(std::make_unique<ModelTrajectoryPlanner>(), config.gate, config.fallback);
+  }
+  return MakePlanner(name, config);
 }
 
 }  // namespace occloop

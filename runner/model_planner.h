@@ -8,6 +8,7 @@
 
 #include "core/trajectory.h"
 #include "planner/planner.h"
+#include "planner/planner_config.h"
 
 namespace occloop {
 
@@ -21,9 +22,10 @@ class ModelTrajectoryPlanner final : public Planner {
   PlanResult Plan(const PlannerInput& input) override;
 };
 
-/// MakePlanner(name), or for "model" / "model+gate" a ModelTrajectoryPlanner
-/// (bare, or inside a GatedPlanner with default configs).
-/// @throws std::invalid_argument for an unknown name.
-std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name);
+/// MakePlanner(name, config), or for "model" / "model+gate" a
+/// ModelTrajectoryPlanner (bare, or inside a GatedPlanner with config.gate
+/// and config.fallback).
+/// @throws std::invalid_argument for an unknown name or an invalid config.
+std::unique_ptr<Planner> MakeRunnerPlanner(const std::string& name, const PlannerConfig& config = {});
 
 }  // namespace occloop

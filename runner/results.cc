@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/io.h"
+#include "core/yaml_archive.h"
 #include "core/yaml_util.h"
 
 namespace occloop {
@@ -144,6 +145,9 @@ void WriteRunConfig(const std::string& out_dir, const RunConfig& c) {
   e << YAML::EndMap;
   e << YAML::Key << "resume" << YAML::Value << c.resume;
   e << YAML::Key << "cache_dir" << YAML::Value << c.cache_dir;
+  YamlWriteArchive planner_config;
+  planner_config.Accept(c.planner_config);
+  e << YAML::Key << "planner_config" << YAML::Value << planner_config.node();
   e << YAML::Key << "runs" << YAML::Value << YAML::BeginSeq;
   for (const RunConfig::Run& r : c.runs) {
     e << YAML::Flow << YAML::BeginMap;
@@ -197,6 +201,9 @@ std::optional<RunConfig> ReadRunConfig(const std::string& out_dir) {
   shard.Finish();
   c.resume = m.Required<bool>("resume");
   c.cache_dir = m.Required<std::string>("cache_dir");
+  if (std::optional<YamlMap> planner_config = m.MaybeMap("planner_config")) {
+    c.planner_config = ReadPlannerConfig(&*planner_config);
+  }
   for (YamlMap& r : m.MapList("runs")) {
     RunConfig::Run run;
     run.index = r.Required<int>("index");

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "planner/planner_config.h"
 #include "scenarios/scenario.h"
 
 namespace occloop {
@@ -99,6 +100,9 @@ struct RunConfig {
   int shard_count = 1;
   bool resume = false;
   std::string cache_dir;
+  /// The effective gate, fallback and tracker settings, every field
+  /// (`planner_config:`; a run.yaml without the section reads as the defaults).
+  PlannerConfig planner_config;
   struct Run {
     int index = 0;
     std::string run_id;

@@ -4,3 +4,4 @@ occloop_add_test(NAME planner_safety_gate_test SOURCES safety_gate_test.cc LIBS 
 occloop_add_test(NAME planner_planner_test SOURCES planner_test.cc LIBS occloop_planner TIMEOUT 60)
 occloop_add_test(NAME planner_idm_test SOURCES idm_planner_test.cc LIBS occloop_planner TIMEOUT 60)
 occloop_add_test(NAME planner_fallback_test SOURCES fallback_planner_test.cc LIBS occloop_planner TIMEOUT 120)
+occloop_add_test(NAME planner_config_test SOURCES planner_config_test.cc LIBS occloop_planner TIMEOUT 60)

@@ -129,8 +129,13 @@ TEST(Tracker, ContractViolations) {
     Tracker t(limits);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("max_decel_mps2=-1"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()), "TrackerLimits.max_decel_mps2 must be > 0, got -1");
   }
+  limits = TrackerLimits{};
+  limits.lookahead_time_s = -0.5;
+  EXPECT_THROW(limits.Validate(), std::invalid_argument);
+  limits.lookahead_time_s = 0.0;
+  EXPECT_NO_THROW(limits.Validate());
 }
 
 }  // namespace
