@@ -75,6 +75,10 @@ TEST(BadInput, EveryCaseExitsTwoWithOneLineNamingTheFileAndKey) {
     return std::vector<std::string>{"openloop", "--dataroot", root, "--version", "v1.0-mini", "--model", "oracle",
                                     "--split", "all", "--out", root + "/out"};
   };
+  auto planner_config = [&](const std::string& file) {
+    return std::vector<std::string>{"episode", smoke, "--planner", "idm+gate", "--planner-config", file, "--out",
+                                    Tmp("planner_config")};
+  };
   const std::vector<Case> cases = {
       {"malformed_yaml", episode(Bad("scenario_malformed.yaml")), "scenario_malformed.yaml", "line 3"},
       {"empty_yaml", episode(Bad("scenario_empty.yaml")), "scenario_empty.yaml", "expected a mapping"},
@@ -98,6 +102,12 @@ TEST(BadInput, EveryCaseExitsTwoWithOneLineNamingTheFileAndKey) {
        "summary_wrong_type.json", "metrics.collision_rate.mean"},
       {"truncated_table", openloop(truncated_tree), "sample.json", "malformed JSON"},
       {"bad_token_table", openloop(bad_token_tree), "sample.json", "[0].token"},
+      {"planner_config_unknown_key", planner_config(Bad("planner_config_unknown_key.yaml")),
+       "planner_config_unknown_key.yaml", "gate.max_jerk: unknown key"},
+      {"planner_config_wrong_type", planner_config(Bad("planner_config_wrong_type.yaml")),
+       "planner_config_wrong_type.yaml", "gate.max_jerk_mps3: expected a number"},
+      {"planner_config_invalid", planner_config(Bad("planner_config_invalid.yaml")), "planner_config_invalid.yaml",
+       "gate.max_speed_mps: must be > 0"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> errors;

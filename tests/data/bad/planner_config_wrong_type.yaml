@@ -1,0 +1,3 @@
+# A word where a number belongs.
+gate:
+  max_jerk_mps3: high
