@@ -88,6 +88,7 @@ void ReadOccHead(YamlMap& h, OccHeadConfig* c) {
   Opt(h, "kernel", &c->kernel);
   Opt(h, "hidden1", &c->hidden1);
   Opt(h, "hidden2", &c->hidden2);
+  Opt(h, "free_logit_margin", &c->free_logit_margin);
   h.Finish();
 }
 
@@ -211,6 +212,7 @@ void PreWorldConfig::Validate() const {
   Check(trajectory.channels.size() == 3, "trajectory.channels", "expected three conv widths");
   Check(occ_head.kernel == 1 || occ_head.kernel == 3, "occ_head.kernel", "expected 1 or 3");
   Check(occ_head.hidden1 > 0 && occ_head.hidden2 > 0, "occ_head", "hidden1 and hidden2 must be > 0");
+  Check(std::isfinite(occ_head.free_logit_margin), "occ_head.free_logit_margin", "expected a finite number");
   {
     const bool unset = output.nx == 0 && output.ny == 0 && output.nz == 0;
     const std::string got = std::to_string(output.nx) + "x" + std::to_string(output.ny) + "x" + std::to_string(output.nz);
@@ -265,6 +267,35 @@ PreWorldConfig LoadPreWorldConfig(const std::string& path) {
   return ParsePreWorldConfig(ReadFileToString(path), path);
 }
 
+void SetInferenceSetting(PreWorldConfig* config, const std::string& key, const std::string& value) {
+  auto number = [&](const char* expected) {
+    size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (value.empty() || used != value.size() || !std::isfinite(v)) {
+      throw InputError("--set", key, std::string("expected ") + expected + ", got '" + value + "'");
+    }
+    return v;
+  };
+  if (key == "occ_head.free_logit_margin") {
+    config->occ_head.free_logit_margin = number("a finite number (logits)");
+  } else if (key == "render.density_threshold") {
+    config->render.density_threshold = number("a finite number");
+  } else if (key == "train.threads") {
+    const double v = number("an integer >= 1");
+    if (v < 1 || v != std::floor(v) || v > 1024) throw InputError("--set", key, "expected an integer >= 1, got '" + value + "'");
+    config->train.threads = static_cast<int>(v);
+  } else {
+    throw InputError("--set", key,
+                     "not an inference setting (expected occ_head.free_logit_margin, render.density_threshold or "
+                     "train.threads; the others shape the weights)");
+  }
+}
+
 std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
@@ -310,6 +341,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   e << YAML::Key << "kernel" << YAML::Value << c.occ_head.kernel;
   e << YAML::Key << "hidden1" << YAML::Value << c.occ_head.hidden1;
   e << YAML::Key << "hidden2" << YAML::Value << c.occ_head.hidden2;
+  e << YAML::Key << "free_logit_margin" << YAML::Value << c.occ_head.free_logit_margin;
   e << YAML::EndMap;
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "nx" << YAML::Value << c.output.nx << YAML::Key << "ny" << YAML::Value << c.output.ny;

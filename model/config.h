@@ -94,6 +94,14 @@ struct TrajectoryConfig {
 struct OccHeadConfig {
   int kernel = 3;        ///< first conv kernel (FB-OCC: 3); per-voxel heads only
   int hidden1 = 16, hidden2 = 8;
+  /// Inference only (no weight depends on it): a voxel takes its best
+  /// non-free class only when that class's logit is at least this far above
+  /// the free class's (17), else it is free. 0 is the plain argmax (ties go
+  /// to the object class, as torch::argmax takes the first). A positive
+  /// margin trades recall for precision: fewer false obstacles in front of
+  /// the safety gate. Any finite value; a checkpoint embeds it, and a model
+  /// spec can override it (model/registry.h).
+  double free_logit_margin = 0.0;
 };
 
 /// How rendering samples the per-voxel fields along a ray.
@@ -196,5 +204,11 @@ PreWorldConfig LoadPreWorldConfig(const std::string& path);
 PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::string& file_label);
 /// The YAML text ParsePreWorldConfig reads back to an equal config.
 std::string PreWorldConfigToYaml(const PreWorldConfig& config);
+
+/// The settings no weight depends on, which a trained checkpoint may change
+/// (`occloop checkpoint --set`): occ_head.free_logit_margin,
+/// render.density_threshold (finite numbers) and train.threads (>= 1).
+/// @throws InputError (file "--set", the key) for another key or a bad value.
+void SetInferenceSetting(PreWorldConfig* config, const std::string& key, const std::string& value);
 
 }  // namespace occloop::model

@@ -105,6 +105,8 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, PreWorl
                     torch::optim::Optimizer* optimizer);
 /// Reads only the metadata. @throws InputError.
 CheckpointMeta ReadCheckpointMeta(const std::string& path);
+/// Whether the checkpoint carries optimizer state. @throws InputError.
+bool CheckpointHasOptimizer(const std::string& path);
 /// Loads parameters (and optimizer state when given and present).
 /// @throws InputError.
 void LoadCheckpointWeights(const std::string& path, PreWorldNetImpl& net, torch::optim::Optimizer* optimizer);

@@ -15,6 +15,7 @@
 #include "core/log.h"
 #include "core/time_base.h"
 #include "model/preworld_internal.h"
+#include "model/registry.h"
 #include "model/torch_backend.h"
 
 namespace occloop::model {
@@ -226,7 +227,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
     if (source == OccupancySource::kHead) {
       if (obs.want_probabilities) {
         auto logits = net.OccupancyLogits(v)[0];
-        labels.push_back(logits.argmax(0));
+        labels.push_back(MarginArgmax(logits, net.config.occ_head.free_logit_margin));
         scores.push_back(torch::softmax(logits, 0));
       } else {
         labels.push_back(net.OccupancyLabels(v));
@@ -409,6 +410,13 @@ CheckpointMeta ReadCheckpointMeta(const std::string& path) {
   return meta;
 }
 
+bool CheckpointHasOptimizer(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  LoadArchive(path, &archive);
+  torch::serialize::InputArchive opt_archive;
+  return archive.try_read("optimizer", opt_archive);
+}
+
 void LoadCheckpointWeights(const std::string& path, PreWorldNetImpl& net, torch::optim::Optimizer* optimizer) {
   torch::serialize::InputArchive archive;
   LoadArchive(path, &archive);
@@ -457,12 +465,18 @@ class PreWorldModel final : public WorldModel {
 
 }  // namespace
 
-std::unique_ptr<WorldModel> impl::LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source) {
+std::unique_ptr<WorldModel> impl::LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source,
+                                                    std::optional<double> free_logit_margin) {
   CheckpointMeta meta = ReadCheckpointMeta(ckpt_path);
+  std::string name = "preworld:" + ckpt_path;
+  if (free_logit_margin) {
+    meta.config.occ_head.free_logit_margin = *free_logit_margin;
+    name += "," + std::string(kFreeLogitMarginOption) + "=" + FormatModelOption(*free_logit_margin);
+  }
   PreWorldNet net(meta.config);
   LoadCheckpointWeights(ckpt_path, *net, nullptr);
   net->eval();
-  return std::make_unique<PreWorldModel>(net, ResolveSource(source, meta.stage), "preworld:" + ckpt_path,
+  return std::make_unique<PreWorldModel>(net, ResolveSource(source, meta.stage), name,
                                          threads > 0 ? threads : meta.config.train.threads);
 }
 
@@ -477,6 +491,37 @@ std::unique_ptr<WorldModel> impl::MakeUntrainedPreWorldModel(const PreWorldConfi
 int64_t impl::PreWorldParameterCount(const PreWorldConfig& config) {
   PreWorldNet net(config);
   return CountParameters(*net);
+}
+
+CheckpointInfo impl::ReadCheckpointInfo(const std::string& ckpt_path) {
+  const CheckpointMeta meta = ReadCheckpointMeta(ckpt_path);
+  CheckpointInfo info;
+  info.config = meta.config;
+  info.stage = meta.stage;
+  info.epoch = meta.epoch;
+  info.epoch_samples = meta.epoch_samples;
+  info.has_optimizer = CheckpointHasOptimizer(ckpt_path);
+  info.parameters = impl::PreWorldParameterCount(meta.config);
+  return info;
+}
+
+void impl::RewriteCheckpointConfig(const std::string& in_path, const PreWorldConfig& config,
+                                   const std::string& out_path) {
+  CheckpointMeta meta = ReadCheckpointMeta(in_path);
+  // Everything but the inference settings must be what the weights were trained with.
+  PreWorldConfig same = config;
+  same.occ_head.free_logit_margin = meta.config.occ_head.free_logit_margin;
+  same.render.density_threshold = meta.config.render.density_threshold;
+  same.train.threads = meta.config.train.threads;
+  if (PreWorldConfigToYaml(same) != PreWorldConfigToYaml(meta.config)) {
+    throw InputError(in_path, "config", "only inference settings may change (occ_head.free_logit_margin, "
+                                        "render.density_threshold, train.threads)");
+  }
+  config.Validate();
+  meta.config = config;
+  PreWorldNet net(meta.config);
+  LoadCheckpointWeights(in_path, *net, nullptr);
+  SaveCheckpoint(out_path, meta, *net, nullptr);
 }
 
 // TorchScript contract (model/README.md).

@@ -689,6 +689,7 @@ torch::Tensor PreWorldNetImpl::OccupancyLabels(const torch::Tensor& volume) {
   auto out = torch::empty({nx, ny, nz}, torch::kUInt8);
   const float* src = logits.data_ptr<float>();
   uint8_t* dst = out.data_ptr<uint8_t>();
+  const float margin = static_cast<float>(config.occ_head.free_logit_margin);
   std::vector<float> best(static_cast<size_t>(D));
   std::vector<uint8_t> arg(static_cast<size_t>(D));
   for (int64_t a = 0; a < A; ++a) {
@@ -698,8 +699,9 @@ torch::Tensor PreWorldNetImpl::OccupancyLabels(const torch::Tensor& volume) {
       std::fill(arg.begin(), arg.end(), 0);
       for (int64_t k = 1; k < K; ++k) {
         const float* r = src + k * N + row;
+        const float bias = k == kFreeLabel ? margin : 0.0f;  // an object class must beat free by the margin
         for (int64_t d = 0; d < D; ++d) {
-          if (r[d] > best[d]) {
+          if (r[d] + bias > best[d]) {
             best[d] = r[d];
             arg[d] = static_cast<uint8_t>(k);
           }
@@ -723,6 +725,13 @@ torch::Tensor PreWorldNetImpl::Fields(const torch::Tensor& volume) {
   auto semantic = ChannelLinear(semantic2, F::softplus(ChannelLinear(semantic1, volume)));
   auto rgb = ChannelLinear(rgb2, F::softplus(ChannelLinear(rgb1, volume)));
   return torch::cat({density, semantic, rgb}, 1);
+}
+
+torch::Tensor MarginArgmax(const torch::Tensor& logits, double free_logit_margin) {
+  if (free_logit_margin == 0.0) return logits.argmax(0);
+  auto biased = logits.clone();
+  biased[kFreeLabel] += free_logit_margin;
+  return biased.argmax(0);
 }
 
 torch::Tensor SelfSupervisedOccupancy(const torch::Tensor& fields, double density_threshold) {

@@ -181,7 +181,8 @@ struct PreWorldNetImpl : torch::nn::Module {
   torch::Tensor OccupancyLogits(const torch::Tensor& volume);
   /// The labels of one volume [1, C, X, Y, Z]: uint8 [X', Y', Z'] on out_grid,
   /// the argmax of OccupancyLogits over the classes (the first on ties, as
-  /// torch::argmax). For inference: it reads the head's height-major output
+  /// torch::argmax) with config.occ_head.free_logit_margin added to the free
+  /// class's logit (MarginArgmax). For inference: it reads the head's height-major output
   /// in place instead of permuting 18 x 160,000 logits and reducing over a
   /// strided dimension (those two were 75 % of a `small` Predict).
   torch::Tensor OccupancyLabels(const torch::Tensor& volume);
@@ -218,6 +219,10 @@ torch::Tensor ChannelLinear(const torch::nn::Linear& layer, const torch::Tensor&
 /// PreWorld-S: label volume [B, X, Y, Z] (int64): argmax semantics where
 /// density >= threshold, else 17 (free).
 torch::Tensor SelfSupervisedOccupancy(const torch::Tensor& fields, double density_threshold);
+
+/// Labels of logits [18, ...] (class-major): argmax after adding
+/// free_logit_margin to the free class (17); ties go to the first class.
+torch::Tensor MarginArgmax(const torch::Tensor& logits, double free_logit_margin);
 
 /// Number of scalar parameters.
 int64_t CountParameters(const torch::nn::Module& module);

@@ -1,5 +1,8 @@
 #include "model/registry.h"
 
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -10,6 +13,50 @@
 
 namespace occloop::model {
 
+namespace {
+
+/// Splits ",key=value" options off out->arg (the path keeps everything
+/// before the first comma).
+void ParsePreWorldOptions(const std::string& spec, ModelSpec* out) {
+  const size_t comma = out->arg.find(',');
+  if (comma == std::string::npos) return;
+  std::string rest = out->arg.substr(comma + 1);
+  out->arg.resize(comma);
+  const std::string expected = std::string("expected ") + kFreeLogitMarginOption + "=<finite number>";
+  while (!rest.empty()) {
+    const size_t next = rest.find(',');
+    const std::string option = rest.substr(0, next);
+    rest = next == std::string::npos ? "" : rest.substr(next + 1);
+    const size_t eq = option.find('=');
+    if (eq == std::string::npos || option.substr(0, eq) != kFreeLogitMarginOption) {
+      throw InputError("--model", spec, "unknown option '" + option + "' (" + expected + ")");
+    }
+    const std::string text = option.substr(eq + 1);
+    size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (text.empty() || used != text.size() || !std::isfinite(value)) {
+      throw InputError("--model", spec, expected + ", got '" + text + "'");
+    }
+    out->free_logit_margin = value;
+  }
+}
+
+}  // namespace
+
+std::string FormatModelOption(double value) {
+  char buf[32];
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
+    if (std::strtod(buf, nullptr) == value) break;
+  }
+  return buf;
+}
+
 ModelSpec ParseModelSpec(const std::string& spec) {
   const size_t colon = spec.find(':');
   if (colon == std::string::npos || colon + 1 >= spec.size()) {
@@ -18,10 +65,9 @@ ModelSpec ParseModelSpec(const std::string& spec) {
   const std::string kind = spec.substr(0, colon);
   ModelSpec out;
   out.arg = spec.substr(colon + 1);
-  if (kind == "preworld") {
-    out.kind = ModelKind::kPreWorld;
-  } else if (kind == "preworld-untrained") {
-    out.kind = ModelKind::kPreWorldUntrained;
+  if (kind == "preworld" || kind == "preworld-untrained") {
+    out.kind = kind == "preworld" ? ModelKind::kPreWorld : ModelKind::kPreWorldUntrained;
+    ParsePreWorldOptions(spec, &out);
   } else if (kind == "torchscript") {
     out.kind = ModelKind::kTorchScript;
   } else if (kind == "copy-paste") {
@@ -38,10 +84,11 @@ std::unique_ptr<WorldModel> LoadModel(const std::string& spec, int threads) {
   const ModelSpec s = ParseModelSpec(spec);
   switch (s.kind) {
     case ModelKind::kPreWorld:
-      return LoadPreWorldModel(s.arg, threads);
+      return LoadPreWorldModel(s.arg, threads, OccupancySource::kAuto, s.free_logit_margin);
     case ModelKind::kPreWorldUntrained: {
       PreWorldConfig config = LoadPreWorldConfig(s.arg);
       if (threads > 0) config.train.threads = threads;
+      if (s.free_logit_margin) config.occ_head.free_logit_margin = *s.free_logit_margin;
       return MakeUntrainedPreWorldModel(config);
     }
     case ModelKind::kTorchScript:

@@ -4,6 +4,11 @@
 // kModelSpecHelp.
 //
 //   preworld:CKPT               a checkpoint written by `occloop train`
+//   preworld:CKPT,free_logit_margin=M
+//                               the same with the occupancy decision margin M
+//                               (logits; model/config.h OccHeadConfig) in
+//                               place of the checkpoint's; also after
+//                               preworld-untrained:CONFIG
 //   preworld-untrained:CONFIG   PreWorld freshly initialised from a config YAML
 //                               (model/configs/*.yaml) with torch seed
 //                               train.seed: deterministic weights, for tests
@@ -24,13 +29,21 @@
 namespace occloop::model {
 
 inline constexpr const char* kModelSpecHelp =
-    "preworld:CKPT, preworld-untrained:CONFIG, torchscript:PATH or copy-paste:<spec>";
+    "preworld:CKPT[,free_logit_margin=M], preworld-untrained:CONFIG[,free_logit_margin=M], torchscript:PATH or "
+    "copy-paste:<spec>";
+
+/// The one option a PreWorld spec takes after its path.
+inline constexpr const char* kFreeLogitMarginOption = "free_logit_margin";
+
+/// The shortest decimal text that reads back to `value` (model names).
+std::string FormatModelOption(double value);
 
 enum class ModelKind { kPreWorld, kPreWorldUntrained, kTorchScript, kCopyPaste };
 
 struct ModelSpec {
   ModelKind kind = ModelKind::kPreWorld;
   std::string arg;  ///< the checkpoint, config or module path; the inner spec for copy-paste
+  std::optional<double> free_logit_margin;  ///< preworld kinds: ",free_logit_margin=M"
 };
 
 /// @throws InputError (key "--model") naming the spec and the known kinds.

@@ -65,8 +65,9 @@ bool TorchBackendLoaded() { return g_backend.load(std::memory_order_acquire) != 
 
 // ------------------------------------------------ the public entry points
 
-std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source) {
-  return Torch().load_preworld(ckpt_path, threads, source);
+std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source,
+                                              std::optional<double> free_logit_margin) {
+  return Torch().load_preworld(ckpt_path, threads, source, free_logit_margin);
 }
 
 std::unique_ptr<WorldModel> MakeUntrainedPreWorldModel(const PreWorldConfig& config, OccupancySource source) {
@@ -76,6 +77,12 @@ std::unique_ptr<WorldModel> MakeUntrainedPreWorldModel(const PreWorldConfig& con
 std::unique_ptr<WorldModel> LoadTorchScriptModel(const std::string& path) { return Torch().load_torchscript(path); }
 
 int64_t PreWorldParameterCount(const PreWorldConfig& config) { return Torch().parameter_count(config); }
+
+CheckpointInfo ReadCheckpointInfo(const std::string& ckpt_path) { return Torch().read_checkpoint_info(ckpt_path); }
+
+void RewriteCheckpointConfig(const std::string& in_path, const PreWorldConfig& config, const std::string& out_path) {
+  Torch().rewrite_checkpoint_config(in_path, config, out_path);
+}
 
 TrainResult Train(const PreWorldConfig& config, const TrainOptions& options, const SampleSource& train,
                   const SampleSource* validation) {

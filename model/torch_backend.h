@@ -30,15 +30,19 @@
 
 namespace occloop::model {
 
-inline constexpr int kTorchBackendAbi = 1;
+inline constexpr int kTorchBackendAbi = 3;
 inline constexpr const char* kTorchPluginEnv = "OCCLOOP_TORCH_PLUGIN";
 
 struct TorchBackend {
   int abi = 0;  ///< kTorchBackendAbi of the plugin's build
-  std::unique_ptr<WorldModel> (*load_preworld)(const std::string& ckpt_path, int threads, OccupancySource source);
+  std::unique_ptr<WorldModel> (*load_preworld)(const std::string& ckpt_path, int threads, OccupancySource source,
+                                               std::optional<double> free_logit_margin);
   std::unique_ptr<WorldModel> (*make_untrained_preworld)(const PreWorldConfig& config, OccupancySource source);
   std::unique_ptr<WorldModel> (*load_torchscript)(const std::string& path);
   int64_t (*parameter_count)(const PreWorldConfig& config);
+  CheckpointInfo (*read_checkpoint_info)(const std::string& ckpt_path);
+  void (*rewrite_checkpoint_config)(const std::string& in_path, const PreWorldConfig& config,
+                                    const std::string& out_path);
   TrainResult (*train)(const PreWorldConfig& config, const TrainOptions& options, const SampleSource& train,
                        const SampleSource* validation);
   void (*set_intra_op_threads)(int threads);
@@ -55,10 +59,13 @@ bool TorchBackendLoaded();
 
 /// The plugin's own definitions, inside liboccloop_torch.so only.
 namespace impl {
-std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source);
+std::unique_ptr<WorldModel> LoadPreWorldModel(const std::string& ckpt_path, int threads, OccupancySource source,
+                                              std::optional<double> free_logit_margin);
 std::unique_ptr<WorldModel> MakeUntrainedPreWorldModel(const PreWorldConfig& config, OccupancySource source);
 std::unique_ptr<WorldModel> LoadTorchScriptModel(const std::string& path);
 int64_t PreWorldParameterCount(const PreWorldConfig& config);
+CheckpointInfo ReadCheckpointInfo(const std::string& ckpt_path);
+void RewriteCheckpointConfig(const std::string& in_path, const PreWorldConfig& config, const std::string& out_path);
 TrainResult Train(const PreWorldConfig& config, const TrainOptions& options, const SampleSource& train,
                   const SampleSource* validation);
 void SetIntraOpThreads(int threads);

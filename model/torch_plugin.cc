@@ -4,8 +4,15 @@
 extern "C" const occloop::model::TorchBackend* occloop_torch_backend() {
   namespace impl = occloop::model::impl;
   static const occloop::model::TorchBackend backend{
-      occloop::model::kTorchBackendAbi, &impl::LoadPreWorldModel, &impl::MakeUntrainedPreWorldModel,
-      &impl::LoadTorchScriptModel,      &impl::PreWorldParameterCount, &impl::Train,
-      &impl::SetIntraOpThreads,         &impl::BlasThreads};
+      occloop::model::kTorchBackendAbi,
+      &impl::LoadPreWorldModel,
+      &impl::MakeUntrainedPreWorldModel,
+      &impl::LoadTorchScriptModel,
+      &impl::PreWorldParameterCount,
+      &impl::ReadCheckpointInfo,
+      &impl::RewriteCheckpointConfig,
+      &impl::Train,
+      &impl::SetIntraOpThreads,
+      &impl::BlasThreads};
   return &backend;
 }

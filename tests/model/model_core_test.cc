@@ -537,6 +537,34 @@ TEST(OccupancyLabelsTest, EqualsTheArgmaxOfTheLogits) {
   EXPECT_THROW(net->OccupancyLabels(torch::cat({vol, vol})), std::invalid_argument);
 }
 
+// occ_head.free_logit_margin: an object class is kept only when its logit is
+// at least the margin above free's; checked against the rule written directly.
+TEST(OccupancyLabelsTest, FreeLogitMarginKeepsAnObjectOnlyWhenItBeatsFreeByTheMargin) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("small"));
+  torch::manual_seed(5);
+  PreWorldNet net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  auto vol = torch::randn({1, c.volume.channels, c.volume.nx, c.volume.ny, c.volume.nz});
+  const auto logits = net->OccupancyLogits(vol)[0];
+  const auto object = logits.narrow(0, 0, kFreeLabel).max(0);
+  int64_t previous_free = -1;
+  for (const double margin : {0.0, 0.25, 1.0, -0.5}) {
+    net->config.occ_head.free_logit_margin = margin;
+    const auto keep = std::get<0>(object) >= logits[kFreeLabel] + margin;
+    const auto want = torch::where(keep, std::get<1>(object), torch::full_like(std::get<1>(object), kFreeLabel))
+                          .to(torch::kUInt8);
+    const auto got = net->OccupancyLabels(vol);
+    EXPECT_EQ(got.ne(want).sum().item<int64_t>(), 0) << "margin " << margin;
+    EXPECT_TRUE(torch::equal(MarginArgmax(logits, margin).to(torch::kUInt8), want)) << "margin " << margin;
+    const int64_t free = got.eq(kFreeLabel).sum().item<int64_t>();
+    if (margin > 0) {
+      EXPECT_GT(free, previous_free) << "margin " << margin;  // fewer obstacles
+    }
+    if (margin >= 0) previous_free = free;
+  }
+}
+
 // The authors' detector lifts the history keyframe without gradients: the
 // training loss reaches the current keyframe's pixels only.
 TEST(EncodeVolumeTest, HistoryKeyframeIsLiftedWithoutGradients) {
@@ -780,6 +808,31 @@ TEST(CheckpointTest, SavedAndLoadedModelGivesIdenticalPredictions) {
     EXPECT_EQ(meta.stage, "finetune");
     EXPECT_EQ(meta.epoch, 1);
     EXPECT_EQ(PreWorldConfigToYaml(meta.config), PreWorldConfigToYaml(c));
+
+    // `occloop checkpoint --set`: a rewritten margin predicts as the spec override does, weights untouched.
+    PreWorldConfig changed = meta.config;
+    SetInferenceSetting(&changed, "occ_head.free_logit_margin", "1.5");
+    const std::string rewritten = TempPath("rewritten.ckpt");
+    RewriteCheckpointConfig(path, changed, rewritten);
+    EXPECT_TRUE(ReadCheckpointInfo(path).has_optimizer);
+    const CheckpointInfo info = ReadCheckpointInfo(rewritten);
+    EXPECT_FALSE(info.has_optimizer);
+    EXPECT_EQ(info.stage, "finetune");
+    EXPECT_EQ(info.epoch, 1);
+    EXPECT_EQ(info.config.occ_head.free_logit_margin, 1.5);
+    Prediction by_file, by_spec;
+    ASSERT_TRUE(LoadPreWorldModel(rewritten, 1)->Predict(obs, &by_file).ok());
+    ASSERT_TRUE(LoadPreWorldModel(path, 1, OccupancySource::kAuto, 1.5)->Predict(obs, &by_spec).ok());
+    for (size_t h = 0; h < by_file.occupancy.grids.size(); ++h) {
+      EXPECT_EQ(by_file.occupancy.grids[h].labels, by_spec.occupancy.grids[h].labels);
+    }
+    for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_EQ(by_file.trajectory.p_E[k], b.trajectory.p_E[k]);
+    PreWorldConfig reshaped = meta.config;
+    reshaped.occ_head.hidden1 += 1;  // shapes the weights: refused
+    EXPECT_THROW(RewriteCheckpointConfig(path, reshaped, rewritten), InputError);
+    EXPECT_THROW(SetInferenceSetting(&changed, "occ_head.hidden1", "4"), InputError);
+    EXPECT_THROW(SetInferenceSetting(&changed, "occ_head.free_logit_margin", "inf"), InputError);
+    std::remove(rewritten.c_str());
     std::remove(path.c_str());
   }
   EXPECT_THROW(LoadPreWorldModel(TempPath("missing")), InputError);

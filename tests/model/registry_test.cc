@@ -36,6 +36,31 @@ TEST(ModelRegistry, ParsesEveryKindAndRejectsOthersNamingThem) {
   EXPECT_FALSE(TorchBackendLoaded());
 }
 
+TEST(ModelRegistry, PreWorldSpecsTakeAFreeLogitMargin) {
+  const ModelSpec s = ParseModelSpec("preworld:a.ckpt,free_logit_margin=1.5");
+  EXPECT_EQ(s.arg, "a.ckpt");
+  ASSERT_TRUE(s.free_logit_margin.has_value());
+  EXPECT_EQ(*s.free_logit_margin, 1.5);
+  EXPECT_FALSE(ParseModelSpec("preworld:a.ckpt").free_logit_margin.has_value());
+  EXPECT_EQ(*ParseModelSpec("preworld-untrained:c.yaml,free_logit_margin=-2").free_logit_margin, -2.0);
+  EXPECT_EQ(ParseModelSpec("copy-paste:preworld:a.ckpt,free_logit_margin=1").arg, "preworld:a.ckpt,free_logit_margin=1");
+  for (const std::string bad : {"preworld:a.ckpt,margin=1", "preworld:a.ckpt,free_logit_margin=", "preworld:a.ckpt,free_logit_margin=x",
+                                "preworld:a.ckpt,free_logit_margin=1x", "preworld:a.ckpt,free_logit_margin=nan",
+                                "copy-paste:preworld:a.ckpt,free_logit_margin=inf"}) {
+    try {
+      ParseModelSpec(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "--model");
+      EXPECT_NE(std::string(e.what()).find("free_logit_margin="), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(FormatModelOption(1.5), "1.5");
+  EXPECT_EQ(FormatModelOption(0.1), "0.1");
+  EXPECT_EQ(FormatModelOption(-2.0), "-2");
+  EXPECT_FALSE(TorchBackendLoaded());
+}
+
 TEST(ModelRegistry, InputSizeWithoutTorch) {
   const std::optional<ImageSize> tiny = ModelInputSize("preworld-untrained:" + TinyConfig());
   ASSERT_TRUE(tiny.has_value());
@@ -56,6 +81,10 @@ TEST(ModelRegistry, LoadingAModelLoadsTheBackend) {
   EXPECT_TRUE(TorchBackendLoaded());
   EXPECT_GE(m->HistoryFrames(), 0);
   EXPECT_THROW(LoadModel("preworld:" + SourceDir() + "/missing.ckpt"), InputError);
+  const std::string shipped = SourceDir() + "/models/preworld-small/preworld-small.ckpt";
+  EXPECT_EQ(LoadModel("preworld:" + shipped + ",free_logit_margin=0.5", 1)->Name(),
+            "preworld:" + shipped + ",free_logit_margin=0.5");
+  EXPECT_EQ(LoadModel("preworld:" + shipped, 1)->Name(), "preworld:" + shipped);
 }
 
 }  // namespace
