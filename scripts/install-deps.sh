@@ -13,6 +13,7 @@ PACKAGES=(
   python3-numpy zip
   chromium fonts-liberation
   clang libclang-rt-14-dev
+  slurm-wlm munge
 )
 
 missing=()

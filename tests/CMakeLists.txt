@@ -69,6 +69,19 @@ add_test(NAME function_lengths
           apps bench core datasets metrics model openloop planner plot render runner scenarios sim
   WORKING_DIRECTORY ${OCCLOOP_ROOT})
 
+# scripts/slurm-array.sh against a real single-node Slurm the test starts
+# itself (tests/slurm/slurm_array_test.sh: a 4-task array over the default
+# suite, one task requeued mid-way, the merge as a dependent job, cmp against
+# an unsharded run). Label "slurm"; skipped, and reported as skipped, where
+# it cannot start munged, slurmctld and slurmd (not root, packages missing).
+find_program(OCCLOOP_BASH NAMES bash PATHS /bin /usr/bin NO_DEFAULT_PATH)
+add_test(NAME slurm_array_test
+  COMMAND ${OCCLOOP_BASH} ${OCCLOOP_ROOT}/tests/slurm/slurm_array_test.sh
+          $<TARGET_FILE:occloop> ${OCCLOOP_ROOT} ${CMAKE_BINARY_DIR}/slurm_array_test
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(slurm_array_test PROPERTIES LABELS "slurm" TIMEOUT 420 SKIP_RETURN_CODE 77
+  ENVIRONMENT "SUMO_HOME=/usr/share/sumo" RESOURCE_LOCK slurm_array_test)
+
 # Fuzzing (tests/fuzz, a clang project of its own): ctest builds it under
 # build/fuzz, then runs each target for 15 s over its committed corpus (new
 # inputs go to a scratch folder, never into the corpus). Label "fuzz".
