@@ -71,3 +71,5 @@ if(OCCLOOP_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+# The Python module (after tests/: its pytest suite registers with ctest).
+add_subdirectory(python)

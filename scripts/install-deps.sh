@@ -11,6 +11,7 @@ PACKAGES=(
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libzip-dev
   libbenchmark-dev libgtest-dev libgmock-dev
   python3-numpy zip
+  pybind11-dev python3-dev python3-pytest
   chromium fonts-liberation
   clang libclang-rt-14-dev
   slurm-wlm munge
