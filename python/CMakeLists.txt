@@ -22,3 +22,12 @@ target_link_libraries(occloop_python PRIVATE occloop_runner occloop_openloop occ
 # Exec'd workers (runs with a model) are the CLI, not the interpreter.
 target_compile_definitions(occloop_python PRIVATE OCCLOOP_CLI_PATH="$<TARGET_FILE:occloop>")
 add_dependencies(occloop_python occloop occloop_torch)
+
+# python/tests (pytest): the module against the CLI; label python.
+if(OCCLOOP_BUILD_TESTS)
+  add_test(NAME python_api_test
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(python_api_test PROPERTIES LABELS python TIMEOUT 180 RESOURCE_LOCK python_api_test
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SUMO_HOME=/usr/share/sumo;OCCLOOP_CLI=$<TARGET_FILE:occloop>")
+endif()
