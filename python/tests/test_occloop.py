@@ -9,6 +9,7 @@ import os
 import pathlib
 import subprocess
 
+import numpy
 import pytest
 
 import occloop
@@ -107,3 +108,42 @@ def test_other_bad_input_is_a_value_error(tmp_path):
         occloop.check(str(tmp_path / "missing.json"), str(BASELINES / "idm" / "summary.json"))
     with pytest.raises(ValueError, match="prediction folder"):
         occloop.score(str(tmp_path / "no-preds"), dataroot=str(tmp_path), version="v1.0-mini", out=str(tmp_path / "s"))
+
+
+@pytest.fixture(scope="session")
+def scored(tmp_path_factory):
+    """A small `occloop gen` tree, predictions written here (the ground truth
+    shifted by two voxels, a straight 6-point path; one sample left without
+    files), scored from Python and by `occloop score`."""
+    base = tmp_path_factory.mktemp("score")
+    root = base / "gen"
+    subprocess.run([CLI, "--log-level", "warn", "gen", SMOKE, "--out", str(root), "--resolution", "352x128",
+                    "--max-duration", "3", "-j", "2"], check=True, stdout=subprocess.DEVNULL)
+    pred = base / "pred"
+    with open(root / "v1.0-smoke" / "sample.json") as f:
+        samples = json.load(f)
+    with open(root / "v1.0-smoke" / "scene.json") as f:
+        scene_names = {s["token"]: s["name"] for s in json.load(f)}
+    for i, s in enumerate(samples[1:]):
+        labels = numpy.load(root / "gts" / scene_names[s["scene_token"]] / s["token"] / "labels.npz")
+        sem = numpy.roll(labels["semantics"], 2 + i % 3, axis=0)
+        d = pred / s["token"]
+        d.mkdir(parents=True)
+        numpy.savez(d / "occ.npz", semantics=sem, semantics_1s=sem, semantics_2s=sem, semantics_3s=sem)
+        with open(d / "traj.json", "w") as f:
+            json.dump({"trajectory": [[2.0 * (k + 1), 0.1 * k] for k in range(6)]}, f)
+    common = dict(dataroot=str(root), version="v1.0-smoke", split="all", copy_paste=True)
+    tables = occloop.score(str(pred), out=str(base / "py"), log_level="warn", **common)
+    subprocess.run([CLI, "--log-level", "warn", "score", str(pred), "--dataroot", str(root), "--version",
+                    "v1.0-smoke", "--split", "all", "--copy-paste", "--out", str(base / "cli")],
+                   check=True, capture_output=True)
+    return tables, base
+
+
+def test_score_returns_tables_json_equal_to_the_cli(scored):
+    tables, base = scored
+    with open(base / "py" / "tables.json") as f:
+        assert tables == json.load(f)
+    assert (base / "py" / "tables.json").read_bytes() == (base / "cli" / "tables.json").read_bytes()
+    assert (base / "py" / "tables.md").read_bytes() == (base / "cli" / "tables.md").read_bytes()
+    assert tables["model"].startswith("score:")
