@@ -12,7 +12,8 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
 endif()
 
 # Target occloop_python (the CLI is target occloop); the module's name is occloop.
-pybind11_add_module(occloop_python MODULE occloop_module.cc ${OCCLOOP_ROOT}/apps/loop_args.cc)
+# NO_EXTRAS: no LTO or strip (the link is otherwise ~40 s of serial LTRANS on every runner change).
+pybind11_add_module(occloop_python MODULE NO_EXTRAS occloop_module.cc ${OCCLOOP_ROOT}/apps/loop_args.cc)
 set_target_properties(occloop_python PROPERTIES
   OUTPUT_NAME occloop
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
