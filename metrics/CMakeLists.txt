@@ -11,6 +11,7 @@ target_link_libraries(occloop_occupancy_metrics PUBLIC occloop_core nlohmann_jso
 add_library(occloop_metrics
   aggregate.cc
   closed_loop.cc
+  metric_catalog.cc
   open_loop.cc
   ray_iou.cc
   regression.cc)

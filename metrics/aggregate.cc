@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iomanip>
 #include <map>
 #include <random>
@@ -9,6 +10,7 @@
 
 #include "core/hash.h"
 #include "metrics/json_number.h"
+#include "metrics/metric_catalog.h"
 
 namespace occloop {
 
@@ -50,34 +52,35 @@ double ReadNumber(const nlohmann::json& metrics, const std::string& key) {
   return kNaN;
 }
 
-double PerRunValue(const SuiteMetricDefinition& d, const nlohmann::json& metrics) {
-  if (d.pooled) {
-    const double num = ReadNumber(metrics, d.numerator_key), den = ReadNumber(metrics, d.denominator_key);
+double PerRunValue(const MetricDecl& d, const nlohmann::json& metrics) {
+  if (d.aggregation == Aggregation::kPooled) {
+    const double num = ReadNumber(metrics, d.source->name), den = ReadNumber(metrics, d.denominator->name);
     return den > 0 ? num / den * d.scale : kNaN;
   }
-  const double v = ReadNumber(metrics, d.key);
+  const char* key = SourceOf(d).name;
+  const double v = ReadNumber(metrics, key);
   if (std::isnan(v)) {
     // A TTC that was never finite is "no violation", not "unknown".
-    if (d.indicator == SuiteMetricDefinition::Indicator::kBelow && metrics.is_object() && metrics.contains(d.key)) {
-      return 0.0;
-    }
+    if (d.aggregation == Aggregation::kBelow && metrics.is_object() && metrics.contains(key)) return 0.0;
     return kNaN;
   }
-  switch (d.indicator) {
-    case SuiteMetricDefinition::Indicator::kNone: return v;
-    case SuiteMetricDefinition::Indicator::kAtLeastOne: return v >= 1.0 ? 1.0 : 0.0;
-    case SuiteMetricDefinition::Indicator::kBelow: return v < d.threshold ? 1.0 : 0.0;
+  switch (d.aggregation) {
+    case Aggregation::kNone:
+    case Aggregation::kMean:
+    case Aggregation::kPooled: return v;
+    case Aggregation::kAtLeastOne: return v >= 1.0 ? 1.0 : 0.0;
+    case Aggregation::kBelow: return v < d.threshold ? 1.0 : 0.0;
   }
   return v;
 }
 
-Estimate EstimateMetric(const SuiteMetricDefinition& d, const std::vector<const RunRecord*>& runs,
+Estimate EstimateMetric(const MetricDecl& d, const std::vector<const RunRecord*>& runs,
                         const AggregateOptions& options, const std::string& group) {
   const uint64_t seed = options.bootstrap_seed ^ Fnv1a64(group + "/" + d.name);
-  if (d.pooled) {
+  if (d.aggregation == Aggregation::kPooled) {
     std::vector<double> num, den;
     for (const RunRecord* r : runs) {
-      const double a = ReadNumber(r->metrics, d.numerator_key), b = ReadNumber(r->metrics, d.denominator_key);
+      const double a = ReadNumber(r->metrics, d.source->name), b = ReadNumber(r->metrics, d.denominator->name);
       if (std::isnan(a) || std::isnan(b)) continue;
       num.push_back(a);
       den.push_back(b);
@@ -92,13 +95,13 @@ Estimate EstimateMetric(const SuiteMetricDefinition& d, const std::vector<const 
 nlohmann::json MetricsJson(const std::vector<const RunRecord*>& ok_runs, const AggregateOptions& options,
                            const std::string& group) {
   nlohmann::json out = nlohmann::json::object();
-  for (const auto& d : SuiteMetricDefinitions()) {
-    const Estimate e = EstimateMetric(d, ok_runs, options, group);
-    out[d.name] = {{"n", e.n},
-                   {"mean", Num(e.mean)},
-                   {"ci_low", Num(e.ci_low)},
-                   {"ci_high", Num(e.ci_high)},
-                   {"higher_is_better", d.higher_is_better}};
+  for (const MetricDecl* d : SuiteMetrics()) {
+    const Estimate e = EstimateMetric(*d, ok_runs, options, group);
+    out[d->name] = {{"n", e.n},
+                    {"mean", Num(e.mean)},
+                    {"ci_low", Num(e.ci_low)},
+                    {"ci_high", Num(e.ci_high)},
+                    {"higher_is_better", d->higher_is_better}};
   }
   return out;
 }
@@ -128,57 +131,6 @@ std::string Fixed(const nlohmann::json& v, int precision) {
 }
 
 }  // namespace
-
-const std::vector<SuiteMetricDefinition>& SuiteMetricDefinitions() {
-  using I = SuiteMetricDefinition::Indicator;
-  auto mean = [](std::string name, std::string key, bool higher_better, I ind = I::kNone, double thr = 0.0) {
-    SuiteMetricDefinition d;
-    d.name = std::move(name);
-    d.key = std::move(key);
-    d.higher_is_better = higher_better;
-    d.indicator = ind;
-    d.threshold = thr;
-    return d;
-  };
-  auto pooled = [](std::string name, std::string num, std::string den, double scale, bool higher_better) {
-    SuiteMetricDefinition d;
-    d.name = std::move(name);
-    d.pooled = true;
-    d.numerator_key = std::move(num);
-    d.denominator_key = std::move(den);
-    d.scale = scale;
-    d.higher_is_better = higher_better;
-    return d;
-  };
-  static const std::vector<SuiteMetricDefinition> defs = {
-      mean("collision_rate", "at_fault_collisions", false, I::kAtLeastOne),
-      mean("at_fault_collisions", "at_fault_collisions", false),
-      pooled("at_fault_collisions_per_100km", "at_fault_collisions", "distance_driven_m", 1e5, false),
-      mean("offroad_rate", "offroad", false),
-      mean("progress_m", "progress_m", true),
-      mean("progress_ratio", "progress_ratio", true),
-      mean("route_completion", "route_completion", true),
-      mean("red_light_violations", "red_light_violations", false),
-      mean("comfort_rate", "comfortable", true),
-      mean("ttc_violation_rate", "min_ttc_s", false, I::kBelow, 0.95),
-      mean("ade_m", "ade_m", false),
-      mean("fde_m", "fde_m", false),
-      pooled("gate_rejection_rate", "gate_rejections", "decisions", 1.0, false),
-      pooled("fallback_success_rate", "fallback_successes", "gate_rejections", 1.0, true),
-      mean("emergency_stops", "emergency_stops", false),
-      mean("driving_score", "driving_score", true),
-      mean("distance_driven_m", "distance_driven_m", true),
-      // Online occupancy scores of model runs (runner/decision_sensors.h); absent (n = 0) otherwise.
-      mean("occupancy_miou", "occupancy_miou", true),
-      mean("occupancy_iou", "occupancy_iou", true),
-      mean("forecast_miou_1s", "forecast_miou_1s", true),
-      mean("forecast_miou_2s", "forecast_miou_2s", true),
-      mean("forecast_miou_3s", "forecast_miou_3s", true),
-      mean("forecast_miou_avg", "forecast_miou_avg", true),
-      mean("model_failures", "model_failures", false),
-  };
-  return defs;
-}
 
 Estimate BootstrapMean(const std::vector<double>& all_values, const AggregateOptions& options, uint64_t seed) {
   std::vector<double> values;
@@ -245,7 +197,7 @@ nlohmann::json BuildSuiteSummary(const std::vector<RunRecord>& runs, const Aggre
     }
     nlohmann::json values = nlohmann::json::object();
     if (r.ok) {
-      for (const auto& d : SuiteMetricDefinitions()) values[d.name] = Num(PerRunValue(d, r.metrics));
+      for (const MetricDecl* d : SuiteMetrics()) values[d->name] = Num(PerRunValue(*d, r.metrics));
     }
     rows.push_back({{"run_id", r.run_id},
                     {"scenario", r.scenario},
@@ -272,21 +224,16 @@ nlohmann::json BuildSuiteSummary(const std::vector<RunRecord>& runs, const Aggre
 }
 
 std::string SuiteSummaryCsv(const std::vector<RunRecord>& runs) {
-  static const char* kColumns[] = {"at_fault_collisions", "collision_count", "distance_driven_m",
-                                   "at_fault_collisions_per_100km", "offroad", "offroad_time_s", "progress_m",
-                                   "progress_ratio", "route_completion", "red_light_violations", "min_ttc_s",
-                                   "comfortable", "ade_m", "fde_m", "decisions", "gate_rejections",
-                                   "fallback_successes", "emergency_stops", "driving_score", "duration_s"};
   std::ostringstream os;
   os << "run_id,scenario,scenario_type,seed,status,error";
-  for (const char* c : kColumns) os << "," << c;
+  for (const MetricDecl* c : metric::kCsvColumns) os << "," << c->name;
   os << "\n";
   for (const RunRecord& r : runs) {
     os << CsvField(r.run_id) << "," << CsvField(r.scenario) << "," << CsvField(r.scenario_type) << "," << r.seed
        << "," << (r.ok ? "ok" : "failed") << "," << CsvField(r.error);
-    for (const char* c : kColumns) {
+    for (const MetricDecl* c : metric::kCsvColumns) {
       os << ",";
-      if (r.ok) os << FormatNumber(ReadNumber(r.metrics, c));
+      if (r.ok) os << FormatNumber(ReadNumber(r.metrics, c->name));
     }
     os << "\n";
   }
@@ -304,24 +251,25 @@ std::string SuiteSummaryTable(const nlohmann::json& summary) {
   os << std::left << std::setw(32) << "metric" << std::right << std::setw(12) << "mean" << std::setw(26)
      << "95% CI" << std::setw(6) << "n" << "\n";
   if (summary.contains("metrics")) {
-    for (const auto& d : SuiteMetricDefinitions()) {
-      if (!summary["metrics"].contains(d.name)) continue;
-      const auto& m = summary["metrics"][d.name];
+    for (const MetricDecl* d : SuiteMetrics()) {
+      if (!summary["metrics"].contains(d->name)) continue;
+      const auto& m = summary["metrics"][d->name];
       const std::string ci = "[" + Fixed(m["ci_low"], 4) + ", " + Fixed(m["ci_high"], 4) + "]";
-      os << std::left << std::setw(32) << d.name << std::right << std::setw(12) << Fixed(m["mean"], 4)
+      os << std::left << std::setw(32) << d->name << std::right << std::setw(12) << Fixed(m["mean"], 4)
          << std::setw(26) << ci << std::setw(6) << m.value("n", 0) << "\n";
     }
   }
   if (summary.contains("by_type") && !summary["by_type"].empty()) {
-    os << "\n" << std::left << std::setw(32) << "scenario type" << std::right << std::setw(6) << "runs"
-       << std::setw(16) << "collision_rate" << std::setw(18) << "route_completion" << std::setw(15)
-       << "driving_score" << "\n";
+    // Each column two wider than its metric's name.
+    auto width = [](const MetricDecl* d) { return static_cast<int>(std::strlen(d->name)) + 2; };
+    os << "\n" << std::left << std::setw(32) << "scenario type" << std::right << std::setw(6) << "runs";
+    for (const MetricDecl* d : metric::kTerminalByTypeColumns) os << std::setw(width(d)) << d->name;
+    os << "\n";
     for (const auto& [type, t] : summary["by_type"].items()) {
       const auto& m = t["metrics"];
-      os << std::left << std::setw(32) << type << std::right << std::setw(6) << t.value("runs_ok", 0)
-         << std::setw(16) << Fixed(m["collision_rate"]["mean"], 3) << std::setw(18)
-         << Fixed(m["route_completion"]["mean"], 3) << std::setw(15) << Fixed(m["driving_score"]["mean"], 3)
-         << "\n";
+      os << std::left << std::setw(32) << type << std::right << std::setw(6) << t.value("runs_ok", 0);
+      for (const MetricDecl* d : metric::kTerminalByTypeColumns) os << std::setw(width(d)) << Fixed(m[d->name]["mean"], 3);
+      os << "\n";
     }
   }
   return os.str();
@@ -341,14 +289,15 @@ std::string SuiteComparisonTable(const nlohmann::json& summary, const nlohmann::
   if (!summary.contains("metrics") || !reference.contains("metrics")) return os.str();
   const nlohmann::json& a = summary["metrics"];
   const nlohmann::json& b = reference["metrics"];
-  for (const auto& d : SuiteMetricDefinitions()) {
+  for (const MetricDecl* dp : SuiteMetrics()) {
+    const MetricDecl& d = *dp;
     if (!a.contains(d.name) || !b.contains(d.name)) continue;
     const nlohmann::json& ma = a[d.name];
     const nlohmann::json& mb = b[d.name];
     if (!ma["mean"].is_number() && !mb["mean"].is_number()) continue;  // measured by neither
     const bool both = ma["mean"].is_number() && mb["mean"].is_number();
     const std::string delta = both ? Fixed(ma["mean"].get<double>() - mb["mean"].get<double>(), 4) : "-";
-    os << std::left << std::setw(32) << (d.name + (d.higher_is_better ? " (+)" : " (-)")) << std::right
+    os << std::left << std::setw(32) << (std::string(d.name) + (d.higher_is_better ? " (+)" : " (-)")) << std::right
        << std::setw(28) << cell(ma) << std::setw(28) << cell(mb) << std::setw(10) << delta << "\n";
   }
   return os.str();

@@ -15,17 +15,15 @@
 //     "runs": [{"run_id", "scenario", "scenario_type", "seed", "status", "error",
 //               "values": {"<metric>": per-run value or null, ...}}, ...]   (input order)
 //   }
-// Metrics (SuiteMetricDefinitions()): per-run means of collision_rate (1 if
-// the run had >= 1 at-fault collision), at_fault_collisions, offroad_rate,
-// progress_m, progress_ratio, route_completion, red_light_violations,
-// comfort_rate, ttc_violation_rate (min TTC < 0.95 s, nuPlan's bound), ade_m,
-// fde_m, emergency_stops, driving_score, distance_driven_m; and pooled ratios
-// (sum of numerators over sum of denominators, the bootstrap resampling runs)
-// at_fault_collisions_per_100km, gate_rejection_rate, fallback_success_rate;
-// and for model runs the per-run means of occupancy_miou, occupancy_iou,
-// forecast_miou_1s/2s/3s/avg and model_failures (n = 0 for runs without them).
-// A run whose value is null (e.g. ade_m without an expert) is left out of that
-// metric's n.
+// Metrics: the suite metrics of metrics/metric_catalog.h (SuiteMetrics(), in
+// its order), each estimated as its declaration says: the per-run mean of a
+// per-run field (bool -> 0/1), of an indicator on one (collision_rate: >= 1
+// at-fault collision; ttc_violation_rate: min TTC < 0.95 s, nuPlan's bound),
+// or a pooled ratio (sum of numerators over sum of denominators, the
+// bootstrap resampling runs). Model-run scores are n = 0 for runs without
+// them. A run whose value is null (e.g. ade_m without an expert) is left out
+// of that metric's n. summary.csv's columns and the terminal tables are the
+// catalog's kCsvColumns, kTerminalByTypeColumns.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -52,22 +50,6 @@ struct AggregateOptions {
   uint64_t bootstrap_seed = 20240601;
   double confidence = 0.95;
 };
-
-/// How one suite metric is read from a run's metrics JSON.
-struct SuiteMetricDefinition {
-  std::string name;
-  bool higher_is_better = false;
-  /// Per-run mean: `key` read as a number (bool -> 0/1); with `indicator_*`
-  /// set, the value is 1 when the number compares true, else 0.
-  /// Pooled ratio: sum(numerator_key) / sum(denominator_key) * scale.
-  bool pooled = false;
-  std::string key, numerator_key, denominator_key;
-  double scale = 1.0;
-  enum class Indicator { kNone, kAtLeastOne, kBelow } indicator = Indicator::kNone;
-  double threshold = 0.0;
-};
-
-const std::vector<SuiteMetricDefinition>& SuiteMetricDefinitions();
 
 /// Mean and percentile bootstrap interval of the per-run values (NaN skipped).
 struct Estimate {

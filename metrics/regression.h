@@ -20,13 +20,15 @@
 #include <string>
 #include <vector>
 
+#include "metrics/metric_catalog.h"
+
 namespace occloop {
 
 struct RegressionCheckOptions {
   std::string baseline_path;
   std::string candidate_path;
   double tolerance = 0.02;
-  std::vector<std::string> metrics = {"collision_rate"};
+  std::vector<std::string> metrics = {metric::kDefaultCheckMetric->name};
   bool allow_failed_runs = false;
 };
 
