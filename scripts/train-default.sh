@@ -1,17 +1,22 @@
 #!/usr/bin/env bash
 # Reproduces the shipped PreWorld-small (models/preworld-small/) from nothing:
 #   gen (train suite -> training tree, default suite -> held-out tree)
-#   -> pre-train (2D labels) -> fine-tune (3D labels) -> evaluate
-#   (open loop against Copy&Paste and the output grid's ceiling, closed loop on the default suite).
+#   -> pre-train (2D labels) -> fine-tune (3D labels)
+#   -> calibrate (the occupancy decision margin occ_head.free_logit_margin:
+#      the one of MARGINS with the best closed-loop driving score on the
+#      validation suite, scenarios/suites/val.yaml, written into the checkpoint)
+#   -> evaluate (open loop against Copy&Paste and the output grid's ceiling,
+#      closed loop on the default suite).
 # Each stage resumes where a previous run of this script stopped (checkpoints
 # after every epoch; `occloop train --resume`), so it may span sessions.
 #
-#   scripts/train-default.sh [--stage gen|pretrain|finetune|eval|all]
+#   scripts/train-default.sh [--stage gen|pretrain|finetune|calibrate|eval|all]
 #
 # Environment: BUILD_DIR (build), DATA (data), OUT (models/preworld-small),
 # RUNS (runs), JOBS (2), CONFIG (model/configs/small.yaml),
 # PRETRAIN_EPOCHS / FINETUNE_EPOCHS (the config's when unset), TIME_LIMIT
-# (seconds per training stage: stop with a checkpoint, run again to continue).
+# (seconds per training stage: stop with a checkpoint, run again to continue),
+# MARGINS ("0 1 2 3 4 8", logits).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export SUMO_HOME=${SUMO_HOME:-/usr/share/sumo}
@@ -23,7 +28,7 @@ JOBS=${JOBS:-2}
 CONFIG=${CONFIG:-model/configs/small.yaml}
 STAGE=all
 if [ "${1:-}" = "--stage" ]; then STAGE=${2:?--stage needs a value}; fi
-case "$STAGE" in gen|pretrain|finetune|eval|all) ;; *) echo "train-default: unknown stage '$STAGE'" >&2; exit 2 ;; esac
+case "$STAGE" in gen|pretrain|finetune|calibrate|eval|all) ;; *) echo "train-default: unknown stage '$STAGE'" >&2; exit 2 ;; esac
 [ -x "$B" ] || { echo "train-default: $B not built (make build)" >&2; exit 2; }
 mkdir -p "$OUT" "$RUNS"
 RES=$(awk '/^image_width:/{w=$2} /^image_height:/{h=$2} END{print w "x" h}' "$CONFIG")
@@ -50,6 +55,21 @@ if [ "$STAGE" = finetune ] || [ "$STAGE" = all ]; then
     ${TIME_LIMIT:+--time-limit "$TIME_LIMIT"} | tee "$LOG"
   stopped fine-tuning
   cp "$OUT/finetune.ckpt" "$OUT/preworld-small.ckpt"
+fi
+if [ "$STAGE" = calibrate ] || [ "$STAGE" = all ]; then
+  best=""; best_score=-1
+  for m in ${MARGINS:-0 1 2 3 4 8}; do
+    dir="$RUNS/calibrate-margin-$m"
+    [ -f "$dir/summary.json" ] || run "$B" run scenarios/suites/val.yaml \
+      --model "preworld:$OUT/finetune.ckpt,free_logit_margin=$m" -j "$JOBS" --out "$dir" >/dev/null || true
+    score=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["metrics"]["driving_score"]["mean"])' "$dir/summary.json")
+    echo "calibrate: free_logit_margin $m: val driving score $score" >&2
+    if python3 -c 'import sys; sys.exit(0 if float(sys.argv[1]) > float(sys.argv[2]) else 1)' "$score" "$best_score"; then
+      best=$m; best_score=$score
+    fi
+  done
+  run "$B" checkpoint "$OUT/finetune.ckpt" --set "occ_head.free_logit_margin=$best" --out "$OUT/preworld-small.ckpt"
+  echo "calibrate: shipped free_logit_margin $best (val driving score $best_score)" >&2
 fi
 if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
   GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$CONFIG")
