@@ -61,6 +61,7 @@ add_subdirectory(openloop)
 add_subdirectory(plot)
 add_subdirectory(runner)
 add_subdirectory(apps)
+add_subdirectory(fixtures)  # scenes for tests and benchmarks (nothing in the product links it)
 
 if(OCCLOOP_BUILD_TESTS)
   enable_testing()

@@ -66,7 +66,7 @@ endforeach()
 find_program(OCCLOOP_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME function_lengths
   COMMAND ${OCCLOOP_PYTHON3} ${OCCLOOP_ROOT}/scripts/function-lengths.py --limit 120
-          apps bench core datasets metrics model openloop planner plot python render runner scenarios sim
+          apps bench core datasets fixtures metrics model openloop planner plot python render runner scenarios sim
   WORKING_DIRECTORY ${OCCLOOP_ROOT})
 
 # scripts/slurm-array.sh against a real single-node Slurm the test starts

@@ -16,7 +16,7 @@
 #include "model/preworld_internal.h"
 #include "model/threads.h"
 #include "model/trainer.h"
-#include "tests/model/synthetic_scene.h"
+#include "fixtures/synthetic_sample.h"
 
 namespace occloop::model {
 namespace {

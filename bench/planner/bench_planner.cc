@@ -10,7 +10,7 @@
 
 #include "planner/fallback_planner.h"
 #include "planner/safety_gate.h"
-#include "tests/planner/scene_util.h"
+#include "fixtures/planner_scenes.h"
 
 namespace occloop {
 namespace {

@@ -1,10 +1,10 @@
 // Rendering and voxelisation throughput on the test street of
-// tests/render/test_scene.h:  build-*/bench/render/bench_render
+// fixtures/street_scene.h:  build-*/bench/render/bench_render
 #include <benchmark/benchmark.h>
 
 #include "render/rasteriser.h"
 #include "render/voxeliser.h"
-#include "tests/render/test_scene.h"
+#include "fixtures/street_scene.h"
 
 namespace occloop {
 namespace {

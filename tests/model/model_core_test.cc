@@ -20,7 +20,7 @@
 #include "model/registry.h"
 #include "model/threads.h"
 #include "model/trainer.h"
-#include "tests/model/synthetic_scene.h"
+#include "fixtures/synthetic_sample.h"
 #include "tests/test_util.h"
 
 namespace occloop::model {

@@ -16,7 +16,7 @@
 #include "model/preworld_net.h"
 #include "model/trainer.h"
 #include "model/world_model.h"
-#include "tests/model/synthetic_scene.h"
+#include "fixtures/synthetic_sample.h"
 #include "tests/test_util.h"
 
 namespace occloop::model {

@@ -6,12 +6,12 @@
 
 #include <cmath>
 
-#include "tests/planner/scene_util.h"
+#include "fixtures/planner_scenes.h"
 
 namespace occloop {
 namespace {
 
-// A box standing on the ground (tests/planner/scene_util.h).
+// A box standing on the ground (fixtures/planner_scenes.h).
 Box MakeBox(double x, double y, double yaw, double length, double width, double height = 1.5) {
   return testing::GroundBox(x, y, yaw, length, width, height);
 }

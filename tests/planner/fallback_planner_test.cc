@@ -8,7 +8,7 @@
 #include "planner/collision.h"
 #include "planner/gated_planner.h"
 #include "planner/tracker.h"
-#include "tests/planner/scene_util.h"
+#include "fixtures/planner_scenes.h"
 
 namespace occloop {
 namespace {

@@ -6,7 +6,7 @@
 
 #include "planner/collision.h"
 #include "planner/tracker.h"
-#include "tests/planner/scene_util.h"
+#include "fixtures/planner_scenes.h"
 
 namespace occloop {
 namespace {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "planner/gated_planner.h"
-#include "tests/planner/scene_util.h"
+#include "fixtures/planner_scenes.h"
 
 namespace occloop {
 namespace {

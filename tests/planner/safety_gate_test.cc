@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "tests/planner/scene_util.h"
+#include "fixtures/planner_scenes.h"
 
 namespace occloop {
 namespace {

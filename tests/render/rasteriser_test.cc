@@ -8,7 +8,7 @@
 
 #include "render/contact_sheet.h"
 #include "render/voxeliser.h"
-#include "tests/render/test_scene.h"
+#include "fixtures/street_scene.h"
 
 namespace occloop {
 namespace {

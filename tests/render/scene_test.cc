@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "tests/render/test_scene.h"
+#include "fixtures/street_scene.h"
 
 namespace occloop {
 namespace {

@@ -8,7 +8,7 @@
 #include <map>
 
 #include "render/rasteriser.h"
-#include "tests/render/test_scene.h"
+#include "fixtures/street_scene.h"
 
 namespace occloop {
 namespace {
