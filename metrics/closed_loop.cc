@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/time_base.h"
 #include "metrics/json_number.h"
+#include "metrics/metric_catalog.h"
 #include "planner/collision.h"
 #include "planner/fallback_planner.h"
 
@@ -568,41 +569,41 @@ nlohmann::json ClosedLoopMetrics::ToJson() const {
   nlohmann::json j;
   nlohmann::json events = nlohmann::json::array();
   for (const auto& e : collisions) events.push_back(e.ToJson());
-  j["collisions"] = std::move(events);
-  j["collision_count"] = static_cast<int>(collisions.size());
-  j["at_fault_collisions"] = at_fault_collisions;
-  j["at_fault_pedestrian_collisions"] = at_fault_pedestrian_collisions;
-  j["at_fault_vehicle_collisions"] = at_fault_vehicle_collisions;
-  j["at_fault_static_collisions"] = at_fault_static_collisions;
-  j["distance_driven_m"] = Num(distance_driven_m);
-  j["at_fault_collisions_per_100km"] = Num(at_fault_collisions_per_100km);
-  j["offroad"] = offroad;
-  j["offroad_events"] = offroad_events;
-  j["offroad_time_s"] = Num(offroad_time_s);
-  j["route_length_m"] = Num(route_length_m);
-  j["progress_m"] = Num(progress_m);
-  j["progress_ratio"] = Num(progress_ratio);
-  j["route_completion"] = Num(route_completion);
-  j["red_light_violations"] = red_light_violations;
-  j["min_ttc_s"] = Num(min_ttc_s);
-  j["comfortable"] = comfortable;
-  j["max_abs_accel_mps2"] = Num(max_abs_accel_mps2);
-  j["max_abs_jerk_mps3"] = Num(max_abs_jerk_mps3);
-  j["max_abs_yaw_rate_rps"] = Num(max_abs_yaw_rate_rps);
-  j["ade_m"] = ade_m ? Num(*ade_m) : nlohmann::json(nullptr);
-  j["fde_m"] = fde_m ? Num(*fde_m) : nlohmann::json(nullptr);
-  j["decisions"] = decisions;
-  j["gate_rejections"] = gate_rejections;
-  j["gate_rejection_rate"] = decisions > 0 ? Num(static_cast<double>(gate_rejections) / decisions) : nlohmann::json(nullptr);
+  j[metric::kCollisions.name] = std::move(events);
+  j[metric::kCollisionCount.name] = static_cast<int>(collisions.size());
+  j[metric::kAtFaultCollisions.name] = at_fault_collisions;
+  j[metric::kAtFaultPedestrianCollisions.name] = at_fault_pedestrian_collisions;
+  j[metric::kAtFaultVehicleCollisions.name] = at_fault_vehicle_collisions;
+  j[metric::kAtFaultStaticCollisions.name] = at_fault_static_collisions;
+  j[metric::kDistanceDriven.name] = Num(distance_driven_m);
+  j[metric::kAtFaultCollisionsPer100km.name] = Num(at_fault_collisions_per_100km);
+  j[metric::kOffroad.name] = offroad;
+  j[metric::kOffroadEvents.name] = offroad_events;
+  j[metric::kOffroadTime.name] = Num(offroad_time_s);
+  j[metric::kRouteLength.name] = Num(route_length_m);
+  j[metric::kProgress.name] = Num(progress_m);
+  j[metric::kProgressRatio.name] = Num(progress_ratio);
+  j[metric::kRouteCompletion.name] = Num(route_completion);
+  j[metric::kRedLightViolations.name] = red_light_violations;
+  j[metric::kMinTtc.name] = Num(min_ttc_s);
+  j[metric::kComfortable.name] = comfortable;
+  j[metric::kMaxAbsAccel.name] = Num(max_abs_accel_mps2);
+  j[metric::kMaxAbsJerk.name] = Num(max_abs_jerk_mps3);
+  j[metric::kMaxAbsYawRate.name] = Num(max_abs_yaw_rate_rps);
+  j[metric::kAde.name] = ade_m ? Num(*ade_m) : nlohmann::json(nullptr);
+  j[metric::kFde.name] = fde_m ? Num(*fde_m) : nlohmann::json(nullptr);
+  j[metric::kDecisions.name] = decisions;
+  j[metric::kGateRejections.name] = gate_rejections;
+  j[metric::kGateRejectionRate.name] = decisions > 0 ? Num(static_cast<double>(gate_rejections) / decisions) : nlohmann::json(nullptr);
   nlohmann::json reasons = nlohmann::json::object();
   for (const auto& [reason, n] : gate_rejection_reasons) reasons[reason.empty() ? "unspecified" : reason] = n;
-  j["gate_rejection_reasons"] = std::move(reasons);
-  j["fallback_successes"] = fallback_successes;
-  j["fallback_success_rate"] =
+  j[metric::kGateRejectionReasons.name] = std::move(reasons);
+  j[metric::kFallbackSuccesses.name] = fallback_successes;
+  j[metric::kFallbackSuccessRate.name] =
       gate_rejections > 0 ? Num(static_cast<double>(fallback_successes) / gate_rejections) : nlohmann::json(nullptr);
-  j["emergency_stops"] = emergency_stops;
-  j["driving_score"] = Num(driving_score);
-  j["duration_s"] = Num(duration_s);
+  j[metric::kEmergencyStops.name] = emergency_stops;
+  j[metric::kDrivingScore.name] = Num(driving_score);
+  j[metric::kDuration.name] = Num(duration_s);
   return j;
 }
 

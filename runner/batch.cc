@@ -26,6 +26,7 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "core/time_base.h"
+#include "metrics/metric_catalog.h"
 #include "model/torch_backend.h"
 #include "runner/episode.h"
 #include "runner/model_fault.h"
@@ -223,7 +224,7 @@ std::string FormatSeconds(double s) {
 
 double SimulatedSeconds(const EpisodeResult& r) {
   if (!r.ok || !r.metrics.is_object()) return 0.0;
-  auto it = r.metrics.find("duration_s");
+  auto it = r.metrics.find(metric::kDuration.name);
   return it != r.metrics.end() && it->is_number() ? it->get<double>() : 0.0;
 }
 

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "metrics/metric_catalog.h"
+
 namespace occloop {
 
 namespace {
@@ -216,16 +218,16 @@ void OccupancyScorer::AddToMetrics(nlohmann::json* metrics) const {
   nlohmann::json& m = *metrics;
   const bool cur = current_.samples() > 0;
   const bool fc = forecast_.horizon(0).samples() > 0;
-  m["occupancy_samples"] = current_.samples();
-  m["occupancy_miou"] = cur ? NumOrNull(current_.MeanIoU()) : nlohmann::json(nullptr);
-  m["occupancy_iou"] = cur ? NumOrNull(current_.GeometricIoU()) : nlohmann::json(nullptr);
-  m["forecast_samples"] = forecast_.horizon(0).samples();
-  const char* names[3] = {"forecast_miou_1s", "forecast_miou_2s", "forecast_miou_3s"};
-  for (int h = 0; h < 3; ++h) m[names[h]] = fc ? NumOrNull(forecast_.MeanIoUAt(h)) : nlohmann::json(nullptr);
-  m["forecast_miou_avg"] = fc ? NumOrNull(forecast_.AvgMeanIoU()) : nlohmann::json(nullptr);
-  m["forecast_iou_avg"] = fc ? NumOrNull(forecast_.AvgIoU()) : nlohmann::json(nullptr);
-  m["occupancy"] = current_.ToJson();
-  m["forecast"] = forecast_.ToJson();
+  m[metric::kOccupancySamples.name] = current_.samples();
+  m[metric::kOccupancyMiou.name] = cur ? NumOrNull(current_.MeanIoU()) : nlohmann::json(nullptr);
+  m[metric::kOccupancyIou.name] = cur ? NumOrNull(current_.GeometricIoU()) : nlohmann::json(nullptr);
+  m[metric::kForecastSamples.name] = forecast_.horizon(0).samples();
+  const MetricDecl* names[3] = {&metric::kForecastMiou1s, &metric::kForecastMiou2s, &metric::kForecastMiou3s};
+  for (int h = 0; h < 3; ++h) m[names[h]->name] = fc ? NumOrNull(forecast_.MeanIoUAt(h)) : nlohmann::json(nullptr);
+  m[metric::kForecastMiouAvg.name] = fc ? NumOrNull(forecast_.AvgMeanIoU()) : nlohmann::json(nullptr);
+  m[metric::kForecastIouAvg.name] = fc ? NumOrNull(forecast_.AvgIoU()) : nlohmann::json(nullptr);
+  m[metric::kOccupancy.name] = current_.ToJson();
+  m[metric::kForecast.name] = forecast_.ToJson();
 }
 
 }  // namespace occloop

@@ -17,6 +17,7 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "core/time_base.h"
+#include "metrics/metric_catalog.h"
 #include "model/world_model.h"
 #include "planner/fallback_planner.h"
 #include "planner/planner.h"
@@ -487,7 +488,7 @@ EpisodeResult RunEpisode(const EpisodeOptions& options, EpisodeTiming* timing_ou
     result.metrics = loop.metrics.ToJson();
     if (loop.scored) {
       loop.scorer.AddToMetrics(&result.metrics);
-      result.metrics["model_failures"] = loop.model_failures;
+      result.metrics[metric::kModelFailures.name] = loop.model_failures;
     }
     result.sim_warnings = loop.sim_warnings;
     step_lines = std::move(loop.step_lines);

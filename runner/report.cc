@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/io.h"
+#include "metrics/metric_catalog.h"
 #include "plot/svg.h"
 #include "runner/scenario_page.h"
 
@@ -17,11 +18,6 @@ nlohmann::json Get(const nlohmann::json& j, const std::string& key) {
   auto it = j.find(key);
   return it == j.end() ? nlohmann::json(nullptr) : *it;
 }
-
-const char* kRunColumns[] = {"at_fault_collisions", "offroad",          "route_completion",  "progress_m",
-                             "driving_score",       "gate_rejections",  "emergency_stops",   "ade_m",
-                             "occupancy_miou",      "occupancy_iou",    "forecast_miou_1s",  "forecast_miou_2s",
-                             "forecast_miou_3s"};
 
 double Value(const nlohmann::json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
 
@@ -120,14 +116,14 @@ std::string ReportHtml(const std::string& out_dir, const RunConfig& config, cons
   h += "</table>\n";
   h += SuitePlots(summary);
   h += "<h2>Runs</h2>\n<table>\n<tr><th class=\"l\">run</th><th class=\"l\">type</th><th class=\"l\">status</th>";
-  for (const char* c : kRunColumns) h += std::string("<th>") + c + "</th>";
+  for (const MetricDecl* c : metric::kReportRunColumns) h += std::string("<th>") + c->name + "</th>";
   h += "<th class=\"l\">video</th></tr>\n";
   for (const EpisodeResult& r : results) {
     const std::string page_rel = "scenarios/" + r.id.run_id + "/index.html";
     h += std::string("<tr") + (r.ok ? "" : " class=\"failed\"") + "><td class=\"l\"><a href=\"" + plot::Escape(page_rel) +
          "\">" + plot::Escape(r.id.run_id) + "</a></td><td class=\"l\">" + plot::Escape(r.id.scenario_type) + "</td><td class=\"l\">" +
          (r.ok ? std::string("ok") : "failed: " + plot::Escape(r.error)) + "</td>";
-    for (const char* c : kRunColumns) h += "<td>" + HtmlNumber(Get(r.metrics, c)) + "</td>";
+    for (const MetricDecl* c : metric::kReportRunColumns) h += "<td>" + HtmlNumber(Get(r.metrics, c->name)) + "</td>";
     const std::string video_rel = "scenarios/" + r.id.run_id + "/video.mp4";
     if (FileExists((std::filesystem::path(out_dir) / video_rel).string())) {
       h += "<td class=\"l\"><a href=\"" + plot::Escape(video_rel) + "\">video.mp4</a></td>";

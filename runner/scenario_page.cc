@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/io.h"
+#include "metrics/metric_catalog.h"
 #include "planner/fallback_planner.h"
 #include "plot/svg.h"
 #include "runner/report.h"
@@ -91,15 +92,10 @@ std::string IdentityTable(const RunConfig& config, const EpisodeResult& r) {
   return h + "</table>\n";
 }
 
-const char* kKeyMetrics[] = {"route_completion", "driving_score",     "progress_m",        "distance_driven_m",
-                             "collision_count",  "at_fault_collisions", "offroad_events",  "red_light_violations",
-                             "min_ttc_s",        "comfortable",       "ade_m",             "fde_m",
-                             "decisions",        "gate_rejections",   "fallback_successes", "emergency_stops",
-                             "occupancy_miou",   "occupancy_iou",     "forecast_miou_avg"};
-
 std::string MetricsTable(const nlohmann::json& m) {
   std::string h = "<table>\n<tr><th class=\"l\">metric</th><th>value</th></tr>\n";
-  for (const char* k : kKeyMetrics) {
+  for (const MetricDecl* d : metric::kScenarioKeyMetrics) {
+    const char* k = d->name;
     if (!m.contains(k)) continue;
     h += "<tr><td class=\"l\">" + std::string(k) + "</td><td>" + HtmlNumber(m[k]) + "</td></tr>\n";
   }

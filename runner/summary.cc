@@ -3,9 +3,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <vector>
 
 #include "core/io.h"
 #include "metrics/aggregate.h"
+#include "metrics/metric_catalog.h"
 
 namespace occloop {
 
@@ -44,7 +46,21 @@ std::string Cell(const nlohmann::json& values, const char* key, int precision) {
   return buf;
 }
 
+/// One line of the per-run table: run and status, then the catalog's
+/// kTerminalRunColumns (`cells`, in its order).
+std::string RunLine(const std::string& run, const std::string& status, const std::vector<std::string>& cells) {
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "%-34s %-7s", run.c_str(), status.c_str());
+  std::string line = buf;
+  for (size_t i = 0; i < cells.size(); ++i) {
+    std::snprintf(buf, sizeof(buf), " %*s", metric::kTerminalRunColumns[i].width, cells[i].c_str());
+    line += buf;
+  }
+  return line + "\n";
+}
+
 }  // namespace
+
 
 nlohmann::json BuildSummary(const std::string& suite_name, const std::string& planner,
                             const std::vector<EpisodeResult>& results) {
@@ -58,17 +74,16 @@ std::string SummaryCsv(const std::vector<EpisodeResult>& results) { return Suite
 
 std::string SummaryTable(const nlohmann::json& summary) {
   std::ostringstream os;
-  char line[512];
-  const char* kRowFormat = "%-34s %-7s %8s %9s %10s %7s %8s\n";
-  std::snprintf(line, sizeof(line), kRowFormat, "run", "status", "collide", "progress", "completion", "score", "ADE m");
-  os << line;
+  std::vector<std::string> headers;
+  for (const metric::TerminalColumn& c : metric::kTerminalRunColumns) headers.push_back(c.header);
+  os << RunLine("run", "status", headers);
   for (const nlohmann::json& row : summary.at("runs")) {
     const nlohmann::json values = row.value("values", nlohmann::json(nullptr));
-    std::snprintf(line, sizeof(line), kRowFormat, row.at("run_id").get<std::string>().c_str(),
-                  row.at("status").get<std::string>().c_str(), Cell(values, "at_fault_collisions", 0).c_str(),
-                  Cell(values, "progress_ratio", 2).c_str(), Cell(values, "route_completion", 2).c_str(),
-                  Cell(values, "driving_score", 2).c_str(), Cell(values, "ade_m", 2).c_str());
-    os << line;
+    std::vector<std::string> cells;
+    for (const metric::TerminalColumn& c : metric::kTerminalRunColumns) {
+      cells.push_back(Cell(values, c.metric->name, c.precision));
+    }
+    os << RunLine(row.at("run_id").get<std::string>(), row.at("status").get<std::string>(), cells);
   }
   os << "\n" << summary.value("suite", std::string()) << " / " << summary.value("planner", std::string()) << "\n";
   os << SuiteSummaryTable(summary);
