@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <set>
 
 #include "core/error.h"
 #include "core/io.h"
+#include "metrics/closed_loop.h"
+#include "metrics/metric_catalog.h"
 #include "runner/batch.h"
 #include "runner/decision_sensors.h"
 #include "runner/model_planner.h"
@@ -255,6 +258,26 @@ TEST(RunnerProgressTest, FormatsBarAndEta) {
   EXPECT_EQ(EstimateRemaining_s(p), -1.0);
   p.done = 2;
   EXPECT_EQ(ProgressLine(p, "cut_in-s1", false, "boom", 3.26), "[2/4] cut_in-s1 failed (3.3 s): boom");
+}
+
+// Every key a model run's result.json "metrics" holds (ClosedLoopMetrics,
+// the online occupancy scores, model_failures) is a declared per-run field,
+// and every declared per-run field is written.
+TEST(RunnerMetricCatalogTest, EveryKeyAResultWritesIsDeclared) {
+  nlohmann::json metrics = ClosedLoopMetrics().ToJson();
+  OccupancyScorer().AddToMetrics(&metrics);
+  metrics[metric::kModelFailures.name] = 0;
+  std::set<std::string> written, declared;
+  for (const auto& [key, value] : metrics.items()) {
+    written.insert(key);
+    const MetricDecl* d = FindMetric(key.c_str());
+    ASSERT_NE(d, nullptr) << key << " is written to result.json but not declared in metrics/metric_catalog.h";
+    EXPECT_TRUE(d->per_run) << key;
+  }
+  for (const MetricDecl* d : metric::kCatalog) {
+    if (d->per_run) declared.insert(d->name);
+  }
+  EXPECT_EQ(written, declared);
 }
 
 }  // namespace
