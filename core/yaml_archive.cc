@@ -1,5 +1,7 @@
 #include "core/yaml_archive.h"
 
+#include "core/number_text.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,15 +12,7 @@ namespace occloop {
 std::string YamlScalarText(double value) {
   if (std::isnan(value)) return ".nan";
   if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-  // The shortest %g text that reads back exactly ("10", not "1e+01").
-  std::string best;
-  for (int precision = 1; precision <= 17; ++precision) {
-    char buf[40];
-    std::snprintf(buf, sizeof(buf), "%.*g", precision, value);
-    if (std::strtod(buf, nullptr) != value) continue;
-    if (best.empty() || std::strlen(buf) < best.size()) best = buf;
-  }
-  return best;
+  return ShortestDecimal(value);
 }
 
 std::string YamlScalarText(bool value) { return value ? "true" : "false"; }

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/io.h"
+#include "core/number_text.h"
 #include "core/occ3d.h"
 #include "core/yaml_util.h"
 
@@ -269,17 +270,9 @@ PreWorldConfig LoadPreWorldConfig(const std::string& path) {
 
 void SetInferenceSetting(PreWorldConfig* config, const std::string& key, const std::string& value) {
   auto number = [&](const char* expected) {
-    size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (value.empty() || used != value.size() || !std::isfinite(v)) {
-      throw InputError("--set", key, std::string("expected ") + expected + ", got '" + value + "'");
-    }
-    return v;
+    const std::optional<double> v = ParseFiniteNumber(value);
+    if (!v) throw InputError("--set", key, std::string("expected ") + expected + ", got '" + value + "'");
+    return *v;
   };
   if (key == "occ_head.free_logit_margin") {
     config->occ_head.free_logit_margin = number("a finite number (logits)");

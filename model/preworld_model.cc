@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/io.h"
 #include "core/log.h"
+#include "core/number_text.h"
 #include "core/time_base.h"
 #include "model/preworld_internal.h"
 #include "model/registry.h"
@@ -471,7 +472,7 @@ std::unique_ptr<WorldModel> impl::LoadPreWorldModel(const std::string& ckpt_path
   std::string name = "preworld:" + ckpt_path;
   if (free_logit_margin) {
     meta.config.occ_head.free_logit_margin = *free_logit_margin;
-    name += "," + std::string(kFreeLogitMarginOption) + "=" + FormatModelOption(*free_logit_margin);
+    name += "," + std::string(kFreeLogitMarginOption) + "=" + ShortestDecimal(*free_logit_margin);
   }
   PreWorldNet net(meta.config);
   LoadCheckpointWeights(ckpt_path, *net, nullptr);

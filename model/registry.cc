@@ -1,12 +1,10 @@
 #include "model/registry.h"
 
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 
 #include "core/error.h"
 #include "core/io.h"
+#include "core/number_text.h"
 #include "model/checkpoint_file.h"
 #include "model/config.h"
 #include "model/preworld_model.h"
@@ -32,30 +30,14 @@ void ParsePreWorldOptions(const std::string& spec, ModelSpec* out) {
       throw InputError("--model", spec, "unknown option '" + option + "' (" + expected + ")");
     }
     const std::string text = option.substr(eq + 1);
-    size_t used = 0;
-    double value = 0.0;
-    try {
-      value = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (text.empty() || used != text.size() || !std::isfinite(value)) {
-      throw InputError("--model", spec, expected + ", got '" + text + "'");
-    }
-    out->free_logit_margin = value;
+    const std::optional<double> value = ParseFiniteNumber(text);
+    if (!value) throw InputError("--model", spec, expected + ", got '" + text + "'");
+    out->free_logit_margin = *value;
   }
 }
 
 }  // namespace
 
-std::string FormatModelOption(double value) {
-  char buf[32];
-  for (int precision = 1; precision <= 17; ++precision) {
-    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
-    if (std::strtod(buf, nullptr) == value) break;
-  }
-  return buf;
-}
 
 ModelSpec ParseModelSpec(const std::string& spec) {
   const size_t colon = spec.find(':');

@@ -35,8 +35,6 @@ inline constexpr const char* kModelSpecHelp =
 /// The one option a PreWorld spec takes after its path.
 inline constexpr const char* kFreeLogitMarginOption = "free_logit_margin";
 
-/// The shortest decimal text that reads back to `value` (model names).
-std::string FormatModelOption(double value);
 
 enum class ModelKind { kPreWorld, kPreWorldUntrained, kTorchScript, kCopyPaste };
 

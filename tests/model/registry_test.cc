@@ -55,9 +55,6 @@ TEST(ModelRegistry, PreWorldSpecsTakeAFreeLogitMargin) {
       EXPECT_NE(std::string(e.what()).find("free_logit_margin="), std::string::npos) << e.what();
     }
   }
-  EXPECT_EQ(FormatModelOption(1.5), "1.5");
-  EXPECT_EQ(FormatModelOption(0.1), "0.1");
-  EXPECT_EQ(FormatModelOption(-2.0), "-2");
   EXPECT_FALSE(TorchBackendLoaded());
 }
 
