@@ -57,6 +57,7 @@ TEST(BadInput, EveryCaseExitsTwoWithOneLineNamingTheFileAndKey) {
   fs::create_directories(Tmp(""));
   const std::string smoke = SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml";
   const std::string baseline = SourceDir() + "/tests/data/baselines/smoke/preworld-small/summary.json";
+  const std::string shipped = SourceDir() + "/models/preworld-small/preworld-small.ckpt";
   // A checkpoint cut short: the first 256 KiB of the shipped one.
   const std::string truncated = Tmp("truncated.ckpt");
   {
@@ -108,6 +109,17 @@ TEST(BadInput, EveryCaseExitsTwoWithOneLineNamingTheFileAndKey) {
        "planner_config_wrong_type.yaml", "gate.max_jerk_mps3: expected a number"},
       {"planner_config_invalid", planner_config(Bad("planner_config_invalid.yaml")), "planner_config_invalid.yaml",
        "gate.max_speed_mps: must be > 0"},
+      {"model_spec_bad_option", {"episode", smoke, "--model", "preworld:" + shipped + ",margin=3", "--out", Tmp("spec")},
+       "--model", "unknown option 'margin=3'"},
+      {"model_spec_bad_margin", {"episode", smoke, "--model", "preworld:" + shipped + ",free_logit_margin=nan", "--out",
+                                 Tmp("spec2")},
+       "--model", "free_logit_margin=<finite number>, got 'nan'"},
+      {"checkpoint_set_weight_key", {"checkpoint", shipped, "--set", "volume.nx=3", "--out", Tmp("set.ckpt")}, "--set",
+       "volume.nx: not an inference setting"},
+      {"checkpoint_set_bad_value", {"checkpoint", shipped, "--set", "train.threads=0", "--out", Tmp("set2.ckpt")}, "--set",
+       "train.threads: expected an integer >= 1"},
+      {"checkpoint_corrupt_show", {"checkpoint", Bad("checkpoint_corrupt.ckpt")}, "checkpoint_corrupt.ckpt",
+       "not a readable PreWorld checkpoint"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> errors;
