@@ -4,6 +4,7 @@
 # through datasets/.
 add_library(occloop_runner
   episode.cc
+  episode_loop.cc
   results.cc
   summary.cc
   batch.cc
