@@ -5,6 +5,7 @@
 add_library(occloop_runner
   episode.cc
   episode_loop.cc
+  episode_stepper.cc
   results.cc
   summary.cc
   batch.cc

@@ -29,3 +29,7 @@ occloop_add_cli_test(NAME report_test SOURCES report_test.cc)
 occloop_add_cli_test(NAME report_browser_test SOURCES report_browser_test.cc LIBS ${OpenCV_LIBS} LABELS browser slow
   PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 target_include_directories(report_browser_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# runner/episode_stepper.h in-process on the shortest smoke scenario: a
+# constant-velocity proposal from outside equals RunEpisode's constant-velocity(+gate).
+occloop_add_test(NAME runner_stepper_test SOURCES runner_stepper_test.cc LIBS occloop_runner TIMEOUT 120)
