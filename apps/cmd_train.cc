@@ -1,8 +1,17 @@
 // `occloop train --config CFG --stage pretrain|finetune --data DIR --out CKPT
 //  [--init CKPT] [--scenes N | --split FILE] [--epochs N] [--resume] [--seed S]
-//  [--val DIR] [--val-scenes N] [--threads N]`: two-stage PreWorld training
-// (model/trainer.h Train) on a nuScenes/Occ3D tree written by `occloop gen`
+//  [--val DIR] [--val-scenes N] [--threads N] [--accumulate N] [--nproc N]
+//  [--dist-timeout S]`: two-stage PreWorld training (model/trainer.h Train)
+// on a nuScenes/Occ3D tree written by `occloop gen`
 // (datasets/sample_source.h, streamed sample by sample).
+//
+// Data-parallel (model/README.md "Data-parallel training"): launched as
+// torchrun launches (MASTER_ADDR, MASTER_PORT, RANK, WORLD_SIZE; under srun
+// SLURM_PROCID / SLURM_NTASKS stand for the last two), each process is one
+// rank; with --nproc N this process starts N ranks of itself on localhost and
+// waits for them. Rank 0 alone prints and writes the checkpoint. A rank that
+// dies or stops answering ends the job: one error line, non-zero exit, within
+// --dist-timeout seconds.
 //
 // pretrain reads only the 2D labels (depth, semantics, RGB of the current,
 // history and future keyframes); finetune reads only the 3D labels
@@ -11,9 +20,22 @@
 // ETA) go to the log (stderr); one summary line per epoch goes to stdout,
 // with the validation occupancy and forecasting mIoU when --val is given.
 // Bad config, data or checkpoint: one line on stderr, exit 2.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "apps/command_registry.h"
 #include "core/error.h"
@@ -21,6 +43,7 @@
 #include "core/log.h"
 #include "datasets/sample_source.h"
 #include "model/config.h"
+#include "model/distributed.h"
 #include "model/trainer.h"
 
 namespace occloop::apps {
@@ -28,8 +51,8 @@ namespace {
 
 struct TrainArgs {
   std::string config, stage, data, out, init, split, val;
-  int scenes = -1, val_scenes = -1, epochs = -1, threads = 0;
-  double checkpoint_every_s = 600.0, time_limit_s = 0.0;
+  int scenes = -1, val_scenes = -1, epochs = -1, threads = 0, accumulate = 1, nproc = 0;
+  double checkpoint_every_s = 600.0, time_limit_s = 0.0, dist_timeout_s = 60.0;
   int64_t seed = -1;
   bool resume = false;
 };
@@ -40,10 +63,105 @@ std::string Fixed(double v, int digits = 4) {
   return buf;
 }
 
+// ---- --nproc: ranks on this machine ----
+
+/// A TCP port free on the loopback interface now (the kernel's choice).
+int FreePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw std::runtime_error(std::string("--nproc: socket: ") + std::strerror(errno));
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof(a);
+  const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 &&
+                  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!ok) throw std::runtime_error(std::string("--nproc: no free port: ") + std::strerror(err));
+  return ntohs(a.sin_port);
+}
+
+/// This process's command line without --nproc.
+std::vector<std::string> ArgsWithoutNproc() {
+  const std::string raw = ReadFileToString("/proc/self/cmdline");
+  std::vector<std::string> args;
+  for (size_t i = 0; i < raw.size();) {
+    const size_t end = raw.find('\0', i);
+    args.push_back(raw.substr(i, end - i));
+    i = end == std::string::npos ? raw.size() : end + 1;
+  }
+  std::vector<std::string> out;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--nproc") {
+      ++i;
+    } else if (args[i].rfind("--nproc=", 0) != 0) {
+      out.push_back(args[i]);
+    }
+  }
+  return out;
+}
+
+/// Starts n ranks of this command on localhost and waits for them. The first
+/// that fails stops the others; a rank killed by a signal is one line here
+/// (a rank that exits with an error has printed its own).
+int LaunchRanks(int n) {
+  const std::string port = std::to_string(FreePort());
+  const std::vector<std::string> args = ArgsWithoutNproc();
+  std::vector<pid_t> pids(static_cast<size_t>(n), -1);
+  for (int r = 0; r < n; ++r) {
+    const pid_t pid = ::fork();
+    if (pid < 0) throw std::runtime_error(std::string("--nproc: fork: ") + std::strerror(errno));
+    if (pid == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      ::setenv("MASTER_ADDR", "127.0.0.1", 1);
+      ::setenv("MASTER_PORT", port.c_str(), 1);
+      ::setenv("WORLD_SIZE", std::to_string(n).c_str(), 1);
+      ::setenv("RANK", std::to_string(r).c_str(), 1);
+      ::setenv("LOCAL_RANK", std::to_string(r).c_str(), 1);
+      std::vector<char*> argv;
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      ::execv("/proc/self/exe", argv.data());
+      std::fprintf(stderr, "occloop train: --nproc: exec: %s\n", std::strerror(errno));
+      ::_exit(127);
+    }
+    pids[static_cast<size_t>(r)] = pid;
+  }
+  int rc = 0, left = n;
+  while (left > 0) {
+    int status = 0;
+    const pid_t p = ::waitpid(-1, &status, 0);
+    if (p < 0 && errno == EINTR) continue;
+    if (p < 0) break;
+    const auto it = std::find(pids.begin(), pids.end(), p);
+    if (it == pids.end()) continue;
+    *it = -1;
+    --left;
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (ok || rc != 0) continue;
+    rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+    if (WIFSIGNALED(status)) {
+      std::cerr << "occloop train: rank " << (it - pids.begin()) << " of " << n << " (pid " << p
+                << ") was killed by signal " << WTERMSIG(status) << " (" << ::strsignal(WTERMSIG(status))
+                << "); the job is stopped\n";
+    }
+    for (const pid_t q : pids)
+      if (q > 0) {
+        ::kill(q, SIGTERM);
+        ::kill(q, SIGCONT);  // a stopped rank handles SIGTERM once continued
+      }
+  }
+  return rc;
+}
+
 int RunTrain(const TrainArgs& args) {
   model::PreWorldConfig config = model::LoadPreWorldConfig(args.config);
   if (args.seed >= 0) config.train.seed = static_cast<int>(args.seed);
   const model::TrainStage stage = model::ParseTrainStage(args.stage);
+  const model::DistributedOptions dist = model::DistributedOptionsFromEnv(args.dist_timeout_s);
+  const bool rank0 = dist.rank == 0;
+  if (!rank0) SetLogLevel("warn");  // rank 0 logs the run
   const bool pretrain = stage == model::TrainStage::kPretrain;
 
   NuScenesSampleOptions so;
@@ -70,11 +188,12 @@ int RunTrain(const TrainArgs& args) {
     vo.max_scenes = args.val_scenes;
     val = std::make_unique<NuScenesSampleSource>(args.val, vo);
   }
-  std::cout << "train " << args.stage << ": config " << config.name << " (" << config.image_width << "x"
+  if (rank0) std::cout << "train " << args.stage << ": config " << config.name << " (" << config.image_width << "x"
             << config.image_height << "), " << train.size() << " samples from " << train.num_scenes() << " scenes of "
             << args.data << " (" << train.num_skipped() << " skipped)";
-  if (val) std::cout << ", validation " << val->size() << " samples from " << val->num_scenes() << " scenes";
-  std::cout << ", seed " << config.train.seed << std::endl;
+  if (rank0 && val) std::cout << ", validation " << val->size() << " samples from " << val->num_scenes() << " scenes";
+  if (rank0 && dist.enabled()) std::cout << ", " << dist.world_size << " ranks";
+  if (rank0) std::cout << ", seed " << config.train.seed << std::endl;
 
   model::TrainOptions opt;
   opt.stage = stage;
@@ -85,7 +204,10 @@ int RunTrain(const TrainArgs& args) {
   opt.threads = args.threads;
   opt.checkpoint_every_s = args.checkpoint_every_s;
   opt.time_limit_s = args.time_limit_s;
-  opt.on_epoch = [](const model::EpochStats& e) {
+  opt.accumulate = args.accumulate;
+  opt.distributed = dist;
+  opt.on_epoch = [rank0](const model::EpochStats& e) {
+    if (!rank0) return;
     std::cout << "epoch " << e.epoch << ": steps " << e.forecast_steps << " loss " << Fixed(e.loss);
     for (const auto& [k, v] : e.terms) std::cout << " " << k << " " << Fixed(v);
     std::cout << ", " << Fixed(e.samples_per_s, 2) << " samples/s";
@@ -98,6 +220,7 @@ int RunTrain(const TrainArgs& args) {
     std::cout << std::endl;
   };
   const model::TrainResult r = model::Train(config, opt, train, val.get());
+  if (!rank0) return 0;
   std::cout << args.out << ": " << args.stage << ", " << r.epochs.size() << " epochs run, " << r.parameters
             << " parameters" << std::endl;
   if (r.stopped_by_time_limit) {
@@ -130,10 +253,20 @@ const CommandRegistrar kRegistrar("train", [](CLI::App& app, int* exit_code) {
   cmd->add_option("--val", args->val, "Validation tree (occupancy mIoU per epoch)");
   cmd->add_option("--val-scenes", args->val_scenes, "Use the first N scenes of the validation tree")->check(CLI::PositiveNumber);
   cmd->add_option("--threads", args->threads, "Intra-op threads (default: the config's train.threads)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--accumulate", args->accumulate,
+                  "Batches of train.batch_size per optimiser step (per rank), their gradients averaged")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--nproc", args->nproc, "Data-parallel: start N ranks of this command on this machine")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--dist-timeout", args->dist_timeout_s,
+                  "Data-parallel: seconds a rank waits for the others before the job fails")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->callback([&app, args, exit_code] {
     SetLogLevel(app.get_option("--log-level")->as<std::string>());
     try {
-      *exit_code = RunTrain(*args);
+      *exit_code = args->nproc > 1 ? LaunchRanks(args->nproc) : RunTrain(*args);
     } catch (const InputError& e) {
       std::cerr << "occloop train: " << e.what() << "\n";
       *exit_code = 2;

@@ -11,6 +11,7 @@ add_library(occloop_model SHARED
   training_data.cc
   checkpoint_file.cc
   registry.cc
+  distributed.cc
   torch_backend.cc)
 target_include_directories(occloop_model PUBLIC ${OCCLOOP_ROOT})
 target_link_libraries(occloop_model PUBLIC occloop_core PRIVATE occloop_warnings ${CMAKE_DL_LIBS})
@@ -24,6 +25,7 @@ add_library(occloop_torch SHARED
   preworld_net.cc
   losses.cc
   trainer.cc
+  data_parallel.cc
   threads.cc
   preworld_model.cc
   torch_plugin.cc)

@@ -30,7 +30,7 @@
 
 namespace occloop::model {
 
-inline constexpr int kTorchBackendAbi = 3;
+inline constexpr int kTorchBackendAbi = 4;
 inline constexpr const char* kTorchPluginEnv = "OCCLOOP_TORCH_PLUGIN";
 
 struct TorchBackend {

@@ -15,6 +15,7 @@
 #include "core/io.h"
 #include "core/log.h"
 #include "metrics/occupancy.h"
+#include "model/data_parallel.h"
 #include "model/losses.h"
 #include "model/preworld_internal.h"
 #include "model/torch_backend.h"
@@ -251,7 +252,22 @@ struct RunContext {
   const SampleSource& train;
   int total_epochs;
   Clock::time_point call_start;
+  DataParallel& dp;
+  bool rank0;  ///< writes the checkpoints
 };
+
+/// Whether a mid-epoch checkpoint is due, and whether the time limit stops the call.
+struct CheckpointDue {
+  bool save = false, stop = false;
+};
+
+CheckpointDue DueAt(const RunContext& ctx, Clock::time_point now, Clock::time_point last_save) {
+  const TrainOptions& opt = ctx.opt;
+  CheckpointDue due;
+  due.stop = opt.time_limit_s > 0 && std::chrono::duration<double>(now - ctx.call_start).count() >= opt.time_limit_s;
+  due.save = opt.checkpoint_every_s > 0 && std::chrono::duration<double>(now - last_save).count() >= opt.checkpoint_every_s;
+  return due;
+}
 
 /// One epoch while it runs.
 struct EpochRun {
@@ -262,6 +278,7 @@ struct EpochRun {
   size_t done = 0;            ///< samples of this epoch trained on
   size_t first = 0;           ///< where this call started the epoch
   Clock::time_point t0, last_log;
+  CheckpointDue due;          ///< data-parallel: rank 0's decision after the last step
 };
 
 /// The epoch's curriculum and shuffled order, the net in train mode; when the
@@ -305,23 +322,35 @@ struct Batch {
   std::vector<std::mt19937_64> rngs;
 };
 
-/// The batch starting at e.done. @throws InputError for an invalid sample.
-Batch NextBatch(const RunContext& ctx, const EpochRun& e) {
+/// The batch of the shuffled order's positions [begin, end); a sample of
+/// another rig than the first ends it early, or, with `strict` (the fixed
+/// shards of accumulated and data-parallel steps), is an error.
+/// @throws InputError for an invalid sample.
+Batch LoadBatch(const RunContext& ctx, const EpochRun& e, size_t begin, size_t end, bool strict) {
   Batch batch;
-  while (e.done + batch.samples.size() < e.order.size() &&
-         static_cast<int>(batch.samples.size()) < ctx.config.train.batch_size) {
-    const size_t index = e.order[e.done + batch.samples.size()];
+  while (begin + batch.samples.size() < end) {
+    const size_t index = e.order[begin + batch.samples.size()];
     TrainingSample s = ctx.train.Get(index);
     Observation obs = ObservationFromSample(s);
     Status st = ValidateObservation(obs, 0);
     if (!st.ok()) throw InputError(s.token, "sample", st.message());
-    if (!batch.samples.empty() && RigNumbers(s.rig) != RigNumbers(batch.samples.front().rig)) break;
+    if (!batch.samples.empty() && RigNumbers(s.rig) != RigNumbers(batch.samples.front().rig)) {
+      if (!strict) break;
+      throw InputError(s.token, "rig",
+                       "a batch of an accumulated or data-parallel step mixes camera rigs (use train.batch_size 1)");
+    }
     batch.inputs.push_back(BuildNetInputs(ctx.net, obs));
     batch.rngs.emplace_back(static_cast<uint64_t>(ctx.config.train.seed) * 0x9E3779B97F4A7C15ULL ^
                             (static_cast<uint64_t>(e.epoch) << 32) ^ index);
     batch.samples.push_back(std::move(s));
   }
   return batch;
+}
+
+/// The batch starting at e.done: up to batch_size samples.
+Batch NextBatch(const RunContext& ctx, const EpochRun& e) {
+  const size_t end = std::min(e.order.size(), e.done + static_cast<size_t>(ctx.config.train.batch_size));
+  return LoadBatch(ctx, e, e.done, end, false);
 }
 
 /// Forecast steps supervised per sample: the curriculum's, capped by the
@@ -529,23 +558,147 @@ void TrainBatch(const RunContext& ctx, EpochRun* e) {
   if (supervised > 0) OptimiserStep(ctx, terms, supervised);
 }
 
+// ---- Accumulated and data-parallel steps ----
+
+/// The loss terms a step's sums carry between ranks, in a fixed order.
+const std::vector<std::string>& TermNames() {
+  static const std::vector<std::string> names = {"dist",      "entropy", "focal", "geo_scal", "lovasz", "lss_depth",
+                                                 "rgb",       "sem",     "sem_scal", "silog", "traj"};
+  return names;
+}
+
+/// What one rank's part of a step adds.
+struct StepSums {
+  EpochStats stats;     ///< loss sums of its samples
+  int64_t batches = 0;  ///< its batches with a loss
+};
+
+/// This rank's batches of the step over positions [e.done, step_end): batch
+/// a of rank r starts at e.done + (r * accumulate + a) * batch_size. Each
+/// batch's mean loss is back-propagated; the gradients accumulate.
+StepSums RunShard(const RunContext& ctx, const EpochRun& e, size_t step_end) {
+  const size_t B = static_cast<size_t>(ctx.config.train.batch_size);
+  const size_t A = static_cast<size_t>(ctx.opt.accumulate);
+  const bool lss_depth = ctx.opt.stage == TrainStage::kPretrain && ctx.config.loss.lss_depth > 0;
+  StepSums sums;
+  for (size_t a = 0; a < A; ++a) {
+    const size_t begin = e.done + (static_cast<size_t>(ctx.dp.rank()) * A + a) * B;
+    if (begin >= step_end) break;
+    Batch batch = LoadBatch(ctx, e, begin, std::min(begin + B, step_end), true);
+    const ForwardPass f = RunForward(ctx, batch, e.steps_cfg, lss_depth);
+    std::vector<LossTerms> per_sample = StepLosses(ctx, batch, f);
+    LossTerms terms;
+    const int64_t supervised = SumSampleLosses(ctx, batch, f, lss_depth, &per_sample, &sums.stats, &terms);
+    if (supervised == 0) continue;
+    torch::Tensor total;
+    for (auto& [k, v] : terms) total = total.defined() ? total + v : v;
+    (total / static_cast<double>(supervised)).backward();
+    ++sums.batches;
+  }
+  return sums;
+}
+
+/// Sums over the ranks, in one all-reduce (float64): the gradients (a
+/// parameter's gradient defined where any rank's is), the step's loss sums
+/// and batch count, and rank 0's checkpoint decision, which it returns.
+CheckpointDue ReduceStep(const RunContext& ctx, StepSums* sums, CheckpointDue rank0_due) {
+  if (!ctx.dp.enabled()) return rank0_due;
+  const auto& names = TermNames();
+  std::vector<torch::Tensor> parts;
+  std::vector<double> tail;
+  for (const auto& p : ctx.params) {
+    const bool has = p.grad().defined();
+    parts.push_back(has ? p.grad().detach().reshape(-1).to(torch::kFloat64) : torch::zeros({p.numel()}, torch::kFloat64));
+    tail.push_back(has ? 1.0 : 0.0);
+  }
+  size_t known = 0;
+  tail.push_back(static_cast<double>(sums->batches));
+  tail.push_back(sums->stats.loss);
+  for (const auto& n : names) {
+    const auto it = sums->stats.terms.find(n);
+    known += it != sums->stats.terms.end();
+    tail.push_back(it != sums->stats.terms.end() ? it->second : 0.0);
+  }
+  if (known != sums->stats.terms.size()) throw std::logic_error("ReduceStep: a loss term missing from TermNames()");
+  for (const auto& n : names) tail.push_back(static_cast<double>(sums->stats.terms.count(n)));
+  tail.push_back(ctx.rank0 && rank0_due.save ? 1.0 : 0.0);
+  tail.push_back(ctx.rank0 && rank0_due.stop ? 1.0 : 0.0);
+  parts.push_back(torch::tensor(tail, torch::kFloat64));
+  torch::Tensor flat = torch::cat(parts);
+  ctx.dp.AllReduceSum(flat, "the gradient all-reduce");
+  int64_t off = 0;
+  const int64_t P = static_cast<int64_t>(ctx.params.size());
+  const int64_t t0 = flat.numel() - static_cast<int64_t>(tail.size());
+  const auto acc = flat.accessor<double, 1>();
+  for (int64_t i = 0; i < P; ++i) {
+    auto& p = ctx.params[static_cast<size_t>(i)];
+    if (acc[t0 + i] > 0) p.mutable_grad() = flat.narrow(0, off, p.numel()).to(p.scalar_type()).view_as(p).clone();
+    off += p.numel();
+  }
+  int64_t k = t0 + P;
+  sums->batches = static_cast<int64_t>(acc[k++]);
+  sums->stats.loss = acc[k++];
+  sums->stats.terms.clear();
+  const int64_t T = static_cast<int64_t>(names.size());
+  for (int64_t j = 0; j < T; ++j)
+    if (acc[k + T + j] > 0) sums->stats.terms[names[static_cast<size_t>(j)]] = acc[k + j];
+  k += 2 * T;
+  return CheckpointDue{acc[k] > 0, acc[k + 1] > 0};
+}
+
+/// One optimiser step over world_size * accumulate batches: the gradients
+/// summed over them (and the ranks), divided by the batches with a loss,
+/// clipped, one AdamW step; adds the step's losses (over all ranks) to
+/// e->stats and its samples to e->done.
+void TrainGlobalStep(const RunContext& ctx, EpochRun* e, Clock::time_point last_save) {
+  const size_t span = static_cast<size_t>(ctx.dp.world_size()) * static_cast<size_t>(ctx.opt.accumulate) *
+                      static_cast<size_t>(ctx.config.train.batch_size);
+  const size_t step_end = std::min(e->order.size(), e->done + span);
+  ctx.optimizer.zero_grad();
+  StepSums sums = RunShard(ctx, *e, step_end);
+  e->due = ReduceStep(ctx, &sums, DueAt(ctx, Clock::now(), last_save));
+  e->stats.loss += sums.stats.loss;
+  for (const auto& [k, v] : sums.stats.terms) e->stats.terms[k] += v;
+  e->done = step_end;
+  if (sums.batches == 0) return;
+  torch::NoGradGuard no_grad;
+  for (auto& p : ctx.params)
+    if (p.grad().defined()) p.mutable_grad().div_(static_cast<double>(sums.batches));
+  torch::nn::utils::clip_grad_norm_(ctx.params, ctx.config.train.grad_clip);
+  ctx.optimizer.step();
+}
+
+/// Data-parallel: each rank's batch norms normalise with their own batch's
+/// statistics (local, as the authors' without SyncBN) and keep their own
+/// running averages; before a checkpoint every rank's become their mean over
+/// the ranks (an average of EMAs is the EMA of the averages, so a resumed run
+/// ends with the statistics of an uninterrupted one), which the checkpoint
+/// and each rank's validation use.
+void AverageRunningStats(const RunContext& ctx) {
+  if (!ctx.dp.enabled()) return;
+  torch::NoGradGuard no_grad;
+  for (auto& item : ctx.net.named_buffers()) {
+    if (item.key().find("running_") == std::string::npos) continue;
+    torch::Tensor t = item.value().detach();
+    ctx.dp.AllReduceSum(t, "averaging the batch-norm statistics");
+    t.div_(static_cast<double>(ctx.dp.world_size()));
+  }
+}
+
 /// Mid-epoch checkpoints (and the time limit's): the next call resumes at
 /// e.done. Returns true when the time limit stops the call (result says where).
-bool MidEpochCheckpoint(const RunContext& ctx, const EpochRun& e, Clock::time_point now, Clock::time_point* last_save,
-                        TrainResult* result) {
+bool MidEpochCheckpoint(const RunContext& ctx, const EpochRun& e, CheckpointDue due, Clock::time_point now,
+                        Clock::time_point* last_save, TrainResult* result) {
   const TrainOptions& opt = ctx.opt;
-  const bool out_of_time =
-      opt.time_limit_s > 0 && std::chrono::duration<double>(now - ctx.call_start).count() >= opt.time_limit_s;
-  const bool save_due = opt.checkpoint_every_s > 0 &&
-                        std::chrono::duration<double>(now - *last_save).count() >= opt.checkpoint_every_s;
-  if (!(e.done < e.order.size() && (out_of_time || save_due))) return false;
+  if (!(e.done < e.order.size() && (due.stop || due.save))) return false;
   CheckpointMeta meta{ctx.config, ctx.stage, e.epoch - 1, 0, {}};
   meta.epoch_samples = static_cast<int64_t>(e.done);
   meta.epoch_sums = e.stats.terms;
   meta.epoch_sums["loss"] = e.stats.loss;
-  SaveCheckpoint(opt.out_path, meta, ctx.net, &ctx.optimizer);
+  AverageRunningStats(ctx);
+  if (ctx.rank0) SaveCheckpoint(opt.out_path, meta, ctx.net, &ctx.optimizer);
   *last_save = now;
-  if (!out_of_time) return false;
+  if (!due.stop) return false;
   Log().info("[{}] time limit: stopped in epoch {} after {} of {} samples; {} written, --resume continues", ctx.stage,
              e.epoch, e.done, e.order.size(), opt.out_path);
   result->stopped_by_time_limit = true;
@@ -606,7 +759,10 @@ void FinishEpoch(const RunContext& ctx, EpochRun* e, const SampleSource* validat
   stats.loss /= e->order.size();
   for (auto& [k, v] : stats.terms) v /= e->order.size();
   stats.samples_per_s = (e->order.size() - e->first) / std::max(elapsed, 1e-9);
-  SaveCheckpoint(ctx.opt.out_path, CheckpointMeta{ctx.config, ctx.stage, e->epoch, 0, {}}, ctx.net, &ctx.optimizer);
+  AverageRunningStats(ctx);
+  if (ctx.rank0) {
+    SaveCheckpoint(ctx.opt.out_path, CheckpointMeta{ctx.config, ctx.stage, e->epoch, 0, {}}, ctx.net, &ctx.optimizer);
+  }
   *last_save = Clock::now();
   if (validation && validation->size() > 0) ValidateEpoch(ctx, *validation, &stats);
   auto score = [](const std::optional<double>& v) { return v ? fmt::format("{:.4f}", *v) : std::string("-"); };
@@ -623,17 +779,37 @@ bool RunEpoch(const RunContext& ctx, int epoch, const StartPoint& start, const S
               Clock::time_point* last_save, TrainResult* result) {
   EpochRun e = StartEpoch(ctx, epoch, start);
   while (e.done < e.order.size()) {
-    TrainBatch(ctx, &e);
+    const bool global_step = ctx.dp.enabled() || ctx.opt.accumulate > 1;
+    if (global_step) {
+      TrainGlobalStep(ctx, &e, *last_save);
+    } else {
+      TrainBatch(ctx, &e);
+    }
     const auto now = Clock::now();
     const double elapsed = std::chrono::duration<double>(now - e.t0).count();
-    if (MidEpochCheckpoint(ctx, e, now, last_save, result)) return false;
-    if (ctx.opt.progress && (std::chrono::duration<double>(now - e.last_log).count() > 5.0 || e.done == e.order.size())) {
+    const CheckpointDue due = ctx.dp.enabled() ? e.due : DueAt(ctx, now, *last_save);
+    if (MidEpochCheckpoint(ctx, e, due, now, last_save, result)) return false;
+    if (ctx.opt.progress && ctx.rank0 && (std::chrono::duration<double>(now - e.last_log).count() > 5.0 || e.done == e.order.size())) {
       e.last_log = now;
       LogProgress(ctx, e, elapsed);
     }
   }
   FinishEpoch(ctx, &e, validation, last_save, result);
   return true;
+}
+
+/// Every rank starts from rank 0's parameters and buffers (the same seed and
+/// checkpoint give the same ones; this makes sure).
+void BroadcastWeights(DataParallel& dp, PreWorldNetImpl& net) {
+  torch::NoGradGuard no_grad;
+  for (auto& t : net.parameters()) {
+    torch::Tensor d = t.detach();
+    dp.Broadcast(d, "broadcasting rank 0's weights");
+  }
+  for (auto& t : net.buffers()) {
+    torch::Tensor d = t.detach();
+    dp.Broadcast(d, "broadcasting rank 0's weights");
+  }
 }
 
 }  // namespace
@@ -643,13 +819,16 @@ TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, c
   config.Validate();
   if (train.size() == 0) throw std::invalid_argument("Train: the training source has no samples");
   if (opt.out_path.empty()) throw std::invalid_argument("Train: out_path is empty");
+  if (opt.accumulate < 1) throw std::invalid_argument("Train: accumulate must be >= 1");
   impl::SetIntraOpThreads(opt.threads > 0 ? opt.threads : config.train.threads);
+  DataParallel dp(opt.distributed);
   torch::manual_seed(config.train.seed);
   PreWorldNet net(config);
   torch::optim::AdamW optimizer(net->parameters(),
                                 torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
   const std::string stage = TrainStageName(opt.stage);
   const StartPoint start = LoadStart(opt, stage, *net, &optimizer);
+  if (dp.enabled()) BroadcastWeights(dp, *net);
   const int total_epochs =
       opt.epochs >= 0 ? opt.epochs
                       : (opt.stage == TrainStage::kPretrain ? config.train.pretrain_epochs : config.train.finetune_epochs);
@@ -657,12 +836,13 @@ TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, c
   TrainResult result;
   result.parameters = CountParameters(*net);
   auto params = net->parameters();
-  const RunContext ctx{config, opt, stage, *net, optimizer, params, cw, train, total_epochs, Clock::now()};
+  const RunContext ctx{config, opt, stage, *net, optimizer, params, cw, train, total_epochs, Clock::now(), dp,
+                       dp.rank() == 0};
   auto last_save = ctx.call_start;
   for (int epoch = start.start_epoch + 1; epoch <= total_epochs; ++epoch) {
     if (!RunEpoch(ctx, epoch, start, validation, &last_save, &result)) return result;
   }
-  if (total_epochs <= start.start_epoch && !FileExists(opt.out_path)) {
+  if (total_epochs <= start.start_epoch && !FileExists(opt.out_path) && ctx.rank0) {
     SaveCheckpoint(opt.out_path, CheckpointMeta{config, stage, start.start_epoch, 0, {}}, *net, &optimizer);
   }
   return result;

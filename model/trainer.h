@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "model/config.h"
+#include "model/distributed.h"
 #include "model/training_data.h"
 
 namespace occloop::model {
@@ -63,6 +64,18 @@ struct TrainOptions {
   /// at the end of an optimiser step (0: no limit): for sessions and jobs
   /// with a wall-clock limit; `resume` continues.
   double time_limit_s = 0.0;
+  /// Optimiser steps over this many consecutive batches of train.batch_size
+  /// samples each (gradient accumulation; their gradients averaged, each
+  /// batch's batch norm over its own samples). With data parallelism each
+  /// rank runs `accumulate` batches per step: a step takes
+  /// world_size * accumulate * batch_size samples of the shuffled order,
+  /// rank r the r-th part.
+  int accumulate = 1;
+  /// Data parallelism (model/README.md "Data-parallel training"): gradients
+  /// summed over the ranks and averaged over the batches of the step before
+  /// clipping and the AdamW step, so every rank holds the same weights; rank
+  /// 0 alone writes checkpoints; validation runs on every rank.
+  DistributedOptions distributed;
   std::function<void(const EpochStats&)> on_epoch;
 };
 

@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   sumo sumo-tools
   libeigen3-dev libfcl-dev libompl-dev libosmesa6-dev libopencv-dev
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libgloo-dev libopenblas0-pthread
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libzip-dev
   libbenchmark-dev libgtest-dev libgmock-dev
   python3-numpy zip
