@@ -1,32 +1,39 @@
 // The `occloop` Python module (python/README.md): run, score and check as the
 // CLI's `occloop run`, `occloop score` and `occloop check` do, through the
 // same library functions (RunBatch, RunOpenLoop, CheckRegression), returning
-// what those commands write (summary.json, tables.json) as Python objects.
+// what those commands write (summary.json, tables.json) as Python objects;
+// and `Env`, one episode stepped from Python (runner/episode_stepper.h), the
+// Python trajectory in the world model's place.
 //
 // Errors: occloop::InputError and std::invalid_argument (bad input, a usage
 // error in the CLI: exit 2) become ValueError with the same one-line message;
 // every other exception becomes RuntimeError.
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "apps/loop_args.h"
 #include "core/error.h"
+#include "core/image_size.h"
 #include "core/io.h"
 #include "core/log.h"
 #include "metrics/regression.h"
 #include "model/torch_backend.h"
 #include "openloop/evaluate.h"
 #include "openloop/predictor.h"
+#include "planner/planner_config.h"
 #include "runner/batch.h"
 #include "runner/comparison.h"
 #include "runner/episode.h"
+#include "runner/episode_stepper.h"
 #include "runner/progress.h"
 
 #ifndef OCCLOOP_CLI_PATH
@@ -195,6 +202,162 @@ py::dict Check(const RegressionCheckOptions& options, const std::optional<std::s
   return out;
 }
 
+/// A JSON value as json.loads would give it.
+py::object JsonToPython(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(py::str(j.dump()));
+}
+
+template <typename T>
+py::array_t<T> Array(const std::vector<py::ssize_t>& shape, const T* data) {
+  py::array_t<T> a(shape);
+  std::copy(data, data + a.size(), a.mutable_data());
+  return a;
+}
+
+py::array_t<double> Matrix4(const Isometry3& X) {
+  const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = X.matrix();
+  return Array<double>({4, 4}, m.data());
+}
+
+py::list Images(const model::ObservationFrame& frame) {
+  py::list images;
+  for (const model::RgbImage& im : frame.images) images.append(Array<uint8_t>({im.height, im.width, 3}, im.data.data()));
+  return images;
+}
+
+const char* CommandName(model::RouteCommand c) {
+  switch (c) {
+    case model::RouteCommand::kLeft: return "left";
+    case model::RouteCommand::kRight: return "right";
+    case model::RouteCommand::kStraight: break;
+  }
+  return "straight";
+}
+
+/// The Env's observation dict (python/README.md "Env").
+py::dict ObservationDict(const model::Observation& obs, const WorldState& state) {
+  py::dict d;
+  const model::ObservationFrame& now = obs.frames.at(0);
+  d["images"] = Images(now);
+  const size_t n = obs.rig.cameras.size();
+  py::list names;
+  std::vector<double> K(n * 9), X_EC(n * 16);
+  for (size_t i = 0; i < n; ++i) {
+    const CameraSpec& c = obs.rig.cameras[i];
+    names.append(c.name);
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> k = c.intrinsics.K();
+    std::copy(k.data(), k.data() + 9, K.begin() + 9 * i);
+    const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> x = c.X_EC.matrix();
+    std::copy(x.data(), x.data() + 16, X_EC.begin() + 16 * i);
+  }
+  const auto ns = static_cast<py::ssize_t>(n);
+  d["camera_names"] = names;
+  d["intrinsics"] = Array<double>({ns, 3, 3}, K.data());
+  d["cam_to_ego"] = Array<double>({ns, 4, 4}, X_EC.data());
+  d["ego_to_world"] = Matrix4(now.X_WE);
+  d["ego_state"] = Array<float>({model::kEgoStateDim}, obs.ego_state.data());
+  d["command"] = static_cast<int>(obs.command);
+  d["command_name"] = CommandName(obs.command);
+  d["t_s"] = now.t_s;
+  const EgoState& ego = state.ego;
+  d["ego"] = py::dict(py::arg("x") = ego.X_WE.x, py::arg("y") = ego.X_WE.y, py::arg("yaw") = ego.X_WE.yaw,
+                      py::arg("speed_mps") = ego.speed_mps, py::arg("accel_mps2") = ego.accel_mps2,
+                      py::arg("yaw_rate_rps") = ego.yaw_rate_rps);
+  py::list history;
+  for (size_t f = 1; f < obs.frames.size(); ++f) {
+    history.append(py::dict(py::arg("images") = Images(obs.frames[f]),
+                            py::arg("ego_to_world") = Matrix4(obs.frames[f].X_WE), py::arg("t_s") = obs.frames[f].t_s));
+  }
+  d["history"] = history;
+  return d;
+}
+
+/// A 6x2 array-like of ego-frame waypoints (metres, 0.5 s apart); None: no proposal (a model failure).
+std::optional<Trajectory> ToTrajectory(const py::object& trajectory) {
+  if (trajectory.is_none()) return std::nullopt;
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(trajectory);
+  if (!a || a.ndim() != 2 || a.shape(0) != kHorizonWaypoints || a.shape(1) != 2) {
+    throw std::invalid_argument("the trajectory must be a " + std::to_string(kHorizonWaypoints) +
+                                "x2 array of ego-frame waypoints (m) at 0.5 s steps, or None");
+  }
+  Trajectory t;
+  for (int k = 0; k < kHorizonWaypoints; ++k) t.p_E[k] = Vec2(a.at(k, 0), a.at(k, 1));
+  return t;
+}
+
+/// occloop.Env: a Gymnasium-style episode (reset, step, close) over EpisodeStepper.
+class Env {
+ public:
+  explicit Env(StepperOptions options) : options_(std::move(options)) {}
+
+  py::object Reset(std::optional<uint64_t> seed) {
+    if (seed) options_.seed = *seed;
+    stepper_.reset();
+    {
+      py::gil_scoped_release release;
+      stepper_ = std::make_unique<EpisodeStepper>(options_);
+    }
+    return CurrentObservation();
+  }
+
+  py::tuple Step(const py::object& trajectory) {
+    if (!stepper_) throw std::logic_error("Env.step before reset()");
+    const std::optional<Trajectory> proposal = ToTrajectory(trajectory);
+    StepOutcome o;
+    {
+      py::gil_scoped_release release;
+      o = stepper_->Step(proposal);
+    }
+    py::dict info;
+    info["metrics"] = JsonToPython(o.metrics);
+    info["decision"] = JsonToPython(o.decision.at("decision"));
+    info["gate"] = o.decision.contains("gate") ? JsonToPython(o.decision.at("gate")) : py::none();
+    info["step"] = JsonToPython(o.decision);
+    return py::make_tuple(CurrentObservation(), JsonToPython(o.reward), o.done, info);
+  }
+
+  py::object Close() {
+    if (!stepper_ || stepper_->finished()) return py::none();
+    EpisodeResult r;
+    {
+      py::gil_scoped_release release;
+      r = stepper_->Finish();
+    }
+    return JsonToPython(r.ToJson());
+  }
+
+  bool done() const { return !stepper_ || stepper_->done(); }
+  const StepperOptions& options() const { return options_; }
+
+ private:
+  py::object CurrentObservation() const {
+    if (stepper_->done()) return py::none();
+    return ObservationDict(stepper_->Observation(), stepper_->state());
+  }
+
+  StepperOptions options_;
+  std::unique_ptr<EpisodeStepper> stepper_;
+};
+
+StepperOptions MakeStepperOptions(const std::string& scenario, std::optional<uint64_t> seed, const std::string& out,
+                                  bool gate, const std::string& perception, const std::string& render_size,
+                                  int threads, bool video, std::optional<std::string> planner_config,
+                                  int history_frames, std::optional<std::string> cache) {
+  StepperOptions o;
+  o.scenario_file = scenario;
+  o.seed = seed;
+  o.run_dir = out;
+  o.cache_dir = cache.value_or("");
+  o.gate = gate;
+  o.perception = perception;
+  ParseResolution(render_size, &o.render_width, &o.render_height);
+  o.threads = threads;
+  o.video = video;
+  if (planner_config) o.planner_config = LoadPlannerConfig(*planner_config);
+  o.history_frames = history_frames;
+  return o;
+}
+
 void TranslateErrors(std::exception_ptr p) {
   try {
     if (p) std::rethrow_exception(p);
@@ -281,4 +444,33 @@ PYBIND11_MODULE(occloop, m) {
       py::arg("baseline"), py::arg("candidate"), py::arg("tolerance") = occloop::RegressionCheckOptions{}.tolerance,
       py::arg("metric") = py::str("collision_rate"), py::arg("allow_failed_runs") = false,
       py::arg("report") = py::none());
+
+  py::class_<py_api::Env>(m, "Env",
+                          "One closed-loop episode stepped from Python (python/README.md \"Env\"): the trajectory "
+                          "given to step() is the world model's proposal of a model+gate run (gate=False: model).")
+      .def(py::init([](const std::string& scenario, std::optional<uint64_t> seed, const std::string& out, bool gate,
+                       const std::string& perception, const std::string& render_size, int threads, bool video,
+                       std::optional<std::string> planner_config, int history_frames,
+                       std::optional<std::string> cache, const std::string& log_level) {
+             occloop::SetLogLevel(log_level);
+             return py_api::Env(py_api::MakeStepperOptions(scenario, seed, out, gate, perception, render_size, threads,
+                                                           video, planner_config, history_frames, cache));
+           }),
+           py::arg("scenario"), py::arg("seed") = py::none(), py::kw_only(), py::arg("out"), py::arg("gate") = true,
+           py::arg("perception") = "oracle", py::arg("render_size") = "320x180", py::arg("threads") = 1,
+           py::arg("video") = false, py::arg("planner_config") = py::none(), py::arg("history_frames") = 0,
+           py::arg("cache") = py::none(), py::arg("log_level") = "warn")
+      .def("reset", &py_api::Env::Reset, "Starts the episode (again); returns the first observation.",
+           py::arg("seed") = py::none())
+      .def("step", &py_api::Env::Step,
+           "Drives one decision with a 6x2 ego-frame trajectory (None: a model failure); returns (observation, "
+           "reward terms, done, info). The observation is None once done.",
+           py::arg("trajectory"))
+      .def("close", &py_api::Env::Close,
+           "Writes the run folder (result.json, steps.jsonl, timing.json, timeline.json) and returns result.json "
+           "as a dict; None when there is nothing to write.")
+      .def_property_readonly("done", &py_api::Env::done)
+      .def_property_readonly("out", [](const py_api::Env& e) { return e.options().run_dir; })
+      .def("__enter__", [](py::object self) { return self; })
+      .def("__exit__", [](py_api::Env& e, py::args) { e.Close(); });
 }
