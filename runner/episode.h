@@ -26,6 +26,10 @@
 // the expert log from the expert cache (<cache>/expert/), or runs the expert
 // first in this process (libsumo allows sequential simulations) and caches
 // it atomically.
+//
+// The loop itself is runner/episode_loop.h EpisodeLoop (one decision per
+// Observe + Decide); RunEpisode drives it to the end, EpisodeStepper
+// (runner/episode_stepper.h) one decision at a time with the proposal from outside.
 #pragma once
 
 #include <cstdint>
