@@ -60,7 +60,7 @@ def cli_check(baseline, candidate, metrics, report):
 def test_check_as_the_cli(tmp_path, baseline, exit_code):
     base = str(BASELINES / baseline / "summary.json")
     cand = str(BASELINES / "preworld-small" / "summary.json")
-    metrics = ["route_completion", "collision_rate"]
+    metrics = ["driving_score", "collision_rate"]
     r = occloop.check(base, cand, tolerance=0.02, metric=metrics, report=str(tmp_path / "py"))
     cli = cli_check(base, cand, metrics, str(tmp_path / "cli"))
     assert r["exit_code"] == cli.returncode == exit_code
@@ -71,8 +71,8 @@ def test_check_as_the_cli(tmp_path, baseline, exit_code):
     assert [m["metric"] for m in r["metrics"]] == metrics
     rc = r["metrics"][0]
     with open(base) as f:
-        assert rc["base_mean"] == json.load(f)["metrics"]["route_completion"]["mean"]
-    assert rc["verdict"] == ("better" if exit_code == 0 else "REGRESSED")
+        assert rc["base_mean"] == json.load(f)["metrics"]["driving_score"]["mean"]
+    assert rc["verdict"] == ("worse (within tolerance)" if exit_code == 0 else "REGRESSED")
     assert r["metrics"][1]["verdict"] == "worse (within noise)"
     if exit_code == 1:
         assert pathlib.Path(r["comparison"]).is_file()
