@@ -289,6 +289,12 @@ void SetInferenceSetting(PreWorldConfig* config, const std::string& key, const s
   }
 }
 
+void CopyInferenceSettings(const PreWorldConfig& from, PreWorldConfig* to) {
+  to->occ_head.free_logit_margin = from.occ_head.free_logit_margin;
+  to->render.density_threshold = from.render.density_threshold;
+  to->train.threads = from.train.threads;
+}
+
 std::string PreWorldConfigToYaml(const PreWorldConfig& c) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);

@@ -211,4 +211,7 @@ std::string PreWorldConfigToYaml(const PreWorldConfig& config);
 /// @throws InputError (file "--set", the key) for another key or a bad value.
 void SetInferenceSetting(PreWorldConfig* config, const std::string& key, const std::string& value);
 
+/// Copies the settings SetInferenceSetting may change from `from` into `to`.
+void CopyInferenceSettings(const PreWorldConfig& from, PreWorldConfig* to);
+
 }  // namespace occloop::model

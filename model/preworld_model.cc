@@ -511,9 +511,7 @@ void impl::RewriteCheckpointConfig(const std::string& in_path, const PreWorldCon
   CheckpointMeta meta = ReadCheckpointMeta(in_path);
   // Everything but the inference settings must be what the weights were trained with.
   PreWorldConfig same = config;
-  same.occ_head.free_logit_margin = meta.config.occ_head.free_logit_margin;
-  same.render.density_threshold = meta.config.render.density_threshold;
-  same.train.threads = meta.config.train.threads;
+  CopyInferenceSettings(meta.config, &same);
   if (PreWorldConfigToYaml(same) != PreWorldConfigToYaml(meta.config)) {
     throw InputError(in_path, "config", "only inference settings may change (occ_head.free_logit_margin, "
                                         "render.density_threshold, train.threads)");
