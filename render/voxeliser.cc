@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <mutex>
 #include <thread>
@@ -192,52 +193,102 @@ void VoxelisePart(const Part& part_S, Occ3dClass cls, const Pose2& X_ES, GridWri
 }
 
 // Amanatides-Woo traversal from o (grid units, inside the grid) along d, on
-// `cells`: per voxel the label in the low 7 bits and the mark in the top bit
-// (one array, so a step touches one cache line and the whole grid, 640 kB,
-// stays in a core's L2; label and mask apart did not). Marks traversed voxels
-// up to and including the first occupied one. With NeedReturn, marks nothing
-// when the ray leaves through the top unblocked.
+// A thread's marks: per voxel the label in the low 7 bits and the mark in the
+// top bit (one array, so a step touches one cache line and the whole grid,
+// 730 kB, stays in a core's L2; label and mask apart did not), inside a
+// one-voxel border whose cells stop every ray: kSky above the grid, kWall on
+// the other five sides. Leaving the grid is stepping into the border, so the
+// traversal needs no bounds checks (they were a fifth of its instructions).
 constexpr uint8_t kMarkBit = 0x80;
-template <bool NeedReturn>
-void CastRay(const OccGridSpec& g, const Vec3& o, const Vec3& d, uint8_t* cells, std::vector<uint32_t>* scratch) {
-  int i = static_cast<int>(std::floor(o.x())), j = static_cast<int>(std::floor(o.y())), k = static_cast<int>(std::floor(o.z()));
-  if (i < 0 || j < 0 || k < 0 || i >= g.nx || j >= g.ny || k >= g.nz) return;
-  const int si = d.x() > 0 ? 1 : -1, sj = d.y() > 0 ? 1 : -1, sk = d.z() > 0 ? 1 : -1;
-  const double inf = 1e300;
-  const double tdx = d.x() != 0 ? std::abs(1.0 / d.x()) : inf, tdy = d.y() != 0 ? std::abs(1.0 / d.y()) : inf,
-               tdz = d.z() != 0 ? std::abs(1.0 / d.z()) : inf;
-  double tx = d.x() != 0 ? (si > 0 ? (i + 1 - o.x()) : (o.x() - i)) * tdx : inf;
-  double ty = d.y() != 0 ? (sj > 0 ? (j + 1 - o.y()) : (o.y() - j)) * tdy : inf;
-  double tz = d.z() != 0 ? (sk > 0 ? (k + 1 - o.z()) : (o.z() - k)) * tdz : inf;
-  if (NeedReturn) scratch->clear();
-  const long si_stride = static_cast<long>(g.ny) * g.nz * si, sj_stride = static_cast<long>(g.nz) * sj;
-  long idx = static_cast<long>(g.Index(i, j, k));
-  while (true) {
-    const uint8_t c = cells[idx];
-    if (NeedReturn) scratch->push_back(static_cast<uint32_t>(idx)); else cells[idx] = c | kMarkBit;
-    if ((c & ~kMarkBit) != kFreeLabel) break;  // blocked (the hit voxel is observed)
-    if (tx <= ty && tx <= tz) {
-      i += si;
-      if (i < 0 || i >= g.nx) break;
-      tx += tdx;
-      idx += si_stride;
-    } else if (ty <= tz) {
-      j += sj;
-      if (j < 0 || j >= g.ny) break;
-      ty += tdy;
-      idx += sj_stride;
-    } else {
-      k += sk;
-      if (k >= g.nz) {
-        if (NeedReturn) scratch->clear();  // into the sky: no echo
-        break;
+constexpr uint8_t kWall = 0x7F;
+constexpr uint8_t kSky = 0x7E;
+struct MarkGrid {
+  int nx = 0, ny = 0, nz = 0;
+  long sx = 0, sy = 0;  // strides of the bordered array
+  std::vector<uint8_t> cells;
+
+  long Index(int i, int j, int k) const { return (i + 1) * sx + (j + 1) * sy + (k + 1); }
+  // The grid's labels, unmarked, inside the border (written once per size).
+  void Load(const OccupancyGrid& grid) {
+    const OccGridSpec& g = grid.spec;
+    if (g.nx != nx || g.ny != ny || g.nz != nz) {
+      nx = g.nx, ny = g.ny, nz = g.nz;
+      sy = nz + 2;
+      sx = static_cast<long>(ny + 2) * sy;
+      cells.assign(static_cast<size_t>(nx + 2) * sx, kWall);
+      for (long c = nz + 1; c < static_cast<long>(cells.size()); c += sy) cells[c] = kSky;
+    }
+    for (int i = 0; i < nx; ++i) {
+      for (int j = 0; j < ny; ++j) {
+        std::memcpy(&cells[Index(i, j, 0)], &grid.labels[g.Index(i, j, 0)], nz);
       }
-      if (k < 0) break;
-      tz += tdz;
-      idx += sk;
     }
   }
-  if (NeedReturn) for (uint32_t v : *scratch) cells[v] |= kMarkBit;
+  // ORs this grid's marks into `mask` (0/1 per voxel, the grid's layout).
+  void OrMarksInto(std::vector<uint8_t>* mask) const {
+    uint8_t* out = mask->data();
+    for (int i = 0; i < nx; ++i) {
+      for (int j = 0; j < ny; ++j) {
+        const uint8_t* in = &cells[Index(i, j, 0)];
+        for (int k = 0; k < nz; ++k) out[k] |= in[k] >> 7;
+        out += nz;
+      }
+    }
+  }
+};
+
+// Amanatides and Woo's traversal: the voxels a ray from `o` along `d` (both
+// in grid units) crosses, one face at a time.
+struct Dda {
+  int i, j, k;
+  int si, sj, sk;
+  double tx, ty, tz, tdx, tdy, tdz;
+
+  Dda(const Vec3& o, const Vec3& d)
+      : i(static_cast<int>(std::floor(o.x()))), j(static_cast<int>(std::floor(o.y()))), k(static_cast<int>(std::floor(o.z()))) {
+    si = d.x() > 0 ? 1 : -1, sj = d.y() > 0 ? 1 : -1, sk = d.z() > 0 ? 1 : -1;
+    const double inf = 1e300;
+    tdx = d.x() != 0 ? std::abs(1.0 / d.x()) : inf, tdy = d.y() != 0 ? std::abs(1.0 / d.y()) : inf,
+    tdz = d.z() != 0 ? std::abs(1.0 / d.z()) : inf;
+    tx = d.x() != 0 ? (si > 0 ? (i + 1 - o.x()) : (o.x() - i)) * tdx : inf;
+    ty = d.y() != 0 ? (sj > 0 ? (j + 1 - o.y()) : (o.y() - j)) * tdy : inf;
+    tz = d.z() != 0 ? (sk > 0 ? (k + 1 - o.z()) : (o.z() - k)) * tdz : inf;
+  }
+  bool Inside(const OccGridSpec& g) const { return i >= 0 && j >= 0 && k >= 0 && i < g.nx && j < g.ny && k < g.nz; }
+  /// Crosses into the next voxel; returns the axis crossed (0 x, 1 y, 2 z).
+  int Step() {
+    if (tx <= ty && tx <= tz) {
+      i += si, tx += tdx;
+      return 0;
+    }
+    if (ty <= tz) {
+      j += sj, ty += tdy;
+      return 1;
+    }
+    k += sk, tz += tdz;
+    return 2;
+  }
+};
+
+// A lidar beam: marks the voxels it traverses up to and including the first
+// occupied one, or nothing when it leaves through the top unblocked (no echo).
+void CastBeam(const MarkGrid& m, const Vec3& o, const Vec3& d, uint8_t* cells, std::vector<uint32_t>* scratch) {
+  Dda r(o, d);
+  if (r.i < 0 || r.j < 0 || r.k < 0 || r.i >= m.nx || r.j >= m.ny || r.k >= m.nz) return;
+  const long stride[3] = {m.sx * r.si, m.sy * r.sj, r.sk};
+  scratch->clear();
+  long idx = m.Index(r.i, r.j, r.k);
+  while (true) {
+    const uint8_t label = cells[idx] & ~kMarkBit;
+    if (label != kFreeLabel) {
+      if (label == kSky) scratch->clear();  // into the sky: no echo
+      else if (label != kWall) scratch->push_back(static_cast<uint32_t>(idx));
+      break;  // blocked (the hit voxel is observed), or out of the grid
+    }
+    scratch->push_back(static_cast<uint32_t>(idx));
+    idx += stride[r.Step()];
+  }
+  for (uint32_t v : *scratch) cells[v] |= kMarkBit;
 }
 
 Vec3 ToGrid(const OccGridSpec& g, const Vec3& p_E) {
@@ -248,14 +299,12 @@ Vec3 ToGrid(const OccGridSpec& g, const Vec3& p_E) {
 // A ray job: a camera and a range of occupied voxels, or a range of lidar azimuths.
 struct RayJob {
   bool lidar = false;
-  int camera = 0, row0 = 0, row1 = 0;
+  int row0 = 0, row1 = 0;
 };
 
-// The camera rays' targets: occupied voxels on a solid's surface (flat index
-// and centre in the ego frame).
+// The camera rays' targets: occupied voxels on a solid's surface (flat indices).
 struct Occupied {
   std::vector<uint32_t> index;
-  std::vector<Vec3> centre_E;
 };
 
 // True when all six face neighbours of (i, j, k) are inside the grid and
@@ -274,28 +323,164 @@ bool Buried(const OccupancyGrid& grid, int i, int j, int k) {
 void ListSurfaceVoxels(const OccupancyGrid& grid, Occupied* out) {
   Occupied& o = *out;
   o.index.clear();
-  o.centre_E.clear();
   const OccGridSpec& g = grid.spec;
+  const uint8_t* labels = grid.labels.data();
+  size_t idx = 0;
   for (int i = 0; i < g.nx; ++i) {
     for (int j = 0; j < g.ny; ++j) {
-      for (int k = 0; k < g.nz; ++k) {
-        const size_t idx = g.Index(i, j, k);
-        if (grid.labels[idx] == kFreeLabel || Buried(grid, i, j, k)) continue;
-        double x, y, z;
-        g.VoxelCenter(i, j, k, &x, &y, &z);
-        o.index.push_back(static_cast<uint32_t>(idx));
-        o.centre_E.emplace_back(x, y, z);
+      for (int k = 0; k < g.nz; ++k, ++idx) {
+        if (labels[idx] != kFreeLabel && !Buried(grid, i, j, k)) o.index.push_back(static_cast<uint32_t>(idx));
       }
     }
   }
 }
+
+
+// The camera rays' paths. A camera's centre is fixed in the ego-centred grid,
+// so the voxels a ray from it to a voxel's centre traverses depend on that
+// voxel alone: each path is traced once, the first time its voxel is a target
+// (after a few decisions, rarely: the ground and the buildings stay), and kept
+// as 2-bit axis steps. A mask walks the stored steps: no arithmetic and no
+// branch on the axis, the traversal's unpredictable part (a third less time
+// than tracing every ray anew). The walk visits exactly the voxels the
+// traversal would: the path runs to the target voxel (or out of the grid, if
+// round-off ever made the traversal miss it) and the walk stops at the first
+// occupied voxel on it.
+class CameraRayPaths {
+ public:
+  struct Ray {
+    uint32_t byte = 0;    // first byte of its steps in `steps_`, four per byte
+    uint16_t steps = 0;   // voxels after the camera's
+    uint8_t camera = 0;
+    uint8_t signs = 0;    // bit a set: negative direction along axis a
+  };
+
+  CameraRayPaths(const OccGridSpec& g, const CameraRig& rig) : spec_(g), cameras_(rig.cameras) {
+    if (rig.cameras.size() > 255) throw std::invalid_argument("Voxeliser: at most 255 cameras");
+    MarkGrid layout;
+    layout.nx = g.nx, layout.ny = g.ny, layout.nz = g.nz, layout.sy = g.nz + 2;
+    layout.sx = static_cast<long>(g.ny + 2) * (g.nz + 2);
+    for (const CameraSpec& c : rig.cameras) {
+      const Vec3 o = ToGrid(g, c.X_EC.translation());
+      const Dda r(o, Vec3::Zero());
+      origin_.push_back(o);
+      origin_index_.push_back(r.Inside(g) ? layout.Index(r.i, r.j, r.k) : -1);
+      R_CE_.push_back(c.X_EC.linear().transpose());
+    }
+    begin_.assign(g.num_voxels(), 0);
+    count_.assign(g.num_voxels(), 0);
+    traced_.assign(g.num_voxels(), 0);
+  }
+
+  bool Matches(const OccGridSpec& g, const CameraRig& rig) const {
+    const OccGridSpec& a = spec_;
+    if (!(a.x_min_m == g.x_min_m && a.y_min_m == g.y_min_m && a.z_min_m == g.z_min_m && a.x_max_m == g.x_max_m &&
+          a.y_max_m == g.y_max_m && a.z_max_m == g.z_max_m && a.voxel_size_m == g.voxel_size_m &&
+          a.voxel_height_m == g.voxel_height_m && a.nx == g.nx && a.ny == g.ny && a.nz == g.nz) ||
+        cameras_.size() != rig.cameras.size()) {
+      return false;
+    }
+    for (size_t c = 0; c < cameras_.size(); ++c) {
+      const PinholeIntrinsics &x = cameras_[c].intrinsics, &y = rig.cameras[c].intrinsics;
+      if (x.fx != y.fx || x.fy != y.fy || x.cx != y.cx || x.cy != y.cy || x.width != y.width || x.height != y.height ||
+          !(cameras_[c].X_EC.matrix().array() == rig.cameras[c].X_EC.matrix().array()).all()) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  /// Traces the rays to every listed voxel not traced yet.
+  void TraceMissing(const std::vector<uint32_t>& voxels) {
+    for (uint32_t v : voxels) {
+      if (!traced_[v]) Trace(v);
+    }
+  }
+
+  /// Marks what the rays from every camera that sees voxel v (traced) to its
+  /// centre traverse, up to and including the first occupied voxel.
+  void Walk(const MarkGrid& m, uint32_t v, uint8_t* cells) const {
+    for (uint32_t n = begin_[v], end = begin_[v] + count_[v]; n < end; ++n) {
+      const Ray& ray = rays_[n];
+      const long stride[3] = {ray.signs & 1 ? -m.sx : m.sx, ray.signs & 2 ? -m.sy : m.sy, ray.signs & 4 ? -1L : 1L};
+      const uint8_t* steps = &steps_[ray.byte];
+      long idx = origin_index_[ray.camera];
+      uint64_t bits = 0;  // the next steps, two bits each, reloaded every 32
+      for (uint32_t s = 0;; ++s) {
+        const uint8_t c = cells[idx];
+        cells[idx] = c | kMarkBit;
+        if ((c & ~kMarkBit) != kFreeLabel || s == ray.steps) break;
+        if ((s & 31) == 0) std::memcpy(&bits, steps + s / 4, sizeof bits);  // steps_ ends in kPad bytes
+        idx += stride[bits & 3];
+        bits >>= 2;
+      }
+    }
+  }
+
+ private:
+  // Zero bytes after the last ray's steps: Walk reads eight at a time.
+  static constexpr size_t kPad = 8;
+
+  void Trace(uint32_t v) {
+    const OccGridSpec& g = spec_;
+    steps_.resize(steps_.size() - std::min(steps_.size(), kPad));
+    const int k = static_cast<int>(v % g.nz), j = static_cast<int>(v / g.nz % g.ny), i = static_cast<int>(v / g.nz / g.ny);
+    double x, y, z;
+    g.VoxelCenter(i, j, k, &x, &y, &z);
+    begin_[v] = static_cast<uint32_t>(rays_.size());
+    for (size_t c = 0; c < cameras_.size(); ++c) {
+      if (origin_index_[c] < 0) continue;  // a camera outside the grid marks nothing
+      const Vec3 d_E = Vec3(x, y, z) - cameras_[c].X_EC.translation();
+      if (!InImage(c, d_E)) continue;
+      Dda r(origin_[c], d_E / g.voxel_size_m);
+      Ray ray;
+      ray.byte = static_cast<uint32_t>(steps_.size());
+      ray.camera = static_cast<uint8_t>(c);
+      ray.signs = (r.si < 0 ? 1 : 0) | (r.sj < 0 ? 2 : 0) | (r.sk < 0 ? 4 : 0);
+      uint32_t n = 0;
+      uint8_t byte = 0;
+      while (!(r.i == i && r.j == j && r.k == k)) {
+        const int a = r.Step();
+        if (!r.Inside(g)) break;
+        byte |= static_cast<uint8_t>(a << (2 * (n & 3)));
+        if ((++n & 3) == 0) steps_.push_back(byte), byte = 0;
+      }
+      if ((n & 3) != 0) steps_.push_back(byte);
+      ray.steps = static_cast<uint16_t>(n);
+      rays_.push_back(ray);
+    }
+    steps_.resize(steps_.size() + kPad, 0);
+    count_[v] = static_cast<uint8_t>(rays_.size() - begin_[v]);
+    traced_[v] = 1;
+  }
+
+  // Whether the point at `d_E` from camera c's centre projects into its image.
+  bool InImage(size_t c, const Vec3& d_E) const {
+    const PinholeIntrinsics& k = cameras_[c].intrinsics;
+    const Eigen::Matrix3d& R_CE = R_CE_[c];
+    const double z_C = R_CE.row(2).dot(d_E);
+    if (z_C <= 1e-6) return false;
+    const double u = k.fx * R_CE.row(0).dot(d_E) / z_C + k.cx, v = k.fy * R_CE.row(1).dot(d_E) / z_C + k.cy;
+    return !(u < -0.5 || v < -0.5 || u >= k.width - 0.5 || v >= k.height - 0.5);
+  }
+
+  OccGridSpec spec_;
+  std::vector<CameraSpec> cameras_;
+  std::vector<Vec3> origin_;            // per camera, grid units
+  std::vector<long> origin_index_;      // per camera, MarkGrid index; -1 outside the grid
+  std::vector<Eigen::Matrix3d> R_CE_;   // per camera
+  std::vector<uint32_t> begin_;         // per voxel: its rays are [begin_, begin_ + count_)
+  std::vector<uint8_t> count_, traced_;
+  std::vector<Ray> rays_;
+  std::vector<uint8_t> steps_;
+};
 
 }  // namespace
 
 struct Voxeliser::Scratch {
   std::mutex mutex;
   std::vector<uint8_t> ranks;
-  std::vector<std::vector<uint8_t>> cam, lid;
+  std::vector<MarkGrid> cam, lid;
   Occupied occ;
 };
 
@@ -354,36 +539,46 @@ void Voxeliser::VoxeliseInto(const RenderScene& scene, OccupancyGrid* grid_ptr) 
 }
 
 namespace {
-void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const CameraRig* rig, const Occupied* occ,
+// The camera paths of this process, for the last rig and grid asked for (one
+// of each in practice): kept across Voxelisers, so the runs a worker process
+// serves trace each path once. Mask computations take turns on it.
+struct ProcessPaths {
+  std::mutex mutex;
+  std::unique_ptr<CameraRayPaths> paths;
+
+  static ProcessPaths& Get() {
+    static ProcessPaths p;
+    return p;
+  }
+  // The paths for (g, rig) with every voxel of `occ` traced; hold `mutex`.
+  const CameraRayPaths* For(const OccGridSpec& g, const CameraRig& rig, const Occupied& occ) {
+    if (!paths || !paths->Matches(g, rig)) {
+      paths.reset();
+      paths = std::make_unique<CameraRayPaths>(g, rig);
+    }
+    paths->TraceMissing(occ.index);
+    return paths.get();
+  }
+};
+
+void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const CameraRayPaths* paths, const Occupied* occ,
              const std::vector<RayJob>& jobs, std::vector<uint8_t>* cam_mask, std::vector<uint8_t>* lidar_mask,
-             std::vector<std::vector<uint8_t>>* cam_scratch, std::vector<std::vector<uint8_t>>* lid_scratch) {
+             std::vector<MarkGrid>* cam_scratch, std::vector<MarkGrid>* lid_scratch) {
   const OccGridSpec& g = grid.spec;
   const int nthreads = std::max(1, std::min<int>(cfg.threads, static_cast<int>(jobs.size())));
   if (static_cast<int>(cam_scratch->size()) < nthreads) cam_scratch->resize(nthreads);
   if (static_cast<int>(lid_scratch->size()) < nthreads) lid_scratch->resize(nthreads);
-  std::vector<std::vector<uint8_t>>& cam = *cam_scratch;
-  std::vector<std::vector<uint8_t>>& lid = *lid_scratch;
+  std::vector<MarkGrid>& cam = *cam_scratch;
+  std::vector<MarkGrid>& lid = *lid_scratch;
   auto worker = [&](int t) {
     std::vector<uint32_t> scratch;
-    // Each thread marks its own copy of the labels (CastRay's cells).
-    if (cam_mask) cam[t].assign(grid.labels.begin(), grid.labels.end());
-    if (lidar_mask) lid[t].assign(grid.labels.begin(), grid.labels.end());
+    // Each thread marks its own copy of the labels.
+    if (cam_mask) cam[t].Load(grid);
+    if (lidar_mask) lid[t].Load(grid);
     for (size_t n = t; n < jobs.size(); n += nthreads) {
       const RayJob& job = jobs[n];
       if (!job.lidar) {
-        const CameraSpec& c = rig->cameras[job.camera];
-        const PinholeIntrinsics& k = c.intrinsics;
-        const Vec3 p_EC = c.X_EC.translation();
-        const Vec3 o = ToGrid(g, p_EC);
-        const Eigen::Matrix3d R_CE = c.X_EC.linear().transpose();
-        for (int n = job.row0; n < job.row1; ++n) {
-          const Vec3 d_E = occ->centre_E[n] - p_EC;
-          const Vec3 d_C = R_CE * d_E;
-          if (d_C.z() <= 1e-6) continue;
-          const double u = k.fx * d_C.x() / d_C.z() + k.cx, v = k.fy * d_C.y() / d_C.z() + k.cy;
-          if (u < -0.5 || v < -0.5 || u >= k.width - 0.5 || v >= k.height - 0.5) continue;
-          CastRay<false>(g, o, d_E / g.voxel_size_m, cam[t].data(), &scratch);
-        }
+        for (int n = job.row0; n < job.row1; ++n) paths->Walk(cam[t], occ->index[n], cam[t].cells.data());
       } else {
         const Vec3 o = ToGrid(g, LidarTopInEgo().translation());
         const Eigen::Matrix3d R = LidarTopInEgo().linear();
@@ -394,7 +589,7 @@ void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const Camera
                                (cfg.lidar_elevation_max_deg - cfg.lidar_elevation_min_deg) * b / std::max(1, cfg.lidar_beams - 1)) *
                               kPi / 180.0;
             const Vec3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-            CastRay<true>(g, o, R * d, lid[t].data(), &scratch);
+            CastBeam(lid[t], o, R * d, lid[t].cells.data(), &scratch);
           }
         }
       }
@@ -405,34 +600,26 @@ void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const Camera
   worker(0);
   for (auto& th : threads) th.join();
   // The mask: a voxel is observed when any thread marked it.
-  auto merge = [&](std::vector<uint8_t>* out, const std::vector<std::vector<uint8_t>>& parts) {
-    out->resize(g.num_voxels());
-    uint8_t* o = out->data();
-    const uint8_t* first = parts[0].data();
-    for (size_t i = 0, n = out->size(); i < n; ++i) o[i] = first[i] >> 7;
-    for (int t = 1; t < nthreads; ++t) {
-      const uint8_t* in = parts[t].data();
-      for (size_t i = 0, n = out->size(); i < n; ++i) o[i] |= in[i] >> 7;
-    }
+  auto merge = [&](std::vector<uint8_t>* out, const std::vector<MarkGrid>& parts) {
+    out->assign(g.num_voxels(), 0);
+    for (int t = 0; t < nthreads; ++t) parts[t].OrMarksInto(out);
   };
   if (cam_mask) merge(cam_mask, cam);
   if (lidar_mask) merge(lidar_mask, lid);
 }
 
-std::vector<RayJob> CameraJobs(const CameraRig& rig, const Occupied& occ) {
+std::vector<RayJob> CameraJobs(const Occupied& occ) {
   std::vector<RayJob> jobs;
   const int n = static_cast<int>(occ.index.size());
-  const int block = std::max(1, n / 4);
-  for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
-    for (int r = 0; r < n; r += block) jobs.push_back({false, c, r, std::min(n, r + block)});
-  }
+  const int block = std::max(1, n / 16);
+  for (int r = 0; r < n; r += block) jobs.push_back({false, r, std::min(n, r + block)});
   return jobs;
 }
 
 std::vector<RayJob> LidarJobs(const VoxeliserConfig& cfg) {
   std::vector<RayJob> jobs;
   const int block = std::max(1, cfg.lidar_azimuth_steps / 8);
-  for (int a = 0; a < cfg.lidar_azimuth_steps; a += block) jobs.push_back({true, 0, a, std::min(cfg.lidar_azimuth_steps, a + block)});
+  for (int a = 0; a < cfg.lidar_azimuth_steps; a += block) jobs.push_back({true, a, std::min(cfg.lidar_azimuth_steps, a + block)});
   return jobs;
 }
 }  // namespace
@@ -442,7 +629,9 @@ std::vector<uint8_t> Voxeliser::CameraMask(const OccupancyGrid& grid, const Came
   std::lock_guard<std::mutex> lock(scratch_->mutex);
   Occupied& occ = scratch_->occ;
   ListSurfaceVoxels(grid, &occ);
-  RunJobs(config_, grid, &rig, &occ, CameraJobs(rig, occ), &mask, nullptr, &scratch_->cam, &scratch_->lid);
+  ProcessPaths& shared = ProcessPaths::Get();
+  std::lock_guard<std::mutex> paths_lock(shared.mutex);
+  RunJobs(config_, grid, shared.For(grid.spec, rig, occ), &occ, CameraJobs(occ), &mask, nullptr, &scratch_->cam, &scratch_->lid);
   return mask;
 }
 
@@ -464,10 +653,12 @@ void Voxeliser::Compute(const RenderScene& scene, const CameraRig& rig, Occ3dLab
   VoxeliseInto(scene, &out->semantics);
   Occupied& occ = scratch_->occ;
   ListSurfaceVoxels(out->semantics, &occ);
-  std::vector<RayJob> jobs = CameraJobs(rig, occ);
+  std::vector<RayJob> jobs = CameraJobs(occ);
   const std::vector<RayJob> lidar = LidarJobs(config_);
   jobs.insert(jobs.end(), lidar.begin(), lidar.end());
-  RunJobs(config_, out->semantics, &rig, &occ, jobs, &out->mask_camera, &out->mask_lidar, &scratch_->cam, &scratch_->lid);
+  ProcessPaths& shared = ProcessPaths::Get();
+  std::lock_guard<std::mutex> paths_lock(shared.mutex);
+  RunJobs(config_, out->semantics, shared.For(out->semantics.spec, rig, occ), &occ, jobs, &out->mask_camera, &out->mask_lidar, &scratch_->cam, &scratch_->lid);
 }
 
 void Voxeliser::ComputeWithCameraMask(const RenderScene& scene, const CameraRig& rig, Occ3dLabels* out) const {
@@ -475,7 +666,9 @@ void Voxeliser::ComputeWithCameraMask(const RenderScene& scene, const CameraRig&
   VoxeliseInto(scene, &out->semantics);
   Occupied& occ = scratch_->occ;
   ListSurfaceVoxels(out->semantics, &occ);
-  RunJobs(config_, out->semantics, &rig, &occ, CameraJobs(rig, occ), &out->mask_camera, nullptr, &scratch_->cam,
+  ProcessPaths& shared = ProcessPaths::Get();
+  std::lock_guard<std::mutex> paths_lock(shared.mutex);
+  RunJobs(config_, out->semantics, shared.For(out->semantics.spec, rig, occ), &occ, CameraJobs(occ), &out->mask_camera, nullptr, &scratch_->cam,
           &scratch_->lid);
   out->mask_lidar.clear();
 }

@@ -22,6 +22,11 @@
 // add marks at grazing directions between the surface rays': 0.37 % of the
 // observed voxels of 24 exported keyframes, for half the ray-casting time;
 // docs/metrics.md "mask_camera".)
+// A camera's centre is fixed in the ego-centred grid, so the voxels its ray
+// to a given voxel traverses never change: the first mask that targets a
+// voxel traces its rays and keeps their steps for the rest of the process
+// (kept per process, for the last rig and grid used; at most about 30 MB),
+// and later masks walk the stored steps.
 // mask_lidar: the same for the rays of a simulated 32-beam roof lidar
 // (core/camera_rig.h LidarTopInEgo()); a beam that leaves the grid through its
 // top without hitting anything returned nothing and marks nothing.

@@ -1,5 +1,6 @@
 // Rendering and voxelisation throughput on the test street of
 // fixtures/street_scene.h:  build-*/bench/render/bench_render
+#include <chrono>
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -144,9 +145,17 @@ void BM_CameraMaskOnExport(benchmark::State& state) {
   c.threads = 1;
   const Voxeliser v(c);
   const CameraRig rig = NuScenesRig().Scaled(352, 128);
+  // The first mask for a rig traces its ray paths (once per process); timed apart.
+  static double first_call_ms = -1;
+  if (first_call_ms < 0) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(v.CameraMask(grids[0], rig));
+    first_call_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
   size_t n = 0;
   for (auto _ : state) benchmark::DoNotOptimize(v.CameraMask(grids[n++ % grids.size()], rig));
   state.counters["grids"] = static_cast<double>(grids.size());
+  state.counters["first_call_ms"] = first_call_ms;
 }
 BENCHMARK(BM_CameraMaskOnExport)->Unit(benchmark::kMillisecond)->UseRealTime();
 
