@@ -148,6 +148,37 @@ void NeedAtMost(YamlMap& m, const std::string& key, T v, T max) {
   }
 }
 
+/// Fails at `key` unless `v` is a positive number (non-negative with
+/// allow_zero) no larger than `max`.
+void NeedPositiveAtMost(YamlMap& m, const std::string& key, double v, double max, bool allow_zero = false) {
+  NeedPositive(m, key, v, allow_zero);
+  NeedAtMost(m, key, v, max);
+}
+
+/// One count of a generated network: its key, the value when absent, the
+/// smallest value the generator accepts and the upper bound.
+struct CountKey {
+  const char* key;
+  int fallback, min, max;
+};
+
+/// Reads the two counts a `generator` network is shaped by (a grid's
+/// x_number and y_number, a spider's arms and circles) into *first_value and
+/// *second_value. Fails at first.key unless both reach their minimum
+/// ("grid needs x_number >= 2 and y_number >= 1"), then at a count beyond its
+/// upper bound.
+void ReadCountPair(YamlMap& g, const std::string& generator, const CountKey& first, const CountKey& second,
+                   int* first_value, int* second_value) {
+  *first_value = g.Optional<int>(first.key, first.fallback);
+  *second_value = g.Optional<int>(second.key, second.fallback);
+  if (*first_value < first.min || *second_value < second.min) {
+    g.Fail(first.key, generator + " needs " + first.key + " >= " + std::to_string(first.min) + " and " + second.key +
+                          " >= " + std::to_string(second.min));
+  }
+  NeedAtMost(g, first.key, *first_value, first.max);
+  NeedAtMost(g, second.key, *second_value, second.max);
+}
+
 std::string AttrValue(const std::string& text, const std::string& tag) {
   const std::regex re("<" + tag + "\\s+value=\"([^\"]*)\"");
   std::smatch m;
@@ -200,21 +231,13 @@ NetworkSpec ParseNetwork(YamlMap m) {
     n.lanes = g.Optional<int>("lanes", 1);
     if (n.lanes < 1 || n.lanes > 6) g.Fail("lanes", "expected 1..6, got " + std::to_string(n.lanes));
     n.length_m = g.Optional<double>("length_m", 100.0);
-    NeedPositive(g, "length_m", n.length_m);
-    NeedAtMost(g, "length_m", n.length_m, kMaxLength_m);
-    n.x_number = g.Optional<int>("x_number", 3);
-    n.y_number = g.Optional<int>("y_number", 3);
-    if (n.x_number < 2 || n.y_number < 1) g.Fail("x_number", "grid needs x_number >= 2 and y_number >= 1");
-    NeedAtMost(g, "x_number", n.x_number, kMaxGridNodes);
-    NeedAtMost(g, "y_number", n.y_number, kMaxGridNodes);
+    NeedPositiveAtMost(g, "length_m", n.length_m, kMaxLength_m);
+    ReadCountPair(g, "grid", {"x_number", 3, 2, kMaxGridNodes}, {"y_number", 3, 1, kMaxGridNodes}, &n.x_number,
+                  &n.y_number);
     n.attach_length_m = g.Optional<double>("attach_length_m", 0.0);
-    NeedPositive(g, "attach_length_m", n.attach_length_m, true);
-    NeedAtMost(g, "attach_length_m", n.attach_length_m, kMaxLength_m);
-    n.arms = g.Optional<int>("arms", 4);
-    n.circles = g.Optional<int>("circles", 2);
-    if (n.arms < 3 || n.circles < 1) g.Fail("arms", "spider needs arms >= 3 and circles >= 1");
-    NeedAtMost(g, "arms", n.arms, kMaxSpiderArms);
-    NeedAtMost(g, "circles", n.circles, kMaxSpiderCircles);
+    NeedPositiveAtMost(g, "attach_length_m", n.attach_length_m, kMaxLength_m, /*allow_zero=*/true);
+    ReadCountPair(g, "spider", {"arms", 4, 3, kMaxSpiderArms}, {"circles", 2, 1, kMaxSpiderCircles}, &n.arms,
+                  &n.circles);
     n.iterations = g.Optional<int>("iterations", 50);
     if (n.iterations < 1) g.Fail("iterations", "expected >= 1");
     NeedAtMost(g, "iterations", n.iterations, kMaxRandomIterations);
@@ -283,11 +306,9 @@ void ParseScenarioHeader(YamlMap& m, Parsed* p) {
   p->spec.description = m.Optional<std::string>("description", "");
   p->spec.seed = m.Optional<uint64_t>("seed", 0);
   p->spec.duration_s = m.Optional<double>("duration_s", 30.0);
-  NeedPositive(m, "duration_s", p->spec.duration_s);
-  NeedAtMost(m, "duration_s", p->spec.duration_s, kMaxDuration_s);
+  NeedPositiveAtMost(m, "duration_s", p->spec.duration_s, kMaxDuration_s);
   p->agent_radius_m = m.Optional<double>("agent_radius_m", 100.0);
-  NeedPositive(m, "agent_radius_m", p->agent_radius_m);
-  NeedAtMost(m, "agent_radius_m", p->agent_radius_m, kMaxAgentRadius_m);
+  NeedPositiveAtMost(m, "agent_radius_m", p->agent_radius_m, kMaxAgentRadius_m);
 }
 
 EgoSpec ParseEgo(YamlMap e) {
@@ -299,8 +320,7 @@ EgoSpec ParseEgo(YamlMap e) {
     e.Fail("route", "expected either 'route' (a list of edge ids) or both 'from' and 'to'");
   }
   ego.depart_s = e.Optional<double>("depart_s", 0.0);
-  NeedPositive(e, "depart_s", ego.depart_s, true);
-  NeedAtMost(e, "depart_s", ego.depart_s, kMaxDepart_s);
+  NeedPositiveAtMost(e, "depart_s", ego.depart_s, kMaxDepart_s, /*allow_zero=*/true);
   ego.depart_speed_mps = e.Optional<double>("depart_speed_mps", 0.0);
   NeedPositive(e, "depart_speed_mps", ego.depart_speed_mps, true);
   ego.depart_pos_m = e.Optional<double>("depart_pos_m", 0.0);
@@ -340,16 +360,26 @@ std::map<std::string, double> ParseClassMix(YamlMap& d) {
   return mix;
 }
 
+/// Reads where a named vehicle or person goes: the list `list_key` of edge
+/// ids into *edges, or else both the optional `from` and `to` edges. Fails at
+/// `list_key` unless exactly one of the two is given.
+void ReadEdgesOrEnds(YamlMap& v, const std::string& list_key, std::vector<std::string>* edges, std::string* from,
+                     std::string* to) {
+  *edges = v.List<std::string>(list_key);
+  *from = v.Optional<std::string>("from", "");
+  *to = v.Optional<std::string>("to", "");
+  if (edges->empty() == (from->empty() || to->empty())) {
+    v.Fail(list_key, "expected either '" + list_key + "' or both 'from' and 'to'");
+  }
+}
+
 VehicleSpec ParseNamedVehicle(YamlMap& v) {
   VehicleSpec s;
   s.id = v.Required<std::string>("id");
   if (s.id == "ego" || s.id == "lead" || s.id.rfind("occloop_", 0) == 0) v.Fail("id", "'" + s.id + "' is reserved");
   s.type = v.Optional<std::string>("type", "passenger");
   if (!kVehicleTypes.count(s.type)) v.Fail("type", "unknown vehicle class '" + s.type + "'");
-  s.route = v.List<std::string>("route");
-  s.from = v.Optional<std::string>("from", "");
-  s.to = v.Optional<std::string>("to", "");
-  if (s.route.empty() == (s.from.empty() || s.to.empty())) v.Fail("route", "expected either 'route' or both 'from' and 'to'");
+  ReadEdgesOrEnds(v, "route", &s.route, &s.from, &s.to);
   s.depart_s = v.Optional<double>("depart_s", 0.0);
   s.depart_pos_m = v.Optional<double>("depart_pos_m", 0.0);
   s.depart_speed_mps = v.Optional<double>("depart_speed_mps", 0.0);
@@ -362,10 +392,7 @@ VehicleSpec ParseNamedVehicle(YamlMap& v) {
 PersonSpec ParseNamedPerson(YamlMap& v) {
   PersonSpec s;
   s.id = v.Required<std::string>("id");
-  s.edges = v.List<std::string>("edges");
-  s.from = v.Optional<std::string>("from", "");
-  s.to = v.Optional<std::string>("to", "");
-  if (s.edges.empty() == (s.from.empty() || s.to.empty())) v.Fail("edges", "expected either 'edges' or both 'from' and 'to'");
+  ReadEdgesOrEnds(v, "edges", &s.edges, &s.from, &s.to);
   s.depart_s = v.Optional<double>("depart_s", 0.0);
   s.depart_pos_m = v.Optional<double>("depart_pos_m", 0.0);
   s.arrival_pos_m = v.Optional<double>("arrival_pos_m", -1.0);
@@ -377,14 +404,12 @@ DemandSpec ParseDemand(YamlMap& d) {
   DemandSpec demand;
   for (const auto& r : d.List<std::string>("route_files")) demand.route_files.push_back(RequireFile(d, "route_files", r));
   demand.vehicles_per_hour = d.Optional<double>("vehicles_per_hour", 0.0);
-  NeedPositive(d, "vehicles_per_hour", demand.vehicles_per_hour, true);
-  NeedAtMost(d, "vehicles_per_hour", demand.vehicles_per_hour, kMaxFlowPerHour);
+  NeedPositiveAtMost(d, "vehicles_per_hour", demand.vehicles_per_hour, kMaxFlowPerHour, /*allow_zero=*/true);
   demand.class_mix = ParseClassMix(d);
   demand.near_ego = d.Optional<double>("near_ego", 0.5);
   if (!(demand.near_ego >= 0 && demand.near_ego <= 1)) d.Fail("near_ego", "expected a share in [0, 1]");
   demand.pedestrians_per_hour = d.Optional<double>("pedestrians_per_hour", 0.0);
-  NeedPositive(d, "pedestrians_per_hour", demand.pedestrians_per_hour, true);
-  NeedAtMost(d, "pedestrians_per_hour", demand.pedestrians_per_hour, kMaxFlowPerHour);
+  NeedPositiveAtMost(d, "pedestrians_per_hour", demand.pedestrians_per_hour, kMaxFlowPerHour, /*allow_zero=*/true);
   demand.pedestrian_edges = d.List<std::string>("pedestrian_edges");
   demand.exclude_origins = d.List<std::string>("exclude_origins");
   demand.begin_s = d.Optional<double>("begin_s", 0.0);
@@ -406,8 +431,7 @@ SimEvent ParseEvent(YamlMap& e) {
   else if (kind == "speed_change") ev.kind = SimEvent::Kind::kSpeedChange;
   else e.Fail("kind", "expected brake_to, stop, lane_change or speed_change, got '" + kind + "'");
   ev.t_s = e.Required<double>("t_s");
-  NeedPositive(e, "t_s", ev.t_s, true);
-  NeedAtMost(e, "t_s", ev.t_s, kMaxDuration_s);
+  NeedPositiveAtMost(e, "t_s", ev.t_s, kMaxDuration_s, /*allow_zero=*/true);
   ev.vehicle_id = e.Optional<std::string>("vehicle", "lead");
   ev.speed_mps = e.Optional<double>("speed_mps", 0.0);
   NeedPositive(e, "speed_mps", ev.speed_mps, true);
