@@ -9,22 +9,19 @@
 #include "render/contact_sheet.h"
 #include "render/voxeliser.h"
 #include "fixtures/street_scene.h"
+#include "tests/render/street_render_scene.h"
 
 namespace occloop {
 namespace {
 
 // Depth of a known wall and of the flat road, against hand-computed values.
 TEST(Rasteriser, DepthOfWallAndGroundWithinOnePercent) {
-  const StaticMap map = testing::TestStreet(/*wall_x=*/20.2);
-  RenderScene scene(map, SceneConfig{});
-  WorldState s;
-  s.ego.X_WE = Pose2(testing::kEgoX, testing::kEgoY, 0.0);
-  scene.Update(s);
+  const testing::StreetRenderScene street(/*wall_x=*/20.2, testing::EgoOnlyState());
   Rasteriser raster;
   const CameraRig rig = NuScenesRig().Scaled(400, 225);
   const CameraSpec& front = rig.cameras[0];
   ASSERT_EQ(front.name, "CAM_FRONT");
-  const CameraImages im = raster.RenderCamera(scene, front, scene.X_SE());
+  const CameraImages im = raster.RenderCamera(street.scene, front, street.scene.X_SE());
   ASSERT_EQ(im.depth_m.size(), 400u * 225u);
   const PinholeIntrinsics& K = front.intrinsics;
   // The wall face is at ego x = 20.2, the camera at x = 1.70 looking along +x.
@@ -41,22 +38,20 @@ TEST(Rasteriser, DepthOfWallAndGroundWithinOnePercent) {
     EXPECT_EQ(im.semantic[v * 400 + u], static_cast<uint8_t>(Occ3dClass::kDriveableSurface)) << "row " << v;
   }
   // The rear camera sees sky above the horizon: no surface.
-  const CameraImages back = raster.RenderCamera(scene, rig.cameras[3], scene.X_SE());
+  const CameraImages back = raster.RenderCamera(street.scene, rig.cameras[3], street.scene.X_SE());
   EXPECT_EQ(back.depth_m[0], 0.0f);
   EXPECT_EQ(back.semantic[0], kFreeLabel);
   EXPECT_GT(im.culled_objects, 0) << "frustum culling left everything in";
 }
 
 TEST(Rasteriser, DeterministicBytesAndShading) {
-  const StaticMap map = testing::TestStreet();
-  RenderScene scene(map, SceneConfig{});
-  scene.Update(testing::TestState());
+  const testing::StreetRenderScene street;
   const CameraRig rig = NuScenesRig().Scaled(352, 198);
   Rasteriser a;
-  const auto first = a.Render(scene, rig);
-  const auto second = a.Render(scene, rig);
+  const auto first = a.Render(street.scene, rig);
+  const auto second = a.Render(street.scene, rig);
   Rasteriser b;
-  const auto third = b.Render(scene, rig);
+  const auto third = b.Render(street.scene, rig);
   ASSERT_EQ(first.size(), 6u);
   for (size_t c = 0; c < 6; ++c) {
     EXPECT_EQ(first[c].rgb, second[c].rgb) << first[c].camera_name;
@@ -68,7 +63,7 @@ TEST(Rasteriser, DeterministicBytesAndShading) {
   RasteriserConfig rgb_config;
   rgb_config.rgb_only = true;
   Rasteriser c(rgb_config);
-  const auto rgb_only = c.Render(scene, rig);
+  const auto rgb_only = c.Render(street.scene, rig);
   for (size_t k = 0; k < 6; ++k) {
     EXPECT_EQ(rgb_only[k].rgb, first[k].rgb) << first[k].camera_name;
     EXPECT_TRUE(rgb_only[k].depth_m.empty());
@@ -91,7 +86,7 @@ TEST(Rasteriser, DeterministicBytesAndShading) {
     EXPECT_TRUE(seen.count(static_cast<int>(c))) << Occ3dClassName(c) << " never rendered";
   }
   // The contact sheet: three views, the BEV, three views.
-  const Occ3dLabels labels = Voxeliser().Compute(scene, NuScenesRig());
+  const Occ3dLabels labels = Voxeliser().Compute(street.scene, NuScenesRig());
   const RgbImage sheet = ContactSheet(first, labels.semantics, &labels.mask_camera);
   EXPECT_EQ(sheet.width, 3 * 352);
   EXPECT_EQ(sheet.height, 2 * 198 + 400);

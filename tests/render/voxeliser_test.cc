@@ -9,6 +9,7 @@
 
 #include "render/rasteriser.h"
 #include "fixtures/street_scene.h"
+#include "tests/render/street_render_scene.h"
 
 namespace occloop {
 namespace {
@@ -131,10 +132,8 @@ TEST(Voxeliser, MasksEqualTheTextbookTraversal) {
 }
 
 TEST(Voxeliser, GroundLayerAndSolids) {
-  const StaticMap map = testing::TestStreet();
-  RenderScene scene(map, SceneConfig{});
-  scene.Update(testing::TestState());
-  const OccupancyGrid g = Voxeliser().Voxelise(scene);
+  testing::StreetRenderScene street;
+  const OccupancyGrid g = Voxeliser().Voxelise(street.scene);
   ASSERT_EQ(g.labels.size(), 200u * 200u * 16u);
   // Ground surface z = 0 lies in layer k = 2 ([-0.2, 0.2] m).
   EXPECT_EQ(LabelAt(g, 30.1, -1.0, 0.0), static_cast<uint8_t>(Occ3dClass::kDriveableSurface));
@@ -160,20 +159,16 @@ TEST(Voxeliser, GroundLayerAndSolids) {
   // The grid follows the ego: turned by 90 degrees, the house is to the right.
   WorldState turned = testing::TestState();
   turned.ego.X_WE.yaw = kPi / 2;
-  scene.Update(turned);
-  const OccupancyGrid g2 = Voxeliser().Voxelise(scene);
+  street.scene.Update(turned);
+  const OccupancyGrid g2 = Voxeliser().Voxelise(street.scene);
   EXPECT_EQ(LabelAt(g2, 14.1, -14.1, 2.0), static_cast<uint8_t>(Occ3dClass::kManmade));
   EXPECT_EQ(LabelAt(g2, 14.1, 14.1, 2.0), kFreeLabel);
 }
 
 TEST(Voxeliser, VoxelBehindAWallIsOutsideTheCameraMask) {
-  const StaticMap map = testing::TestStreet(/*wall_x=*/20.2);
-  RenderScene scene(map, SceneConfig{});
-  WorldState s;
-  s.ego.X_WE = Pose2(testing::kEgoX, testing::kEgoY, 0.0);
-  scene.Update(s);
+  const testing::StreetRenderScene street(/*wall_x=*/20.2, testing::EgoOnlyState());
   const Voxeliser vox;
-  const Occ3dLabels labels = vox.Compute(scene, NuScenesRig());
+  const Occ3dLabels labels = vox.Compute(street.scene, NuScenesRig());
   const OccGridSpec& spec = labels.semantics.spec;
   auto mask_at = [&](const std::vector<uint8_t>& m, double x, double y, double z) {
     int i, j, k;
@@ -208,13 +203,11 @@ TEST(Voxeliser, VoxelBehindAWallIsOutsideTheCameraMask) {
 // A point on a rendered surface, back-projected with the intrinsics,
 // extrinsics and depth, lands in a voxel labelled with the pixel's class.
 TEST(Voxeliser, ProjectionConsistencyWithRenderedViews) {
-  const StaticMap map = testing::TestStreet();
-  RenderScene scene(map, SceneConfig{});
-  scene.Update(testing::TestState());
+  const testing::StreetRenderScene street;
   const CameraRig rig = NuScenesRig().Scaled(480, 270);
   Rasteriser raster;
-  const auto views = raster.Render(scene, rig);
-  const OccupancyGrid g = Voxeliser().Voxelise(scene);
+  const auto views = raster.Render(street.scene, rig);
+  const OccupancyGrid g = Voxeliser().Voxelise(street.scene);
   long sampled = 0, agree = 0;
   std::map<int, long> misses;
   for (const CameraImages& im : views) {
