@@ -50,11 +50,15 @@ namespace occloop::apps {
 namespace {
 
 struct TrainArgs {
-  std::string config, stage, data, out, init, split, val;
-  int scenes = -1, val_scenes = -1, epochs = -1, threads = 0, accumulate = 1, nproc = 0;
-  double checkpoint_every_s = 600.0, time_limit_s = 0.0, dist_timeout_s = 60.0;
+  std::string config, stage, data, split, val;
+  int scenes = -1, val_scenes = -1, nproc = 0;
+  double dist_timeout_s = 60.0;
   int64_t seed = -1;
-  bool resume = false;
+  /// The trainer's options the command line sets as they are (--out, --init,
+  /// --resume, --epochs, --threads, --checkpoint-every, --time-limit,
+  /// --accumulate), their defaults TrainOptions'; RunTrain adds the stage,
+  /// the ranks and the per-epoch line.
+  model::TrainOptions train;
 };
 
 std::string Fixed(double v, int digits = 4) {
@@ -195,16 +199,8 @@ int RunTrain(const TrainArgs& args) {
   if (rank0 && dist.enabled()) std::cout << ", " << dist.world_size << " ranks";
   if (rank0) std::cout << ", seed " << config.train.seed << std::endl;
 
-  model::TrainOptions opt;
+  model::TrainOptions opt = args.train;
   opt.stage = stage;
-  opt.out_path = args.out;
-  opt.init_path = args.init;
-  opt.resume = args.resume;
-  opt.epochs = args.epochs;
-  opt.threads = args.threads;
-  opt.checkpoint_every_s = args.checkpoint_every_s;
-  opt.time_limit_s = args.time_limit_s;
-  opt.accumulate = args.accumulate;
   opt.distributed = dist;
   opt.on_epoch = [rank0](const model::EpochStats& e) {
     if (!rank0) return;
@@ -221,10 +217,10 @@ int RunTrain(const TrainArgs& args) {
   };
   const model::TrainResult r = model::Train(config, opt, train, val.get());
   if (!rank0) return 0;
-  std::cout << args.out << ": " << args.stage << ", " << r.epochs.size() << " epochs run, " << r.parameters
+  std::cout << opt.out_path << ": " << args.stage << ", " << r.epochs.size() << " epochs run, " << r.parameters
             << " parameters" << std::endl;
   if (r.stopped_by_time_limit) {
-    std::cout << args.out << ": time limit reached in epoch " << r.stopped_epoch << " after " << r.stopped_samples
+    std::cout << opt.out_path << ": time limit reached in epoch " << r.stopped_epoch << " after " << r.stopped_samples
               << " of " << r.stopped_epoch_size << " samples; run again with --resume to continue" << std::endl;
   }
   return 0;
@@ -236,24 +232,24 @@ const CommandRegistrar kRegistrar("train", [](CLI::App& app, int* exit_code) {
   cmd->add_option("--config", args->config, "Model config YAML (model/configs/*.yaml)")->required();
   cmd->add_option("--stage", args->stage, "pretrain or finetune")->required()->check(CLI::IsMember({"pretrain", "finetune"}));
   cmd->add_option("--data", args->data, "Training tree (occloop gen --out)")->required();
-  cmd->add_option("--out", args->out, "Checkpoint written after every epoch")->required();
-  cmd->add_option("--init", args->init, "Initial weights (finetune: the pretrain checkpoint)");
+  cmd->add_option("--out", args->train.out_path, "Checkpoint written after every epoch")->required();
+  cmd->add_option("--init", args->train.init_path, "Initial weights (finetune: the pretrain checkpoint)");
   auto* scenes = cmd->add_option("--scenes", args->scenes, "Use the first N scenes of the tree")->check(CLI::PositiveNumber);
   cmd->add_option("--split", args->split, "File of scene names to use, one per line")->excludes(scenes);
-  cmd->add_option("--epochs", args->epochs, "Total epochs of the stage (default: the config's)")->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--resume", args->resume, "Continue from --out when it exists (also from a mid-epoch checkpoint)");
-  cmd->add_option("--checkpoint-every", args->checkpoint_every_s,
+  cmd->add_option("--epochs", args->train.epochs, "Total epochs of the stage (default: the config's)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--resume", args->train.resume, "Continue from --out when it exists (also from a mid-epoch checkpoint)");
+  cmd->add_option("--checkpoint-every", args->train.checkpoint_every_s,
                   "Also write --out within an epoch every this many seconds (0: at epochs' ends only)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--time-limit", args->time_limit_s,
+  cmd->add_option("--time-limit", args->train.time_limit_s,
                   "Stop with a checkpoint after this many seconds of training (0: none); --resume continues")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", args->seed, "Override the config's train.seed")->check(CLI::NonNegativeNumber);
   cmd->add_option("--val", args->val, "Validation tree (occupancy mIoU per epoch)");
   cmd->add_option("--val-scenes", args->val_scenes, "Use the first N scenes of the validation tree")->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", args->threads, "Intra-op threads (default: the config's train.threads)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--accumulate", args->accumulate,
+  cmd->add_option("--threads", args->train.threads, "Intra-op threads (default: the config's train.threads)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--accumulate", args->train.accumulate,
                   "Batches of train.batch_size per optimiser step (per rank), their gradients averaged")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
