@@ -10,7 +10,7 @@ PACKAGES=(
   libtorch-dev libgloo-dev libopenblas0-pthread
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libzip-dev
   libbenchmark-dev libgtest-dev libgmock-dev
-  python3-numpy zip
+  python3-numpy python3-yaml zip
   pybind11-dev python3-dev python3-pytest
   chromium fonts-liberation
   clang libclang-rt-14-dev

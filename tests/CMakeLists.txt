@@ -82,6 +82,15 @@ add_test(NAME slurm_array_test
 set_tests_properties(slurm_array_test PROPERTIES LABELS "slurm" TIMEOUT 420 SKIP_RETURN_CODE 77
   ENVIRONMENT "SUMO_HOME=/usr/share/sumo" RESOURCE_LOCK slurm_array_test)
 
+# scripts/reproduce.sh --check: the closed-loop planners without a model
+# (idm, idm+gate, constant-velocity, constant-velocity+gate, expert) rerun on
+# scenarios/suites/default-3seeds.yaml, every number equal to docs/results.json.
+add_test(NAME reproduce_check
+  COMMAND ${OCCLOOP_BASH} ${OCCLOOP_ROOT}/scripts/reproduce.sh --check
+  WORKING_DIRECTORY ${OCCLOOP_ROOT})
+set_tests_properties(reproduce_check PROPERTIES TIMEOUT 300
+  ENVIRONMENT "SUMO_HOME=/usr/share/sumo;BUILD_DIR=${CMAKE_BINARY_DIR};REPRO=${CMAKE_BINARY_DIR}/reproduce_check")
+
 # Fuzzing (tests/fuzz, a clang project of its own): ctest builds it under
 # build/fuzz, then runs each target for 15 s over its committed corpus (new
 # inputs go to a scratch folder, never into the corpus). Label "fuzz".

@@ -1,0 +1,391 @@
+#!/usr/bin/python3
+"""docs/results.json and docs/results.md from scripts/reproduce.sh's run folders.
+
+  results.py REPRO RESULTS_JSON RESULTS_MD   tables of what is done, pending named
+  results.py --check CHECK_DIR RESULTS_JSON  the planners without a model, recomputed
+                                             in CHECK_DIR/<planner>, against the file
+
+Every number comes from an occloop output (summary.json of `occloop run`,
+tables.json and samples.jsonl of `occloop openloop`); this script only
+gathers them, ranks them and draws them. The one metric it computes itself is
+the per-sample L2 at 3 s (||p_6 - p*_6||, docs/metrics.md `l2_at_m_3s`), for
+the bootstrap of the rank correlation; it checks that its mean equals the one
+occloop reported.
+"""
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+# The paper's figures (ICLR 2025, PreWorld), beside which each table stands.
+PAPER = {
+    "table5_miou": {"150 scenes": {"scratch": 18.66, "pretrained": 25.02}, "450 scenes": {"scratch": 31.99, "pretrained": 33.37},
+                    "700 scenes": {"scratch": 33.95, "pretrained": 34.69}},
+    "table4_miou": {"none": 33.95, "rgb": 34.11, "rgb+depth": 34.43, "rgb+depth+semantic": 34.69},
+    "table6_forecast_miou": {  # 1 s, 2 s, 3 s, avg
+        "Copy&Paste": [9.76, 7.37, 6.23, 7.79], "no ego, no SSP, no TS": [11.12, 7.73, 5.89, 8.25],
+        "ego": [11.17, 8.54, 6.83, 8.85], "ego + TS": [11.69, 8.72, 6.77, 9.06], "ego + SSP": [11.58, 9.14, 7.34, 9.35],
+        "ego + SSP + TS": [12.27, 9.24, 7.15, 9.55]},
+}
+SUITE = "scenarios/suites/default-3seeds.yaml"
+HELD_OUT = "data/default (the default suite's export, 24 scenes, 1,464 keyframes)"
+BOOT_RESAMPLES, BOOT_SEED = 2000, 20240601
+
+CLOSED_ROWS = [  # folder under REPRO/closed, label
+    ("model-shipped-nogate", "PreWorld-small raw (--no-gate)"),
+    ("model-shipped", "PreWorld-small + gate"),
+    ("model-shipped-oracle-occupancy", "PreWorld-small + gate on ground-truth occupancy"),
+    ("idm", "idm"), ("idm+gate", "idm + gate"),
+    ("constant-velocity", "constant-velocity"), ("constant-velocity+gate", "constant-velocity + gate"),
+    ("expert", "expert (SUMO)"),
+]
+CHECKED = ["idm", "idm+gate", "constant-velocity", "constant-velocity+gate", "expert"]
+CLOSED_METRICS = ["collision_rate", "at_fault_collisions_per_100km", "route_completion", "driving_score",
+                  "gate_rejection_rate", "fallback_success_rate", "progress_m"]
+# E1-E3: name of the trained variant under REPRO/open (shipped: the committed model).
+TABLE5 = [("20 %", "ft-scratch-20pct-s0", "ft-pre-20pct-s0"), ("20 % (seed 1)", "ft-scratch-20pct-s1", "ft-pre-20pct-s1"),
+          ("50 %", "ft-scratch-50pct-s0", "ft-pre-50pct-s0"), ("100 %", "ft-scratch-100pct-s0", "shipped")]
+TABLE4 = [("rgb", "ft-ptrgb-20pct-s0"), ("rgb+depth", "ft-ptrgbd-20pct-s0"), ("rgb+depth+semantic", "ft-pre-20pct-s0"),
+          ("none (from scratch)", "ft-scratch-20pct-s0")]
+TABLE6 = [("without ego state", "noego"), ("without trajectory supervision", "ft-notraj-100pct-s0"),
+          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (shipped)", "shipped")]
+
+
+def read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except FileNotFoundError:
+        return None
+    except json.JSONDecodeError as e:
+        sys.exit(f"results: {path}: not valid JSON ({e})")
+
+
+def done(repro, step):
+    return os.path.exists(os.path.join(repro, step, ".done"))
+
+
+def closed_summary(repro, name):
+    return read_json(os.path.join(repro, "closed", name, "summary.json")) if done(repro, "closed/" + name) else None
+
+
+def open_tables(repro, name):
+    return read_json(os.path.join(repro, "open", name, "tables.json")) if done(repro, "open/" + name) else None
+
+
+def metric_row(summary):
+    m = summary["metrics"]
+    return {k: {"mean": m[k]["mean"], "ci": [m[k]["ci_low"], m[k]["ci_high"]], "n": m[k]["n"]} for k in CLOSED_METRICS if k in m}
+
+
+def closed_loop(repro):
+    rows = []
+    for name, label in CLOSED_ROWS:
+        s = closed_summary(repro, name)
+        rows.append({"run": name, "label": label, "metrics": metric_row(s) if s else None,
+                     "runs_ok": s["runs_ok"] if s else None})
+    return rows
+
+
+def occupancy(tables):
+    t1, fc = tables["table1_occupancy"], tables["table2_forecast"]
+    model = next(r for r in fc if not r["model"].startswith("copy-paste"))
+    cp = next((r for r in fc if r["model"].startswith("copy-paste")), None)
+    pick = lambda r: [r["miou_1s_pct"], r["miou_2s_pct"], r["miou_3s_pct"], r["miou_avg_pct"]]
+    return {"miou": t1["miou_pct"], "iou": t1["iou_pct"], "rayiou": tables["rayiou"]["rayiou_pct"],
+            "forecast_miou": pick(model), "copy_paste_forecast_miou": pick(cp) if cp else None,
+            "l2_stp3_avg": tables["table3_planning"]["l2_stp3_m_avg"],
+            "collision_stp3_avg": tables["table3_planning"]["collision_stp3_pct_avg"]}
+
+
+def variants(repro, names):
+    out = {}
+    for n in names:
+        t = open_tables(repro, n)
+        out[n] = occupancy(t) if t else None
+    return out
+
+
+# --- E5: open loop against closed loop ------------------------------------------
+def scene_of_samples(dataroot):
+    samples = read_json(os.path.join(dataroot, "v1.0-default", "sample.json")) or []
+    scenes = {s["token"]: s["name"] for s in read_json(os.path.join(dataroot, "v1.0-default", "scene.json")) or []}
+    return {s["token"]: scenes[s["scene_token"]] for s in samples}
+
+
+def l2_3s(samples_path, key):
+    """Per sample token, ||pred_6 - gt_6|| of the planning entry `key` (model or constant velocity)."""
+    out = {}
+    with open(samples_path) as f:
+        for line in f:
+            s = json.loads(line)
+            p = s.get("planning")
+            if not isinstance(p, dict) or len(p.get("gt", [])) < 6:
+                continue
+            pred = p["pred"] if key == "planning" else s.get(key)
+            if not pred or len(pred) < 6:
+                continue
+            out[s["token"]] = math.hypot(pred[5][0] - p["gt"][5][0], pred[5][1] - p["gt"][5][1])
+    return out
+
+
+def ranks(x):
+    order = np.argsort(x, kind="stable")
+    r = np.empty(len(x))
+    r[order] = np.arange(len(x))
+    for v in np.unique(x):  # ties share their mean rank
+        r[x == v] = r[x == v].mean()
+    return r
+
+
+def spearman(a, b):
+    ra, rb = ranks(np.asarray(a, float)), ranks(np.asarray(b, float))
+    if ra.std() == 0 or rb.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def open_vs_closed(repro, dataroot):
+    entries = []  # name, per-token L2, collision (point), per-run driving scores by scenario
+    scene = scene_of_samples(dataroot)
+    for name in sorted(os.listdir(os.path.join(repro, "open")) if os.path.isdir(os.path.join(repro, "open")) else []):
+        if name == "ceiling" or not done(repro, "open/" + name) or not done(repro, "closed/model-" + name):
+            continue
+        entries.append((name, os.path.join(repro, "open", name), "planning", "table3_planning", "closed/model-" + name))
+    if entries and done(repro, "closed/constant-velocity"):
+        entries.append(("constant-velocity", entries[0][1], "planning_constant_velocity", "table3_planning_constant_velocity",
+                        "closed/constant-velocity"))
+    if len(entries) < 3:
+        return None
+    rows, per_token, per_run = [], [], []
+    for name, odir, key, table, cdir in entries:
+        tables = read_json(os.path.join(odir, "tables.json"))
+        l2 = l2_3s(os.path.join(odir, "samples.jsonl"), key)
+        reported = tables[table]["l2_at_m_3s"]
+        mine = float(np.mean(list(l2.values())))
+        if abs(mine - reported) > 1e-4:
+            sys.exit(f"results: {odir}: per-sample L2 at 3 s averages {mine:.6f}, occloop reported {reported:.6f}")
+        runs = {}
+        cpath = os.path.join(repro, cdir, "scenarios")
+        for run in sorted(os.listdir(cpath)):
+            r = read_json(os.path.join(cpath, run, "result.json"))
+            if r and r["status"] == "ok":
+                runs.setdefault(r["scenario"], []).append(r["metrics"]["driving_score"])
+        summary = read_json(os.path.join(repro, cdir, "summary.json"))
+        rows.append({"name": name, "l2_at_m_3s": reported, "collision_stp3_pct_avg": tables[table]["collision_stp3_pct_avg"],
+                     "driving_score": summary["metrics"]["driving_score"]["mean"]})
+        per_token.append(l2)
+        per_run.append(runs)
+    common = sorted(set.intersection(*(set(t) for t in per_token)))
+    scenarios = sorted(set.intersection(*(set(r) for r in per_run)))
+    by_scenario = {sc: [t for t in common if scene.get(t, "").rsplit("-s", 1)[0] == sc] for sc in scenarios}
+    def stats(pick):
+        l2 = [np.mean([per_token[e][t] for sc in pick for t in by_scenario[sc]]) for e in range(len(rows))]
+        ds = [np.mean([v for sc in pick for v in per_run[e][sc]]) for e in range(len(rows))]
+        return -np.asarray(l2), np.asarray(ds)  # lower L2 is better: rank -L2
+    neg_l2, ds = stats(scenarios)
+    rho = spearman(neg_l2, ds)
+    rng = np.random.default_rng(BOOT_SEED)
+    boot = []
+    for _ in range(BOOT_RESAMPLES):
+        pick = list(rng.choice(scenarios, size=len(scenarios), replace=True))
+        if not any(by_scenario[sc] for sc in pick):
+            continue
+        r = spearman(*stats(pick))
+        if not math.isnan(r):
+            boot.append(r)
+    rho_col = spearman(-np.asarray([r["collision_stp3_pct_avg"] for r in rows]), np.asarray([r["driving_score"] for r in rows]))
+    return {"entries": rows, "samples": len(common), "scenarios": len(scenarios),
+            "spearman_l2_3s_vs_driving_score": rho,
+            "spearman_ci": [float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))] if boot else None,
+            "spearman_collision_vs_driving_score": rho_col}
+
+
+# --- output ----------------------------------------------------------------------
+def fmt(v, digits=3):
+    return "—" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
+
+
+def ci_cell(m, key, digits=3):
+    if not m or key not in m or m[key]["mean"] is None:
+        return "—"  # no run defines it (a gate rejection rate without a gate)
+    c = m[key]
+    return f"{c['mean']:.{digits}f} [{c['ci'][0]:.{digits}f}, {c['ci'][1]:.{digits}f}]"
+
+
+def svg_bars(path, title, labels, values, unit):
+    """A horizontal bar chart (hand-written SVG: no plotting library on the machines this runs on)."""
+    w, row, left = 640, 22, 300
+    vmax = max([v for v in values if v is not None] + [1e-9])
+    h = 40 + row * len(labels)
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
+             f'<text x="8" y="18" font-weight="bold">{title}</text>']
+    for i, (lab, v) in enumerate(zip(labels, values)):
+        y = 30 + i * row
+        parts.append(f'<text x="{left - 6}" y="{y + 14}" text-anchor="end">{lab}</text>')
+        if v is not None:
+            bw = (w - left - 70) * v / vmax
+            parts.append(f'<rect x="{left}" y="{y + 3}" width="{bw:.1f}" height="{row - 6}" fill="#4878a8"/>')
+            parts.append(f'<text x="{left + bw + 4:.1f}" y="{y + 14}">{v:.3f} {unit}</text>')
+    parts.append("</svg>")
+    with open(path, "w") as f:
+        f.write("\n".join(parts) + "\n")
+
+
+def pending_names(results):
+    names = [r["run"] for r in results["closed_loop"] if r["metrics"] is None]
+    for table in ("table5", "table4", "table6"):
+        names += [n for n, v in results[table].items() if v is None]
+    return sorted(set(names))
+
+
+def markdown(results, md_path):
+    img_dir = os.path.join(os.path.dirname(md_path), "images")
+    os.makedirs(img_dir, exist_ok=True)
+    L = ["# Results: the paper's findings in simulation, and closed loop", "",
+         "Generated by `scripts/reproduce.sh` (`scripts/results.py`) from the committed code; the numbers are in",
+         "`docs/results.json`. `scripts/reproduce.sh --check` recomputes the closed-loop planners without a model",
+         "and compares. Model: PreWorld-small (`models/preworld-small/MODEL_CARD.md`), trained on this machine on",
+         "the train suite's export; held-out open-loop set: " + HELD_OUT + "; closed loop: `" + SUITE + "`",
+         "(12 situations x 3 seeds). Metric definitions: `docs/metrics.md`. 95 % intervals are bootstrap",
+         "intervals over runs (closed loop) or over situations (the rank correlation).", ""]
+    pend = pending_names(results)
+    if pend:
+        L += ["**Pending** (a training or evaluation not finished yet; run `scripts/reproduce.sh` again): " +
+              ", ".join(f"`{p}`" for p in pend) + ".", ""]
+    # E4
+    L += ["## Closed loop: what the gate and the fallback save (experiment 4)", "",
+          "| who drives | collision rate | at-fault collisions / 100 km | route completion | driving score | gate rejections |",
+          "|---|---|---|---|---|---|"]
+    for r in results["closed_loop"]:
+        m = r["metrics"]
+        L.append(f"| {r['label']} | {ci_cell(m, 'collision_rate')} | {ci_cell(m, 'at_fault_collisions_per_100km', 1)} | "
+                 f"{ci_cell(m, 'route_completion')} | {ci_cell(m, 'driving_score')} | {ci_cell(m, 'gate_rejection_rate')} |")
+    cl = {r["run"]: r["metrics"] for r in results["closed_loop"]}
+    saves = []
+    for raw, gated, who in (("model-shipped-nogate", "model-shipped", "PreWorld-small"), ("idm", "idm+gate", "idm"),
+                            ("constant-velocity", "constant-velocity+gate", "constant-velocity")):
+        if cl.get(raw) and cl.get(gated):
+            d = lambda k: cl[gated][k]["mean"] - cl[raw][k]["mean"]
+            saves.append(f"- {who}: the gate changes the collision rate by {d('collision_rate'):+.3f}, at-fault collisions "
+                         f"per 100 km by {d('at_fault_collisions_per_100km'):+.1f}, route completion by "
+                         f"{d('route_completion'):+.3f} and the driving score by {d('driving_score'):+.3f}.")
+    L += [""] + saves + [""]
+    labels = [r["label"] for r in results["closed_loop"]]
+    svg_bars(os.path.join(img_dir, "results-closed-loop.svg"), "Driving score, default suite x 3 seeds", labels,
+             [r["metrics"]["driving_score"]["mean"] if r["metrics"] else None for r in results["closed_loop"]], "")
+    L += ["![driving score per planner](images/results-closed-loop.svg)", ""]
+    # E5
+    L += ["## Open loop against closed loop (experiment 5)", ""]
+    e5 = results["open_vs_closed"]
+    if e5:
+        L += ["| model or planner | open-loop L2 at 3 s (m) | open-loop collisions (ST-P3, avg %) | closed-loop driving score |",
+              "|---|---|---|---|"]
+        for e in sorted(e5["entries"], key=lambda e: -e["driving_score"]):
+            L.append(f"| {e['name']} | {fmt(e['l2_at_m_3s'])} | {fmt(e['collision_stp3_pct_avg'])} | {fmt(e['driving_score'])} |")
+        ci = e5["spearman_ci"]
+        L += ["", f"Spearman rank correlation of open-loop L2 at 3 s (lower better) with the closed-loop driving score: "
+              f"**{fmt(e5['spearman_l2_3s_vs_driving_score'], 2)}** (95 % interval "
+              f"{fmt(ci[0], 2) if ci else '—'} to {fmt(ci[1], 2) if ci else '—'}, situations resampled; "
+              f"{e5['samples']} open-loop samples and {e5['scenarios']} situations common to every entry). Of open-loop "
+              f"collisions with the driving score: {fmt(e5['spearman_collision_vs_driving_score'], 2)} (point estimate).", ""]
+    else:
+        L += ["Pending: needs at least two models evaluated open and closed loop.", ""]
+    # E3 components
+    L += ["## Components (experiment 3, paper Table 6)", "",
+          "Forecast mIoU (%) at 1 / 2 / 3 s and their average on the held-out export; the paper's rows beside. The",
+          "paper adds components one at a time; here each is left out of the shipped recipe (leave-one-out), which",
+          "costs one training per row instead of five.", "",
+          "| variant | 1 s | 2 s | 3 s | avg | current mIoU | L2 stp3 avg (m) |", "|---|---|---|---|---|---|---|"]
+    t6 = results["table6"]
+    cp = next((v["copy_paste_forecast_miou"] for v in t6.values() if v and v["copy_paste_forecast_miou"]), None)
+    if cp:
+        L.append("| Copy&Paste (the shipped model's current prediction) | " + " | ".join(fmt(x, 2) for x in cp) + " | | |")
+    for label, name in TABLE6:
+        v = t6.get(name)
+        L.append(f"| {label} (`{name}`) | " + (" | ".join(fmt(x, 2) for x in v["forecast_miou"]) +
+                 f" | {fmt(v['miou'], 2)} | {fmt(v['l2_stp3_avg'])} |" if v else "pending | | | | | |"))
+    L += ["", "The paper (Table 6, nuScenes, PreWorld at full size):", "", "| row | 1 s | 2 s | 3 s | avg |", "|---|---|---|---|---|"]
+    for k, v in PAPER["table6_forecast_miou"].items():
+        L.append(f"| {k} | " + " | ".join(f"{x:.2f}" for x in v) + " |")
+    # E1 data scale
+    L += ["", "## Semi-supervision by data scale (experiment 1, paper Table 5)", "",
+          "Occupancy mIoU / IoU / RayIoU (%) on the held-out export after one fine-tuning epoch on a share of the",
+          "train suite's 105 scenes (a seeded shuffle; `runs/reproduce/splits/`), from scratch and from the",
+          "pre-training on all of them (2D labels).", "",
+          "| fine-tuning scenes | from scratch | pre-trained | pre-training adds (mIoU) |", "|---|---|---|---|"]
+    t5 = results["table5"]
+    for label, scratch, pre in TABLE5:
+        a, b = t5.get(scratch), t5.get(pre)
+        cell = lambda v: f"{v['miou']:.2f} / {v['iou']:.2f} / {v['rayiou']:.2f}" if v else "pending"
+        gain = f"{b['miou'] - a['miou']:+.2f}" if a and b else "—"
+        L.append(f"| {label} | {cell(a)} | {cell(b)} | {gain} |")
+    L += ["", "The paper (Table 5, mIoU, 700 pre-training scenes): 150 scenes 18.66 -> 25.02 (+6.36); 450 scenes",
+          "31.99 -> 33.37 (+1.38); 700 scenes 33.95 -> 34.69 (+0.74).", ""]
+    # E2 attributes
+    L += ["## Attribute projections (experiment 2, paper Table 4)", "",
+          "Occupancy mIoU (%) after pre-training with the given 2D attributes and one fine-tuning epoch on the",
+          "same 20 % of the scenes.", "", "| pre-training attributes | mIoU | IoU | the paper (mIoU) |", "|---|---|---|---|"]
+    t4 = results["table4"]
+    for label, name in TABLE4:
+        v = t4.get(name)
+        paper = PAPER["table4_miou"].get(label.split(" ")[0])
+        L.append(f"| {label} | {fmt(v['miou'], 2) if v else 'pending'} | {fmt(v['iou'], 2) if v else ''} | {fmt(paper, 2)} |")
+    with open(md_path, "w") as f:
+        f.write("\n".join(L) + "\n")
+
+
+def gather(repro):
+    names5 = [n for _, a, b in TABLE5 for n in (a, b)]
+    return {
+        "format": "occloop.results/1",
+        "suite": SUITE,
+        "closed_loop": closed_loop(repro),
+        "open_vs_closed": open_vs_closed(repro, os.path.join(os.environ.get("DATA", "data"), "default")),
+        "table5": variants(repro, names5),
+        "table4": variants(repro, [n for _, n in TABLE4]),
+        "table6": variants(repro, [n for _, n in TABLE6]),
+        "paper": PAPER,
+    }
+
+
+def check(check_dir, results_json):
+    results = read_json(results_json)
+    if results is None:
+        sys.exit(f"results --check: {results_json}: missing")
+    rows = {r["run"]: r for r in results["closed_loop"]}
+    bad = 0
+    for p in CHECKED:
+        want = rows.get(p, {}).get("metrics")
+        s = read_json(os.path.join(check_dir, p, "summary.json"))
+        if want is None or s is None:
+            print(f"results --check: {p}: {'no row in ' + results_json if want is None else 'no summary.json'}")
+            bad += 1
+            continue
+        got = metric_row(s)
+        for k, v in want.items():
+            if got.get(k) != v:
+                print(f"results --check: {p}: {k} is {got.get(k)}, {results_json} says {v}")
+                bad += 1
+    print(f"results --check: {len(CHECKED)} planners, {'all equal' if bad == 0 else str(bad) + ' differences'}")
+    return 1 if bad else 0
+
+
+def main(argv):
+    if len(argv) == 4 and argv[1] == "--check":
+        return check(argv[2], argv[3])
+    if len(argv) != 4:
+        sys.exit(__doc__)
+    repro, out_json, out_md = argv[1:]
+    results = gather(repro)
+    with open(out_json, "w") as f:
+        json.dump(results, f, indent=1, sort_keys=True)
+        f.write("\n")
+    markdown(results, out_md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
