@@ -65,4 +65,11 @@ inline std::string SourceDir() { return OCCLOOP_SOURCE_DIR; }
 inline std::string TestDataDir() { return OCCLOOP_TEST_DATA_DIR; }
 inline std::string BinaryDir() { return OCCLOOP_BINARY_DIR; }
 
+/// scenarios/suites/smoke.yaml in the source tree: the suite the end-to-end
+/// tests run.
+inline std::string SmokeSuite() { return SourceDir() + "/scenarios/suites/smoke.yaml"; }
+/// scenarios/smoke/<name>.yaml in the source tree, one scenario of that suite
+/// ("hard_braking_lead").
+inline std::string SmokeScenario(const std::string& name) { return SourceDir() + "/scenarios/smoke/" + name + ".yaml"; }
+
 }  // namespace occloop::testing

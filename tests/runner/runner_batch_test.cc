@@ -26,7 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kSmokeSuite = testing::SourceDir() + "/scenarios/suites/smoke.yaml";
+const std::string kSmokeSuite = testing::SmokeSuite();
 
 std::string BaseDir() { return testing::BinaryDir() + "/runner_batch_test"; }
 std::string Cache() { return BaseDir() + "/.cache"; }
@@ -312,7 +312,7 @@ int RunOccloopWithFileSizeLimit(long bytes, std::vector<std::string> args, std::
 
 TEST(RunnerFaultTest, FullDiskDuringResultWritesIsOneClearErrorAndNoTruncatedResult) {
   const std::string base = testing::EmptyDir(BaseDir() + "/disk-full");
-  const std::string scenario = testing::SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml";
+  const std::string scenario = testing::SmokeScenario("hard_braking_lead");
   std::string log;
   // Warm the cache without a limit, so only the result writes meet it.
   ASSERT_EQ(RunOccloop({"run", kSmokeSuite, "--planner", "idm", "--out", base + "/warm", "--cache", base + "/cache"}, &log), 0)
@@ -341,7 +341,7 @@ TEST(RunnerFaultTest, FullDiskDuringResultWritesIsOneClearErrorAndNoTruncatedRes
 
 TEST(RunnerFaultTest, DamagedCacheEntriesAreRegeneratedNotTrusted) {
   const std::string base = testing::EmptyDir(BaseDir() + "/damaged-cache");
-  const std::string scenario = testing::SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml";
+  const std::string scenario = testing::SmokeScenario("hard_braking_lead");
   std::string log;
   ASSERT_EQ(RunOccloop({"episode", scenario, "--planner", "idm", "--out", base + "/first", "--cache", base + "/cache"}, &log),
             0)

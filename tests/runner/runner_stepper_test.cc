@@ -22,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kScenario = testing::SourceDir() + "/scenarios/smoke/hard_braking_lead.yaml";
+const std::string kScenario = testing::SmokeScenario("hard_braking_lead");
 
 std::string BaseDir() { return testing::BinaryDir() + "/runner_stepper_test"; }
 std::string Cache() { return BaseDir() + "/.cache"; }
