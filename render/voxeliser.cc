@@ -484,6 +484,14 @@ struct Voxeliser::Scratch {
   Occupied occ;
 };
 
+Vec3 LidarBeamDirection(const VoxeliserConfig& cfg, int azimuth_step, int beam) {
+  const double az = 2.0 * kPi * azimuth_step / cfg.lidar_azimuth_steps;
+  const double el_deg = cfg.lidar_elevation_min_deg + (cfg.lidar_elevation_max_deg - cfg.lidar_elevation_min_deg) * beam /
+                                                          std::max(1, cfg.lidar_beams - 1);
+  const double el = el_deg * kPi / 180.0;
+  return Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+}
+
 int Occ3dVoxelRank(Occ3dClass c) {
   switch (c) {
     case Occ3dClass::kFree: return 0;
@@ -583,13 +591,8 @@ void RunJobs(const VoxeliserConfig& cfg, const OccupancyGrid& grid, const Camera
         const Vec3 o = ToGrid(g, LidarTopInEgo().translation());
         const Eigen::Matrix3d R = LidarTopInEgo().linear();
         for (int a = job.row0; a < job.row1; ++a) {
-          const double az = 2.0 * kPi * a / cfg.lidar_azimuth_steps;
           for (int b = 0; b < cfg.lidar_beams; ++b) {
-            const double el = (cfg.lidar_elevation_min_deg +
-                               (cfg.lidar_elevation_max_deg - cfg.lidar_elevation_min_deg) * b / std::max(1, cfg.lidar_beams - 1)) *
-                              kPi / 180.0;
-            const Vec3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-            CastBeam(lid[t], o, R * d, lid[t].cells.data(), &scratch);
+            CastBeam(lid[t], o, R * LidarBeamDirection(cfg, a, b), lid[t].cells.data(), &scratch);
           }
         }
       }

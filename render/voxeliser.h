@@ -56,6 +56,11 @@ struct Occ3dLabels {
   std::vector<uint8_t> mask_lidar;    ///< 0/1 per voxel
 };
 
+/// The unit direction of the simulated lidar's beam `beam` (0 = lowest) at
+/// azimuth step `azimuth_step` (0 = straight ahead, counter-clockwise), in the
+/// lidar's frame (core/camera_rig.h LidarTopInEgo()).
+Vec3 LidarBeamDirection(const VoxeliserConfig& config, int azimuth_step, int beam);
+
 /// Rank of a class when several overlap a voxel (higher wins; free is 0).
 int Occ3dVoxelRank(Occ3dClass cls);
 

@@ -96,13 +96,8 @@ std::vector<uint8_t> ReferenceLidarMask(const OccupancyGrid& grid, const Voxelis
   const Vec3 p = LidarTopInEgo().translation();
   const Vec3 o((p.x() - g.x_min_m) / g.voxel_size_m, (p.y() - g.y_min_m) / g.voxel_size_m, (p.z() - g.z_min_m) / g.voxel_size_m);
   for (int a = 0; a < cfg.lidar_azimuth_steps; ++a) {
-    const double az = 2.0 * kPi * a / cfg.lidar_azimuth_steps;
     for (int b = 0; b < cfg.lidar_beams; ++b) {
-      const double el = (cfg.lidar_elevation_min_deg +
-                         (cfg.lidar_elevation_max_deg - cfg.lidar_elevation_min_deg) * b / std::max(1, cfg.lidar_beams - 1)) *
-                        kPi / 180.0;
-      const Vec3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-      ReferenceRay(grid, o, LidarTopInEgo().linear() * d, true, &mask);
+      ReferenceRay(grid, o, LidarTopInEgo().linear() * LidarBeamDirection(cfg, a, b), true, &mask);
     }
   }
   return mask;
@@ -129,6 +124,18 @@ TEST(Voxeliser, MasksEqualTheTextbookTraversal) {
       EXPECT_TRUE(labels.mask_lidar == lid) << "yaw " << X_WE.yaw << ", " << threads << " threads";
     }
   }
+}
+
+TEST(Voxeliser, LidarBeamsSpanTheHdl32Fan) {
+  const VoxeliserConfig cfg;  // 32 beams from -30.67 to +10.67 degrees, 1080 azimuth steps
+  const Vec3 lowest_ahead = LidarBeamDirection(cfg, 0, 0);
+  EXPECT_NEAR(lowest_ahead.x(), 0.860119, 1e-6);  // cos(-30.67 deg)
+  EXPECT_NEAR(lowest_ahead.y(), 0.0, 1e-12);
+  EXPECT_NEAR(lowest_ahead.z(), -0.510093, 1e-6);  // sin(-30.67 deg)
+  const Vec3 highest_left = LidarBeamDirection(cfg, 270, 31);  // a quarter turn counter-clockwise
+  EXPECT_NEAR(highest_left.x(), 0.0, 1e-12);
+  EXPECT_NEAR(highest_left.y(), 0.982710, 1e-6);  // cos(10.67 deg)
+  EXPECT_NEAR(highest_left.z(), 0.185152, 1e-6);  // sin(10.67 deg)
 }
 
 TEST(Voxeliser, GroundLayerAndSolids) {
