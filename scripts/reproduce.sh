@@ -155,7 +155,8 @@ train_variant() {
   [ -n "$split" ] && args+=(--split "$split")
   [ -n "${TIME_LIMIT:-}" ] && args+=(--time-limit "$TIME_LIMIT")
   "$B" "${args[@]}"
-  if "$B" checkpoint "$REPRO/train/$name.ckpt" | grep -q "time limit reached"; then
+  local info; info=$("$B" checkpoint "$REPRO/train/$name.ckpt")
+  if [[ $info == *"written within epoch"* ]]; then
     echo "reproduce: $name stopped by TIME_LIMIT; run again to continue" >&2
     return 3
   fi
@@ -192,7 +193,10 @@ ft_run() {
   [ -n "${5:-}" ] && config=$(variant_config "$1" "$5")
   train_variant "$1" finetune "$config" "$2" "$s" "$4"
 }
-ft() { step "train/$1" ft_run "$@"; }
+ft() {  # trains, then evaluates as soon as the training is done
+  step "train/$1" ft_run "$@"
+  if [ -f "$ABL/$1.ckpt" ]; then evaluate "$1" "$ABL/$1.ckpt"; fi
+}
 pt_run() { train_variant "$1" pretrain "$(variant_config "$1" "$2")" "" "" 0; }  # pt_run NAME OVERRIDES
 # E1: data scale, with and without the pre-training (100 % with it is the shipped model).
 ft ft-pre-20pct-s0 "$PRETRAIN" 20 0

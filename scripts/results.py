@@ -100,6 +100,11 @@ def occupancy(tables):
             "collision_stp3_avg": tables["table3_planning"]["collision_stp3_pct_avg"]}
 
 
+def ceiling(repro):
+    t = open_tables(repro, "ceiling")
+    return {"miou": t["table1_occupancy"]["miou_pct"], "iou": t["table1_occupancy"]["iou_pct"]} if t else None
+
+
 def variants(repro, names):
     out = {}
     for n in names:
@@ -241,6 +246,60 @@ def pending_names(results):
     return sorted(set(names))
 
 
+def findings(results):
+    """The headline statements, each computed from the tables below (none where its inputs are pending)."""
+    out = []
+    cl = {r["run"]: r["metrics"] for r in results["closed_loop"]}
+    raw, gated, oracle = cl.get("model-shipped-nogate"), cl.get("model-shipped"), cl.get("model-shipped-oracle-occupancy")
+    mean = lambda m, k: m[k]["mean"]
+    if raw and gated:
+        per_km_falls = mean(gated, "at_fault_collisions_per_100km") < mean(raw, "at_fault_collisions_per_100km")
+        out.append(f"- **What the gate saves for PreWorld-small.** Raw, the model completes "
+                   f"{mean(raw, 'route_completion'):.0%} of its routes and collides in {mean(raw, 'collision_rate'):.0%} of the "
+                   f"runs; behind the gate it collides in {mean(gated, 'collision_rate'):.0%} and completes "
+                   f"{mean(gated, 'route_completion'):.0%}, rejecting {mean(gated, 'gate_rejection_rate'):.0%} of its "
+                   f"decisions: driving score {mean(raw, 'driving_score'):.3f} raw, {mean(gated, 'driving_score'):.3f} gated. "
+                   f"Per 100 km driven, at-fault collisions {'fall' if per_km_falls else 'rise'} "
+                   f"({mean(raw, 'at_fault_collisions_per_100km'):.0f} -> {mean(gated, 'at_fault_collisions_per_100km'):.0f})"
+                   + ("" if per_km_falls else ": the gate avoids collisions by not driving, not by steering clear") + ".")
+    if gated and oracle:
+        more = mean(oracle, "gate_rejection_rate") >= mean(gated, "gate_rejection_rate")
+        out.append(f"- **The gate on ground-truth occupancy** brings the collision rate to {mean(oracle, 'collision_rate'):.0%} "
+                   f"(on the model's own occupancy {mean(gated, 'collision_rate'):.0%}) and rejects "
+                   f"{mean(oracle, 'gate_rejection_rate'):.0%} of the decisions ({mean(gated, 'gate_rejection_rate'):.0%})"
+                   + (": the model's occupancy lets collisions through, and its trajectories, not its occupancy, are what the "
+                      "gate refuses." if more else "."))
+    if cl.get("idm+gate") and gated:
+        out.append(f"- idm behind the same gate scores {mean(cl['idm+gate'], 'driving_score'):.3f} (collision rate "
+                   f"{mean(cl['idm+gate'], 'collision_rate'):.0%}) against PreWorld-small's {mean(gated, 'driving_score'):.3f}"
+                   + (f"; the expert {mean(cl['expert'], 'driving_score'):.3f}." if cl.get("expert") else "."))
+    e5 = results.get("open_vs_closed")
+    if e5:
+        best_open = min(e5["entries"], key=lambda e: e["l2_at_m_3s"])
+        by_closed = sorted(e5["entries"], key=lambda e: -e["driving_score"])
+        place = by_closed.index(best_open) + 1
+        ci = e5["spearman_ci"]
+        out.append(f"- **Open-loop L2 against closed-loop driving.** The entry with the lowest open-loop L2 at 3 s "
+                   f"(`{best_open['name']}`, {best_open['l2_at_m_3s']:.2f} m) is number {place} of {len(by_closed)} by "
+                   f"closed-loop driving score; Spearman's rho {e5['spearman_l2_3s_vs_driving_score']:.2f}"
+                   + (f" (95 % interval {ci[0]:.2f} to {ci[1]:.2f})" if ci else "") + ".")
+    t6 = results["table6"].get("shipped")
+    if t6 and t6["copy_paste_forecast_miou"]:
+        wins = [h for h, m, c in zip(("1 s", "2 s", "3 s"), t6["forecast_miou"], t6["copy_paste_forecast_miou"]) if m > c]
+        out.append(f"- **Forecasting beats Copy&Paste {('only at ' + ', '.join(wins)) if wins and len(wins) < 3 else ('at every horizon' if wins else 'at no horizon')}** "
+                   f"(the paper: at every horizon): the shipped model's forecast mIoU "
+                   f"{' / '.join(f'{x:.2f}' for x in t6['forecast_miou'][:3])} against Copy&Paste "
+                   f"{' / '.join(f'{x:.2f}' for x in t6['copy_paste_forecast_miou'][:3])} at 1 / 2 / 3 s, after one "
+                   f"fine-tuning epoch that supervises forecasts up to 1 s.")
+    t5 = results["table5"]
+    gains = [(label, t5[b]["miou"] - t5[a]["miou"]) for label, a, b in TABLE5 if t5.get(a) and t5.get(b)]
+    if gains:
+        out.append("- Pre-training adds " + ", ".join(f"{g:+.2f} mIoU at {label}" for label, g in gains) +
+                   " (the paper: +6.36 at 150 of 700 scenes, +0.74 at 700).")
+    out = [o for o in out if o]
+    return (["## Findings", ""] + out + [""]) if out else []
+
+
 def markdown(results, md_path):
     img_dir = os.path.join(os.path.dirname(md_path), "images")
     os.makedirs(img_dir, exist_ok=True)
@@ -251,6 +310,23 @@ def markdown(results, md_path):
          "the train suite's export; held-out open-loop set: " + HELD_OUT + "; closed loop: `" + SUITE + "`",
          "(12 situations x 3 seeds). Metric definitions: `docs/metrics.md`. 95 % intervals are bootstrap",
          "intervals over runs (closed loop) or over situations (the rank correlation).", ""]
+    L += ["## How this differs from the paper's setting", "",
+          "- **Data.** Simulated drives (SUMO traffic, OSMesa cameras at 352 x 128, Occ3D-format labels voxelised",
+          "  from the scene) instead of nuScenes: 105 training scenes (5,335 keyframes) against 700 (28,130).",
+          "  The paper's 150 / 450 / 700 fine-tuning scenes are 21 % / 64 % / 100 % of its set; here 20 % / 50 % /",
+          "  100 % of ours.",
+          "- **Model.** PreWorld-small (468 k parameters, BEV volume encoder, 100 x 100 x 16 output upsampled to",
+          "  Occ3D's 200 x 200 x 16; `model/README.md`), not the authors' ResNet-50 at 1408 x 512 (`model/configs/paper.yaml`); its grid's ceiling",
+          "  (labels pooled onto it and back) is the `ceiling` row below: no model of this grid can score above it.",
+          "- **Schedule.** One pre-training epoch and one fine-tuning epoch per variant (the shipped model's first",
+          "  fine-tuning epoch; on 2 CPU cores an epoch of the full set takes about an hour), against the paper's",
+          "  9 + 18 epochs on 8 GPUs. Equal epochs means fewer optimiser steps on smaller shares, as in the paper's",
+          "  Table 5 setting (it gave the small shares more epochs, 24 and 18, than the full set, 12).",
+          "- **Closed loop** has no counterpart in the paper: its claims are open-loop numbers on nuScenes.", ""]
+    L += findings(results)
+    ceiling = results.get("ceiling")
+    if ceiling:
+        L += [f"Ceiling of the output grid on the held-out export: mIoU {ceiling['miou']:.2f}, IoU {ceiling['iou']:.2f} (%).", ""]
     pend = pending_names(results)
     if pend:
         L += ["**Pending** (a training or evaluation not finished yet; run `scripts/reproduce.sh` again): " +
@@ -300,7 +376,7 @@ def markdown(results, md_path):
           "costs one training per row instead of five.", "",
           "| variant | 1 s | 2 s | 3 s | avg | current mIoU | L2 stp3 avg (m) |", "|---|---|---|---|---|---|---|"]
     t6 = results["table6"]
-    cp = next((v["copy_paste_forecast_miou"] for v in t6.values() if v and v["copy_paste_forecast_miou"]), None)
+    cp = t6["shipped"]["copy_paste_forecast_miou"] if t6.get("shipped") else None
     if cp:
         L.append("| Copy&Paste (the shipped model's current prediction) | " + " | ".join(fmt(x, 2) for x in cp) + " | | |")
     for label, name in TABLE6:
@@ -347,6 +423,7 @@ def gather(repro):
         "table5": variants(repro, names5),
         "table4": variants(repro, [n for _, n in TABLE4]),
         "table6": variants(repro, [n for _, n in TABLE6]),
+        "ceiling": ceiling(repro),
         "paper": PAPER,
     }
 
