@@ -30,7 +30,7 @@ PAPER = {
         "ego + SSP + TS": [12.27, 9.24, 7.15, 9.55]},
 }
 SUITE = "scenarios/suites/default-3seeds.yaml"
-HELD_OUT = "data/default (the default suite's export, 24 scenes, 1,464 keyframes)"
+HELD_OUT = "data/default (the default suite's export, 24 scenes, 1,419 keyframes)"
 BOOT_RESAMPLES, BOOT_SEED = 2000, 20240601
 
 CLOSED_ROWS = [  # folder under REPRO/closed, label
@@ -50,7 +50,8 @@ TABLE5 = [("20 %", "ft-scratch-20pct-s0", "ft-pre-20pct-s0"), ("20 % (seed 1)", 
 TABLE4 = [("rgb", "ft-ptrgb-20pct-s0"), ("rgb+depth", "ft-ptrgbd-20pct-s0"), ("rgb+depth+semantic", "ft-pre-20pct-s0"),
           ("none (from scratch)", "ft-scratch-20pct-s0")]
 TABLE6 = [("without ego state", "noego"), ("without trajectory supervision", "ft-notraj-100pct-s0"),
-          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (shipped)", "shipped")]
+          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (shipped)", "shipped"),
+          ("ego + SSP + TS, 4 epochs (all six forecast steps supervised)", "finetune-4ep")]
 
 
 def read_json(path):
@@ -291,6 +292,13 @@ def findings(results):
                    f"{' / '.join(f'{x:.2f}' for x in t6['forecast_miou'][:3])} against Copy&Paste "
                    f"{' / '.join(f'{x:.2f}' for x in t6['copy_paste_forecast_miou'][:3])} at 1 / 2 / 3 s, after one "
                    f"fine-tuning epoch that supervises forecasts up to 1 s.")
+    t6_4 = results["table6"].get("finetune-4ep")
+    if t6_4 and t6_4["copy_paste_forecast_miou"]:
+        margins = [m - c for m, c in zip(t6_4["forecast_miou"][:3], t6_4["copy_paste_forecast_miou"][:3])]
+        out.append(f"- After all four epochs of small's schedule (the curriculum's later epochs supervise five and six "
+                   f"forecast steps) the forecast minus its own Copy&Paste is "
+                   f"{' / '.join(f'{d:+.2f}' for d in margins)} mIoU at 1 / 2 / 3 s"
+                   + (": with the full curriculum it forecasts, if barely beyond 1 s." if min(margins) > 0 else "."))
     t5 = results["table5"]
     gains = [(label, t5[b]["miou"] - t5[a]["miou"]) for label, a, b in TABLE5 if t5.get(a) and t5.get(b)]
     if gains:
