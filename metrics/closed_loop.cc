@@ -392,8 +392,8 @@ void SetComfort(const std::vector<WorldState>& steps, ClosedLoopMetrics* m) {
   m->max_abs_accel_mps2 = MaxAbs(a_s);
   m->max_abs_jerk_mps3 = MaxAbs(jerk);
   m->max_abs_yaw_rate_rps = MaxAbs(yaw_rate);
-  m->comfortable = m->max_abs_accel_mps2 <= kComfortMaxAbsAccel_mps2 && m->max_abs_jerk_mps3 <= kComfortMaxAbsJerk_mps3 &&
-                   m->max_abs_yaw_rate_rps <= kComfortMaxAbsYawRate_rps;
+  m->comfortable = m->max_abs_accel_mps2 <= kComfort.max_abs_accel_mps2 && m->max_abs_jerk_mps3 <= kComfort.max_abs_jerk_mps3 &&
+                   m->max_abs_yaw_rate_rps <= kComfort.max_abs_yaw_rate_rps;
 }
 
 /// progress_ratio, ADE and FDE against the expert's log.
@@ -476,9 +476,9 @@ double NearestAgentGap(const std::vector<Party>& parties, const EgoAtStep& ego) 
 }
 
 double DrivingScore(const ClosedLoopMetrics& m) {
-  return m.route_completion * std::pow(kPenaltyPedestrian, m.at_fault_pedestrian_collisions) *
-         std::pow(kPenaltyVehicle, m.at_fault_vehicle_collisions) * std::pow(kPenaltyStatic, m.at_fault_static_collisions) *
-         std::pow(kPenaltyRedLight, m.red_light_violations) * std::pow(kPenaltyOffroad, m.offroad_events);
+  return m.route_completion * std::pow(kPenalty.pedestrian, m.at_fault_pedestrian_collisions) *
+         std::pow(kPenalty.vehicle, m.at_fault_vehicle_collisions) * std::pow(kPenalty.static_prop, m.at_fault_static_collisions) *
+         std::pow(kPenalty.red_light, m.red_light_violations) * std::pow(kPenalty.offroad, m.offroad_events);
 }
 
 }  // namespace

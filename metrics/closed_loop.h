@@ -82,15 +82,16 @@ constexpr double kStoppedSpeed_mps = 0.1;
 constexpr double kRedLightDistance_m = 5.0;
 constexpr double kOffroadMinDuration_s = 0.5;
 constexpr double kTtcHorizon_s = 10.0;
-constexpr double kComfortMaxAbsAccel_mps2 = 4.0;
-constexpr double kComfortMaxAbsJerk_mps3 = 4.0;
-constexpr double kComfortMaxAbsYawRate_rps = 0.95;
-// Bench2Drive's driving-score multipliers.
-constexpr double kPenaltyPedestrian = 0.5;
-constexpr double kPenaltyVehicle = 0.6;
-constexpr double kPenaltyStatic = 0.65;
-constexpr double kPenaltyRedLight = 0.7;
-constexpr double kPenaltyOffroad = 0.7;
+/// nuPlan's comfort bounds (an episode is comfortable within all three).
+struct ComfortBounds {
+  double max_abs_accel_mps2, max_abs_jerk_mps3, max_abs_yaw_rate_rps;
+};
+inline constexpr ComfortBounds kComfort{4.0, 4.0, 0.95};
+/// Bench2Drive's driving-score multipliers, one per infraction.
+struct InfractionPenalties {
+  double pedestrian, vehicle, static_prop, red_light, offroad;
+};
+inline constexpr InfractionPenalties kPenalty{0.5, 0.6, 0.65, 0.7, 0.7};
 
 /// The expert's log: ego pose every 0.1 s (episode time t = 0.1 * index).
 struct ExpertLog {

@@ -23,15 +23,29 @@ PlanResult ConstantVelocityPlanner::Plan(const PlannerInput& input) {
 namespace {
 constexpr const char* kGateSuffix = "+gate";
 
+/// The bare planners, one line each; every one also exists behind the gate (NAME+gate).
+struct BasePlanner {
+  const char* name;
+  std::unique_ptr<Planner> (*make)();
+};
+constexpr BasePlanner kBasePlanners[] = {
+    {"constant-velocity", [] { return std::unique_ptr<Planner>(std::make_unique<ConstantVelocityPlanner>()); }},
+    {"idm", [] { return std::unique_ptr<Planner>(std::make_unique<IdmPlanner>()); }},
+};
+
 std::unique_ptr<Planner> MakeBasePlanner(const std::string& name) {
-  if (name == "constant-velocity") return std::make_unique<ConstantVelocityPlanner>();
-  if (name == "idm") return std::make_unique<IdmPlanner>();
+  for (const BasePlanner& p : kBasePlanners) {
+    if (name == p.name) return p.make();
+  }
   return nullptr;
 }
 }  // namespace
 
 std::vector<std::string> PlannerNames() {
-  return {"constant-velocity", "idm", std::string("constant-velocity") + kGateSuffix, std::string("idm") + kGateSuffix};
+  std::vector<std::string> names;
+  for (const BasePlanner& p : kBasePlanners) names.emplace_back(p.name);
+  for (const BasePlanner& p : kBasePlanners) names.push_back(std::string(p.name) + kGateSuffix);
+  return names;
 }
 
 std::unique_ptr<Planner> MakePlanner(const std::string& name) { return MakePlanner(name, PlannerConfig{}); }

@@ -12,18 +12,11 @@ namespace occloop {
 namespace {
 
 constexpr double kFillerMargin_m = 60.0;  // generated buildings/trees reach this far beyond the map
-constexpr Rgb kAsphalt{72, 72, 76};
-constexpr Rgb kMarking{225, 225, 215};
-constexpr Rgb kSidewalk{168, 162, 150};
-constexpr Rgb kGrass{92, 128, 58};
-constexpr Rgb kOtherFlat{128, 116, 100};
-constexpr Rgb kHedge{42, 104, 40};
-constexpr Rgb kPoleGrey{110, 112, 116};
-constexpr Rgb kGlass{38, 48, 62};
-constexpr Rgb kTyre{24, 24, 24};
-constexpr Rgb kSkin{214, 170, 140};
-constexpr Rgb kConcrete{186, 184, 178};
-constexpr Rgb kConeOrange{240, 110, 20};
+// The materials' colours: the ground's surfaces, the props', the parts of vehicles and people.
+constexpr Rgb kAsphalt{72, 72, 76}, kMarking{225, 225, 215}, kSidewalk{168, 162, 150}, kGrass{92, 128, 58},
+    kOtherFlat{128, 116, 100};
+constexpr Rgb kHedge{42, 104, 40}, kPoleGrey{110, 112, 116}, kConcrete{186, 184, 178}, kConeOrange{240, 110, 20};
+constexpr Rgb kGlass{38, 48, 62}, kTyre{24, 24, 24}, kSkin{214, 170, 140};
 
 uint64_t Mix64(uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
