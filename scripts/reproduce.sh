@@ -21,11 +21,14 @@
 # Every step writes its own folder under $REPRO (runs/reproduce) and is skipped
 # once done, so the script resumes where it stopped; a training step stops
 # with a checkpoint after TIME_LIMIT seconds (default: none) and the next run
-# continues it (`occloop train --resume`). A finished training leaves an
-# inference copy in models/ablations/NAME.ckpt (commit it: the later steps and
-# other machines reuse it instead of training again). Steps whose inputs are
-# missing (a training not finished yet) are reported as pending; the tables
-# show what is done and name what is pending.
+# continues it (`occloop train --resume`), on another machine from the resume
+# point it leaves in models/ablations/partial/NAME.ckpt. What lasts is committed: a finished
+# training leaves an inference copy in models/ablations/NAME.ckpt, a finished
+# evaluation its extract in docs/results/{open,closed}/NAME.json (what the
+# tables are made from: scripts/results.py); both are skipped while they are
+# there, on any machine. Steps whose inputs are missing (a training not
+# finished yet) are reported as pending; the tables show what is done and
+# name what is pending. The exports (data/) are made when a step needs them.
 #
 # --check recomputes the cheap subset (the closed-loop planners without a
 # model, seconds) and compares it with docs/results.json: exit 0 equal, 1 not.
@@ -45,6 +48,7 @@ SMALL=model/configs/small.yaml
 SHIPPED=models/preworld-small/preworld-small.ckpt
 PRETRAIN=models/preworld-small/pretrain.ckpt
 ABL=models/ablations
+STORE=docs/results  # the committed extracts of the finished evaluations
 MARGIN=3  # the shipped model's occupancy decision margin (MODEL_CARD.md), for every trained variant
 
 CHECK=0; LIST=0; ONLY=()
@@ -53,13 +57,13 @@ while [ $# -gt 0 ]; do
     --check) CHECK=1 ;;
     --list) LIST=1 ;;
     --step) ONLY+=("${2:?--step needs a name}"); shift ;;
-    -h|--help) sed -n '2,36p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) echo "reproduce: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
 done
 [ -x "$B" ] || { echo "reproduce: $B not built (make build)" >&2; exit 2; }
-mkdir -p "$REPRO/logs" "$REPRO/splits" "$ABL"
+mkdir -p "$REPRO/logs" "$STORE/splits" "$ABL"
 
 PENDING=()
 wanted() {  # wanted NAME: whether --step selects it (all steps without --step)
@@ -67,16 +71,23 @@ wanted() {  # wanted NAME: whether --step selects it (all steps without --step)
   local s; for s in "${ONLY[@]}"; do [ "$s" = "$1" ] && return 0; done
   return 1
 }
-# step NAME CMD...: runs CMD once (marker $REPRO/NAME/.done), its output in $REPRO/logs/NAME.log.
+# step NAME CMD...: runs CMD once (marker $REPRO/NAME/.done; for an evaluation,
+# open/* or closed/*, its committed extract $STORE/NAME.json), its output in $REPRO/logs/NAME.log.
 step() {
   local name=$1; shift
   if [ "$LIST" = 1 ]; then echo "$name"; return 0; fi
   wanted "$name" || return 0
-  [ -f "$REPRO/$name/.done" ] && return 0
+  local evaluation=0
+  case "$name" in open/*|closed/*) evaluation=1 ;; esac
+  [ $evaluation = 1 ] && [ -f "$STORE/$name.json" ] && return 0
+  [ $evaluation = 0 ] && [ -f "$REPRO/$name/.done" ] && return 0
   echo "reproduce: $name" >&2
   mkdir -p "$REPRO/$name" "$(dirname "$REPRO/logs/$name.log")"
   local rc=0
   "$@" >> "$REPRO/logs/$name.log" 2>&1 || rc=$?
+  if [ $rc -eq 0 ] && [ $evaluation = 1 ]; then
+    "$PY" scripts/results.py --extract "$REPRO/$name" "$DATA/default" "$STORE/$name.json" >> "$REPRO/logs/$name.log" 2>&1 || rc=$?
+  fi
   if [ $rc -eq 0 ]; then
     touch "$REPRO/$name/.done"
   elif [ $rc -eq 3 ]; then
@@ -87,12 +98,12 @@ step() {
   fi
 }
 
-# --- data -------------------------------------------------------------------
+# --- data: the exports at the model's resolution, made when a step needs them --
 RES=$(awk '/^image_width:/{w=$2} /^image_height:/{h=$2} END{print w "x" h}' "$SMALL")
-if [ "$CHECK" = 0 ] && [ "$LIST" = 0 ]; then
-  [ -f "$DATA/train/v1.0-train/sample.json" ] || "$B" gen scenarios/suites/train.yaml --out "$DATA/train" --resolution "$RES" -j "$JOBS"
-  [ -f "$DATA/default/v1.0-default/sample.json" ] || "$B" gen scenarios/suites/default.yaml --out "$DATA/default" --resolution "$RES" -j "$JOBS"
-fi
+export_of() {  # export_of SUITE: makes $DATA/SUITE (scenarios/suites/SUITE.yaml) unless it is there
+  [ -f "$DATA/$1/v1.0-$1/sample.json" ] ||
+    "$B" gen "scenarios/suites/$1.yaml" --out "$DATA/$1" --resolution "$RES" -j "$JOBS"
+}
 
 # --- E4: closed loop, planners without a model (also the --check subset) ------
 closed() { "$B" run "$SUITE" -j "$JOBS" --out "$REPRO/$1" --resume "${@:2}"; }
@@ -110,6 +121,7 @@ if [ "$CHECK" = 1 ]; then exec "$PY" scripts/results.py --check "$REPRO/check" d
 # --- evaluations -------------------------------------------------------------
 # Every model: open loop on the held-out export, closed loop behind the gate.
 openloop() {
+  export_of default
   "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "$2" --copy-paste \
     --constant-velocity -j "$JOBS" --out "$REPRO/$1" --resume
 }
@@ -123,7 +135,8 @@ step closed/model-shipped-nogate closed closed/model-shipped-nogate --model "pre
 step closed/model-shipped-oracle-occupancy closed closed/model-shipped-oracle-occupancy --model "preworld:$SHIPPED" \
   --perception oracle-occupancy
 GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$SMALL")
-step open/ceiling "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
+ceiling() { export_of default && "$B" openloop "$@"; }
+step open/ceiling ceiling --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
   -j "$JOBS" --out "$REPRO/open/ceiling" --resume
 # E3 / E5: the committed variants of the shipped model.
 evaluate noego "models/preworld-small/noego-finetune.ckpt,free_logit_margin=$MARGIN"
@@ -133,7 +146,8 @@ evaluate finetune-4ep "models/preworld-small/finetune.ckpt,free_logit_margin=$MA
 # --- trainings (E1, E2, E3) --------------------------------------------------
 # The scene subsets: a seeded shuffle of the training tree's scenes.
 split() {  # split PCT SEED -> prints the split file
-  local f="$REPRO/splits/train-$1pct-s$2.txt"
+  local f="$STORE/splits/train-$1pct-s$2.txt"
+  [ -f "$f" ] || export_of train >&2
   [ -f "$f" ] || "$PY" - "$DATA/train/v1.0-train/scene.json" "$1" "$2" > "$f" <<'EOF'
 import json, random, sys
 names = sorted(s["name"] for s in json.load(open(sys.argv[1])))
@@ -154,12 +168,18 @@ train_variant() {
   [ -n "$init" ] && args+=(--init "$init")
   [ -n "$split" ] && args+=(--split "$split")
   [ -n "${TIME_LIMIT:-}" ] && args+=(--time-limit "$TIME_LIMIT")
+  export_of train
+  # A training another machine stopped goes on from its committed resume point.
+  [ ! -f "$REPRO/train/$name.ckpt" ] && [ -f "$ABL/partial/$name.ckpt" ] && cp "$ABL/partial/$name.ckpt" "$REPRO/train/$name.ckpt"
   "$B" "${args[@]}"
   local info; info=$("$B" checkpoint "$REPRO/train/$name.ckpt")
   if [[ $info == *"written within epoch"* ]]; then
-    echo "reproduce: $name stopped by TIME_LIMIT; run again to continue" >&2
+    mkdir -p "$ABL/partial"
+    cp "$REPRO/train/$name.ckpt" "$ABL/partial/$name.ckpt.tmp" && mv "$ABL/partial/$name.ckpt.tmp" "$ABL/partial/$name.ckpt"
+    echo "reproduce: $name stopped by TIME_LIMIT; its resume point is $ABL/partial/$name.ckpt (commit it); run again to continue" >&2
     return 3
   fi
+  rm -f "$ABL/partial/$name.ckpt"
   if [ "$stage" = finetune ]; then
     "$B" checkpoint "$REPRO/train/$name.ckpt" --set "occ_head.free_logit_margin=$MARGIN" --out "$ABL/$name.ckpt"
   else  # the weights without the optimizer state (which only a resumed pre-training needs)
@@ -221,5 +241,5 @@ for c in "$ABL"/*.ckpt; do
 done
 
 [ "$LIST" = 1 ] && exit 0
-"$PY" scripts/results.py "$REPRO" docs/results.json docs/results.md
+"$PY" scripts/results.py "$STORE" docs/results.json docs/results.md
 for p in "${PENDING[@]}"; do echo "reproduce: pending: $p" >&2; done

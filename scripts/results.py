@@ -1,16 +1,22 @@
 #!/usr/bin/python3
-"""docs/results.json and docs/results.md from scripts/reproduce.sh's run folders.
+"""docs/results.json and docs/results.md from the evaluations of scripts/reproduce.sh.
 
-  results.py REPRO RESULTS_JSON RESULTS_MD   tables of what is done, pending named
+  results.py --extract STEP_DIR DATAROOT OUT_JSON  one finished evaluation (an `occloop run`
+                                             or `occloop openloop` folder) as the small file
+                                             the tables are made from
+  results.py STORE RESULTS_JSON RESULTS_MD   tables of every extract under STORE
+                                             (docs/results: closed/NAME.json, open/NAME.json),
+                                             what has none named pending
   results.py --check CHECK_DIR RESULTS_JSON  the planners without a model, recomputed
                                              in CHECK_DIR/<planner>, against the file
 
-Every number comes from an occloop output (summary.json of `occloop run`,
-tables.json and samples.jsonl of `occloop openloop`); this script only
-gathers them, ranks them and draws them. The one metric it computes itself is
-the per-sample L2 at 3 s (||p_6 - p*_6||, docs/metrics.md `l2_at_m_3s`), for
-the bootstrap of the rank correlation; it checks that its mean equals the one
-occloop reported.
+The extracts are committed: a finished evaluation is never run again and its
+numbers survive the run folders (which are not). Every number comes from an
+occloop output (summary.json of `occloop run`, tables.json and samples.jsonl
+of `occloop openloop`); this script only gathers them, ranks them and draws
+them. The one metric it computes itself is the per-sample L2 at 3 s
+(||p_6 - p*_6||, docs/metrics.md `l2_at_m_3s`), for the bootstrap of the rank
+correlation; it checks that its mean equals the one occloop reported.
 """
 import json
 import math
@@ -64,16 +70,63 @@ def read_json(path):
         sys.exit(f"results: {path}: not valid JSON ({e})")
 
 
-def done(repro, step):
-    return os.path.exists(os.path.join(repro, step, ".done"))
+def read_step(store, step):
+    """The extract of one evaluation step (closed/NAME or open/NAME), None while it is pending."""
+    return read_json(os.path.join(store, step + ".json"))
 
 
-def closed_summary(repro, name):
-    return read_json(os.path.join(repro, "closed", name, "summary.json")) if done(repro, "closed/" + name) else None
+def closed_summary(store, name):
+    e = read_step(store, "closed/" + name)
+    return e["summary"] if e else None
 
 
-def open_tables(repro, name):
-    return read_json(os.path.join(repro, "open", name, "tables.json")) if done(repro, "open/" + name) else None
+def open_tables(store, name):
+    e = read_step(store, "open/" + name)
+    return e["tables"] if e else None
+
+
+def write_json(path, obj, indent=1):
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=indent, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def extract(step_dir, dataroot, out_path):
+    """The part of a finished run folder the tables need: a closed-loop summary and each run's driving
+    score, or the open-loop tables and each sample's scene and L2 at 3 s (model, constant velocity)."""
+    summary = read_json(os.path.join(step_dir, "summary.json"))
+    if summary is not None:
+        scores = {}
+        runs = os.path.join(step_dir, "scenarios")
+        for run in sorted(os.listdir(runs)):
+            r = read_json(os.path.join(runs, run, "result.json"))
+            if r and r["status"] == "ok":
+                scores.setdefault(r["scenario"], []).append(r["metrics"]["driving_score"])
+        keep = {k: summary[k] for k in ("format", "suite", "runs_ok", "runs_failed", "metrics") if k in summary}
+        write_json(out_path, {"kind": "closed", "summary": keep, "driving_score_by_scenario": scores})
+        return 0
+    tables = read_json(os.path.join(step_dir, "tables.json"))
+    if tables is None:
+        sys.exit(f"results --extract: {step_dir}: neither summary.json (occloop run) nor tables.json (occloop openloop)")
+    samples = os.path.join(step_dir, "samples.jsonl")
+    per_sample = {}
+    if "table3_planning" in tables and os.path.exists(samples):
+        scene = scene_of_samples(dataroot)
+        for key, table in (("planning", "table3_planning"), ("planning_constant_velocity", "table3_planning_constant_velocity")):
+            if table not in tables:
+                continue
+            l2 = l2_3s(samples, key)
+            mean = float(np.mean(list(l2.values()))) if l2 else float("nan")
+            if abs(mean - tables[table]["l2_at_m_3s"]) > 1e-4:
+                sys.exit(f"results --extract: {samples}: per-sample L2 at 3 s averages {mean:.6f}, "
+                         f"occloop reported {tables[table]['l2_at_m_3s']:.6f}")
+            for token, v in l2.items():
+                per_sample.setdefault(token, {"scene": scene.get(token, "")})[key] = round(v, 6)
+    write_json(out_path, {"kind": "open", "tables": tables, "l2_3s": per_sample})
+    return 0
 
 
 def metric_row(summary):
@@ -81,10 +134,10 @@ def metric_row(summary):
     return {k: {"mean": m[k]["mean"], "ci": [m[k]["ci_low"], m[k]["ci_high"]], "n": m[k]["n"]} for k in CLOSED_METRICS if k in m}
 
 
-def closed_loop(repro):
+def closed_loop(store):
     rows = []
     for name, label in CLOSED_ROWS:
-        s = closed_summary(repro, name)
+        s = closed_summary(store, name)
         rows.append({"run": name, "label": label, "metrics": metric_row(s) if s else None,
                      "runs_ok": s["runs_ok"] if s else None})
     return rows
@@ -101,15 +154,15 @@ def occupancy(tables):
             "collision_stp3_avg": tables["table3_planning"]["collision_stp3_pct_avg"]}
 
 
-def ceiling(repro):
-    t = open_tables(repro, "ceiling")
+def ceiling(store):
+    t = open_tables(store, "ceiling")
     return {"miou": t["table1_occupancy"]["miou_pct"], "iou": t["table1_occupancy"]["iou_pct"]} if t else None
 
 
-def variants(repro, names):
+def variants(store, names):
     out = {}
     for n in names:
-        t = open_tables(repro, n)
+        t = open_tables(store, n)
         out[n] = occupancy(t) if t else None
     return out
 
@@ -153,37 +206,30 @@ def spearman(a, b):
     return float(np.corrcoef(ra, rb)[0, 1])
 
 
-def open_vs_closed(repro, dataroot):
-    entries = []  # name, per-token L2, collision (point), per-run driving scores by scenario
-    scene = scene_of_samples(dataroot)
-    for name in sorted(os.listdir(os.path.join(repro, "open")) if os.path.isdir(os.path.join(repro, "open")) else []):
-        if name == "ceiling" or not done(repro, "open/" + name) or not done(repro, "closed/model-" + name):
+def open_vs_closed(store):
+    entries = []  # name, open extract, planning key, table, closed extract
+    odir = os.path.join(store, "open")
+    names = sorted(f[:-5] for f in os.listdir(odir) if f.endswith(".json")) if os.path.isdir(odir) else []
+    for name in names:
+        if name == "ceiling" or read_step(store, "closed/model-" + name) is None:
             continue
-        entries.append((name, os.path.join(repro, "open", name), "planning", "table3_planning", "closed/model-" + name))
-    if entries and done(repro, "closed/constant-velocity"):
+        entries.append((name, "open/" + name, "planning", "table3_planning", "closed/model-" + name))
+    if entries and read_step(store, "closed/constant-velocity") is not None:
         entries.append(("constant-velocity", entries[0][1], "planning_constant_velocity", "table3_planning_constant_velocity",
                         "closed/constant-velocity"))
     if len(entries) < 3:
         return None
-    rows, per_token, per_run = [], [], []
-    for name, odir, key, table, cdir in entries:
-        tables = read_json(os.path.join(odir, "tables.json"))
-        l2 = l2_3s(os.path.join(odir, "samples.jsonl"), key)
-        reported = tables[table]["l2_at_m_3s"]
-        mine = float(np.mean(list(l2.values())))
-        if abs(mine - reported) > 1e-4:
-            sys.exit(f"results: {odir}: per-sample L2 at 3 s averages {mine:.6f}, occloop reported {reported:.6f}")
-        runs = {}
-        cpath = os.path.join(repro, cdir, "scenarios")
-        for run in sorted(os.listdir(cpath)):
-            r = read_json(os.path.join(cpath, run, "result.json"))
-            if r and r["status"] == "ok":
-                runs.setdefault(r["scenario"], []).append(r["metrics"]["driving_score"])
-        summary = read_json(os.path.join(repro, cdir, "summary.json"))
-        rows.append({"name": name, "l2_at_m_3s": reported, "collision_stp3_pct_avg": tables[table]["collision_stp3_pct_avg"],
-                     "driving_score": summary["metrics"]["driving_score"]["mean"]})
+    rows, per_token, per_run, scene = [], [], [], {}
+    for name, ostep, key, table, cstep in entries:
+        o, c = read_step(store, ostep), read_step(store, cstep)
+        tables = o["tables"]
+        l2 = {t: v[key] for t, v in o["l2_3s"].items() if key in v}
+        scene.update({t: v["scene"] for t, v in o["l2_3s"].items()})
+        rows.append({"name": name, "l2_at_m_3s": tables[table]["l2_at_m_3s"],
+                     "collision_stp3_pct_avg": tables[table]["collision_stp3_pct_avg"],
+                     "driving_score": c["summary"]["metrics"]["driving_score"]["mean"]})
         per_token.append(l2)
-        per_run.append(runs)
+        per_run.append(c["driving_score_by_scenario"])
     common = sorted(set.intersection(*(set(t) for t in per_token)))
     scenarios = sorted(set.intersection(*(set(r) for r in per_run)))
     by_scenario = {sc: [t for t in common if scene.get(t, "").rsplit("-s", 1)[0] == sc] for sc in scenarios}
@@ -397,7 +443,7 @@ def markdown(results, md_path):
     # E1 data scale
     L += ["", "## Semi-supervision by data scale (experiment 1, paper Table 5)", "",
           "Occupancy mIoU / IoU / RayIoU (%) on the held-out export after one fine-tuning epoch on a share of the",
-          "train suite's 105 scenes (a seeded shuffle; `runs/reproduce/splits/`), from scratch and from the",
+          "train suite's 105 scenes (a seeded shuffle; `docs/results/splits/`), from scratch and from the",
           "pre-training on all of them (2D labels).", "",
           "| fine-tuning scenes | from scratch | pre-trained | pre-training adds (mIoU) |", "|---|---|---|---|"]
     t5 = results["table5"]
@@ -421,17 +467,17 @@ def markdown(results, md_path):
         f.write("\n".join(L) + "\n")
 
 
-def gather(repro):
+def gather(store):
     names5 = [n for _, a, b in TABLE5 for n in (a, b)]
     return {
         "format": "occloop.results/1",
         "suite": SUITE,
-        "closed_loop": closed_loop(repro),
-        "open_vs_closed": open_vs_closed(repro, os.path.join(os.environ.get("DATA", "data"), "default")),
-        "table5": variants(repro, names5),
-        "table4": variants(repro, [n for _, n in TABLE4]),
-        "table6": variants(repro, [n for _, n in TABLE6]),
-        "ceiling": ceiling(repro),
+        "closed_loop": closed_loop(store),
+        "open_vs_closed": open_vs_closed(store),
+        "table5": variants(store, names5),
+        "table4": variants(store, [n for _, n in TABLE4]),
+        "table6": variants(store, [n for _, n in TABLE6]),
+        "ceiling": ceiling(store),
         "paper": PAPER,
     }
 
@@ -444,7 +490,10 @@ def check(check_dir, results_json):
     bad = 0
     for p in CHECKED:
         want = rows.get(p, {}).get("metrics")
-        s = read_json(os.path.join(check_dir, p, "summary.json"))
+        s = None
+        if os.path.exists(os.path.join(check_dir, p, "summary.json")):  # through the extract, as the tables are made
+            extract(os.path.join(check_dir, p), None, os.path.join(check_dir, "store", "closed", p + ".json"))
+            s = closed_summary(os.path.join(check_dir, "store"), p)
         if want is None or s is None:
             print(f"results --check: {p}: {'no row in ' + results_json if want is None else 'no summary.json'}")
             bad += 1
@@ -459,15 +508,15 @@ def check(check_dir, results_json):
 
 
 def main(argv):
+    if len(argv) == 5 and argv[1] == "--extract":
+        return extract(argv[2], argv[3], argv[4])
     if len(argv) == 4 and argv[1] == "--check":
         return check(argv[2], argv[3])
     if len(argv) != 4:
         sys.exit(__doc__)
-    repro, out_json, out_md = argv[1:]
-    results = gather(repro)
-    with open(out_json, "w") as f:
-        json.dump(results, f, indent=1, sort_keys=True)
-        f.write("\n")
+    store, out_json, out_md = argv[1:]
+    results = gather(store)
+    write_json(out_json, results)
     markdown(results, out_md)
     return 0
 
