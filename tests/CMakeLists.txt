@@ -91,6 +91,13 @@ add_test(NAME reproduce_check
 set_tests_properties(reproduce_check PROPERTIES TIMEOUT 300
   ENVIRONMENT "SUMO_HOME=/usr/share/sumo;BUILD_DIR=${CMAKE_BINARY_DIR};REPRO=${CMAKE_BINARY_DIR}/reproduce_check")
 
+# scripts/results.py: the committed extracts of finished evaluations and the
+# tables made from them (tests/scripts/results_test.py, pytest).
+add_test(NAME results_test
+  COMMAND ${OCCLOOP_PYTHON3} -m pytest -q -p no:cacheprovider ${OCCLOOP_ROOT}/tests/scripts/results_test.py
+  WORKING_DIRECTORY ${OCCLOOP_ROOT})
+set_tests_properties(results_test PROPERTIES TIMEOUT 60)
+
 # Fuzzing (tests/fuzz, a clang project of its own): ctest builds it under
 # build/fuzz, then runs each target for 15 s over its committed corpus (new
 # inputs go to a scratch folder, never into the corpus). Label "fuzz".
