@@ -15,6 +15,7 @@ add_library(occloop_planner
   safety_gate.cc
   fallback_planner.cc
   gated_planner.cc
+  trajectory_projection.cc
   planner_config.cc)
 target_include_directories(occloop_planner PUBLIC ${OCCLOOP_ROOT})
 target_include_directories(occloop_planner SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "planner/trajectory_projection.h"
+
 namespace occloop {
 namespace {
 std::unique_ptr<Planner> NonNull(std::unique_ptr<Planner> p) {
@@ -27,6 +29,9 @@ PlanResult GatedPlanner::Plan(const PlannerInput& input) {
   GateDecision rec;
   rec.t_s = input.t_s;
   rec.candidate = inner_->Plan(input).trajectory;
+  if (gate_.config().project_candidate) {
+    rec.candidate = ProjectToKinematicLimits(rec.candidate, input.ego.speed_mps, gate_.config()).trajectory;
+  }
   gate_.Prepare(input);
   last_gate_ = gate_.Check(rec.candidate);
   rec.accepted = last_gate_.accepted;

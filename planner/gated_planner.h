@@ -2,6 +2,8 @@
 // and an emergency stop (docs/architecture.md "The loop"):
 //
 //   candidate = inner.Plan(input)
+//   GateConfig.project_candidate -> candidate = ProjectToKinematicLimits(candidate)
+//                                   (planner/trajectory_projection.h)
 //   gate.Prepare(input); r = gate.Check(candidate)
 //   r.accepted                  -> chosen = candidate              (source "candidate")
 //   else fallback.Plan(...)     -> chosen = fallback trajectory    (source "fallback")

@@ -124,6 +124,11 @@ struct GateConfig {
   /// the ego would otherwise reject every candidate and make the fallback's
   /// start pose invalid. Later grids are checked in full.
   bool clear_own_footprint_now = true;
+  /// GatedPlanner projects each candidate onto the kinematic limits above
+  /// before the check (planner/trajectory_projection.h: speeds and turns
+  /// clamped, path kept where it can be); off, a candidate that asks for too
+  /// much acceleration or curvature is rejected as "infeasible".
+  bool project_candidate = false;
 
   /// Every field, once (core/name_value.h): the `gate:` section of a
   /// --planner-config file and of run.yaml (docs/planner-config.md).
@@ -143,6 +148,7 @@ struct GateConfig {
     a->Visit(OCCLOOP_NVP(check_drivable));
     a->Visit(OCCLOOP_NVP(check_kinematics));
     a->Visit(OCCLOOP_NVP(clear_own_footprint_now));
+    a->Visit(OCCLOOP_NVP(project_candidate));
   }
 
   /// @throws std::invalid_argument naming the first bad field and its value

@@ -5,3 +5,4 @@ occloop_add_test(NAME planner_planner_test SOURCES planner_test.cc LIBS occloop_
 occloop_add_test(NAME planner_idm_test SOURCES idm_planner_test.cc LIBS occloop_planner TIMEOUT 60)
 occloop_add_test(NAME planner_fallback_test SOURCES fallback_planner_test.cc LIBS occloop_planner TIMEOUT 120)
 occloop_add_test(NAME planner_config_test SOURCES planner_config_test.cc LIBS occloop_planner TIMEOUT 60)
+occloop_add_test(NAME planner_projection_test SOURCES trajectory_projection_test.cc LIBS occloop_planner TIMEOUT 60)
