@@ -1,27 +1,24 @@
-// Projecting a candidate onto the safety gate's kinematic limits (check 4 of
-// planner/safety_gate.h) before the gate sees it: the model's trajectory head
-// predicts waypoints that ask for more acceleration or curvature than the
-// gate allows (its first segment most often: a planned speed above the
-// current one), and the gate would refuse them whole. A trajectory smoother
-// of this kind stands between a learned planner and the controls in most
-// stacks; here it is an opt-in step of GatedPlanner (GateConfig::
-// project_candidate), and the gate still checks everything else.
+// Re-timing a candidate onto the safety gate's longitudinal limits (check 4
+// of planner/safety_gate.h) before the gate sees it: the model's trajectory
+// head predicts waypoints that ask for more acceleration than the gate allows
+// (the first segment most often: a planned speed above the current one), and
+// the gate would refuse them whole. A trajectory smoother of this kind stands
+// between a learned planner and the controls in most stacks; here it is an
+// opt-in step of GatedPlanner (GateConfig::project_candidate), and the gate
+// still checks everything, curvature included.
 //
-// The projection keeps the candidate's path shape and timing where it can:
-//   1. speeds: segment speeds v_k = |p_k - p_(k-1)| / 0.5 s, clamped in time
-//      order to what the gate's finite differences accept from the previous
-//      one (acceleration within [-max_decel, max_accel], the first against
-//      the current speed over 0.25 s; jerk within +-max_jerk; 0 <= v <=
-//      max_speed), each limit shrunk by kProjectionMargin;
-//   2. headings: segment directions, each turn from the previous segment (the
-//      first from the current heading, +x) clamped to the largest the gate's
-//      curvature check accepts for the new segment lengths (where both are at
-//      least min_segment_for_curvature_m; shorter segments are not checked);
-//   3. waypoints re-integrated from the new speeds and headings.
-// A candidate that already passes, or has a non-finite waypoint, is returned
-// unchanged; so is one whose projection still fails the check (it can: a
-// stop from full braking asks for more jerk than the limit to stay stopped),
-// and the gate rejects it as before.
+// The path is the candidate's: each segment keeps its direction, and only
+// the segment speeds v_k = |p_k - p_(k-1)| / 0.5 s change, clamped in time
+// order to what the gate's finite differences accept from the previous one
+// (acceleration within [-max_decel, max_accel], the first against the
+// current speed over 0.25 s; jerk within +-max_jerk; 0 <= v <= max_speed),
+// each limit shrunk by kProjectionMargin; the waypoints are re-integrated from
+// them. The curvature is left alone: bending the path to the curvature limit
+// was tried and opens turns off the lane (MODEL_CARD.md, "Kinematic
+// projection"). A candidate that already passes, has a non-finite waypoint,
+// or still fails the kinematic check after re-timing (a path too curved, or a
+// stop from full braking, which asks for more jerk than the limit to stay
+// stopped) is returned unchanged, and the gate rejects it as before.
 #pragma once
 
 #include "core/trajectory.h"

@@ -52,27 +52,33 @@ TEST(TrajectoryProjection, LimitsTheFirstSegmentsAccelerationFromTheCurrentSpeed
   }
 }
 
-TEST(TrajectoryProjection, OpensATurnTooTightForTheCurvatureLimitAndKeepsTheSpeeds) {
+// The direction of segment k (from p_(k-1), the origin for k = 0, to p_k).
+double SegmentHeading(const Trajectory& t, int k) {
+  const Vec2 d = t.p_E[k] - (k == 0 ? Vec2::Zero() : t.p_E[k - 1]);
+  return std::atan2(d.y(), d.x());
+}
+
+TEST(TrajectoryProjection, RetimesAlongTheCandidatesOwnPath) {
+  const GateConfig limits;
+  // A gentle left arc (0.05 /m) at 6 m/s, planned from 2 m/s: the first
+  // acceleration is (6 - 2) / 0.25 s = 16 m/s^2.
+  const Trajectory t = Arc(6.0, 0.05);
+  ASSERT_FALSE(SafetyGate(limits).CheckKinematics(t, 2.0).passed);
+  const ProjectionResult r = ProjectToKinematicLimits(t, 2.0, limits);
+  ASSERT_TRUE(r.changed);
+  EXPECT_TRUE(SafetyGate(limits).CheckKinematics(r.trajectory, 2.0).passed);
+  for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_NEAR(SegmentHeading(r.trajectory, k), SegmentHeading(t, k), 1e-12);
+  // Hand value: v_1 = 2 + 0.98 * 4 * 0.25 = 2.98 m/s, a first segment of 1.49 m.
+  EXPECT_NEAR(r.trajectory.p_E[0].norm(), 1.49, 1e-12);
+}
+
+TEST(TrajectoryProjection, LeavesATurnTooTightForTheCurvatureLimitToTheGate) {
   const GateConfig limits;  // 0.2 /m
-  const Trajectory t = Arc(3.0, 0.25);  // 2.25 rad of turn in 3 s
+  const Trajectory t = Arc(3.0, 0.25);
   ASSERT_FALSE(SafetyGate(limits).CheckKinematics(t, 3.0).passed);
   const ProjectionResult r = ProjectToKinematicLimits(t, 3.0, limits);
-  ASSERT_TRUE(r.changed);
-  EXPECT_TRUE(SafetyGate(limits).CheckKinematics(r.trajectory, 3.0).passed);
-  // The chord lengths of the arc (2 sin(0.375 rad / 2) / 0.25 /m = 1.491 m) are kept: only the turns change.
-  const double chord = 2.0 * std::sin(0.5 * 1.5 * 0.25) / 0.25;
-  Vec2 prev = Vec2::Zero();
-  for (int k = 0; k < kHorizonWaypoints; ++k) {
-    EXPECT_NEAR((r.trajectory.p_E[k] - prev).norm(), chord, 1e-9);
-    prev = r.trajectory.p_E[k];
-  }
-  // It turns the same way (left), less: the last segment's direction.
-  auto last_heading = [](const Trajectory& x) {
-    const Vec2 d = x.p_E[5] - x.p_E[4];
-    return std::atan2(d.y(), d.x());
-  };
-  EXPECT_GT(last_heading(r.trajectory), 0.0);
-  EXPECT_LT(last_heading(r.trajectory), last_heading(t));
+  EXPECT_FALSE(r.changed);
+  for (int k = 0; k < kHorizonWaypoints; ++k) EXPECT_EQ(r.trajectory.p_E[k], t.p_E[k]);
 }
 
 TEST(TrajectoryProjection, ReturnsANonFiniteCandidateUnchangedForTheGateToReject) {
