@@ -124,10 +124,10 @@ struct GateConfig {
   /// the ego would otherwise reject every candidate and make the fallback's
   /// start pose invalid. Later grids are checked in full.
   bool clear_own_footprint_now = true;
-  /// GatedPlanner projects each candidate onto the kinematic limits above
-  /// before the check (planner/trajectory_projection.h: speeds and turns
-  /// clamped, path kept where it can be); off, a candidate that asks for too
-  /// much acceleration or curvature is rejected as "infeasible".
+  /// GatedPlanner re-times each candidate along its own path onto the
+  /// acceleration, jerk and speed limits above before the check
+  /// (planner/trajectory_projection.h); off, a candidate that asks for too
+  /// much acceleration is rejected as "infeasible".
   bool project_candidate = false;
 
   /// Every field, once (core/name_value.h): the `gate:` section of a
