@@ -11,7 +11,8 @@
 #   E3  components (Table 6): Copy&Paste, and the shipped model without each
 #       of ego state, trajectory supervision and pre-training;
 #   E4  closed loop on scenarios/suites/default-3seeds.yaml: PreWorld raw, +
-#       gate, + gate on ground-truth occupancy, idm, idm+gate,
+#       gate, + gate on ground-truth occupancy, + kinematic projection and
+#       gate, idm, idm+gate,
 #       constant-velocity, constant-velocity+gate, the expert;
 #   E5  open loop against closed loop: the rank correlation of open-loop L2
 #       and collisions with the closed-loop driving score.
@@ -134,6 +135,8 @@ evaluate shipped "$SHIPPED"
 step closed/model-shipped-nogate closed closed/model-shipped-nogate --model "preworld:$SHIPPED" --no-gate
 step closed/model-shipped-oracle-occupancy closed closed/model-shipped-oracle-occupancy --model "preworld:$SHIPPED" \
   --perception oracle-occupancy
+step closed/model-shipped-projected closed closed/model-shipped-projected --model "preworld:$SHIPPED" \
+  --planner-config models/preworld-small/project-candidate.yaml
 GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$SMALL")
 ceiling() { export_of default && "$B" openloop "$@"; }
 step open/ceiling ceiling --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \

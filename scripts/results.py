@@ -43,6 +43,7 @@ CLOSED_ROWS = [  # folder under REPRO/closed, label
     ("model-shipped-nogate", "PreWorld-small raw (--no-gate)"),
     ("model-shipped", "PreWorld-small + gate"),
     ("model-shipped-oracle-occupancy", "PreWorld-small + gate on ground-truth occupancy"),
+    ("model-shipped-projected", "PreWorld-small re-timed onto the kinematic limits + gate"),
     ("idm", "idm"), ("idm+gate", "idm + gate"),
     ("constant-velocity", "constant-velocity"), ("constant-velocity+gate", "constant-velocity + gate"),
     ("expert", "expert (SUMO)"),
@@ -316,6 +317,14 @@ def findings(results):
                    f"{mean(oracle, 'gate_rejection_rate'):.0%} of the decisions ({mean(gated, 'gate_rejection_rate'):.0%})"
                    + (": the model's occupancy lets collisions through, and its trajectories, not its occupancy, are what the "
                       "gate refuses." if more else "."))
+    proj = cl.get("model-shipped-projected")
+    if gated and proj:
+        out.append(f"- **Re-timing the model's trajectory onto the gate's kinematic limits** (`gate.project_candidate`) "
+                   f"takes the rejections from {mean(gated, 'gate_rejection_rate'):.0%} to "
+                   f"{mean(proj, 'gate_rejection_rate'):.0%} of the decisions; collision rate "
+                   f"{mean(gated, 'collision_rate'):.0%} -> {mean(proj, 'collision_rate'):.0%}, route completion "
+                   f"{mean(gated, 'route_completion'):.0%} -> {mean(proj, 'route_completion'):.0%}, driving score "
+                   f"{mean(gated, 'driving_score'):.3f} -> {mean(proj, 'driving_score'):.3f}.")
     if cl.get("idm+gate") and gated:
         out.append(f"- idm behind the same gate scores {mean(cl['idm+gate'], 'driving_score'):.3f} (collision rate "
                    f"{mean(cl['idm+gate'], 'collision_rate'):.0%}) against PreWorld-small's {mean(gated, 'driving_score'):.3f}"
@@ -452,6 +461,14 @@ def markdown(results, md_path):
         cell = lambda v: f"{v['miou']:.2f} / {v['iou']:.2f} / {v['rayiou']:.2f}" if v else "pending"
         gain = f"{b['miou'] - a['miou']:+.2f}" if a and b else "—"
         L.append(f"| {label} | {cell(a)} | {cell(b)} | {gain} |")
+    seeds = [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+    if len(seeds) >= 2 and all(a and b for a, b in seeds):
+        sc = [a["miou"] for a, _ in seeds]
+        pr = [b["miou"] for _, b in seeds]
+        gain = [y - x for x, y in zip(sc, pr)]
+        span = lambda v: f"{min(v):.2f} to {max(v):.2f} (mean {sum(v) / len(v):.2f})"
+        L += ["", f"Seed to seed at 20 % ({len(seeds)} seeds: other scenes and another training order): mIoU from scratch "
+              f"{span(sc)}, pre-trained {span(pr)}; the pre-training adds {span(gain)}."]
     L += ["", "The paper (Table 5, mIoU, 700 pre-training scenes): 150 scenes 18.66 -> 25.02 (+6.36); 450 scenes",
           "31.99 -> 33.37 (+1.38); 700 scenes 33.95 -> 34.69 (+0.74).", ""]
     # E2 attributes
