@@ -230,10 +230,10 @@ ft ft-pre-50pct-s0 "$PRETRAIN" 50 0
 ft ft-scratch-50pct-s0 "" 50 0
 ft ft-scratch-100pct-s0 "" 100 0        # also E3's "without pre-training"
 # E3: without trajectory supervision (without ego state: small-noego, below).
-ft ft-notraj-100pct-s0 "$PRETRAIN" 100 0 "{'train.loss.trajectory': 0}"
+ft ft-notraj-100pct-s0 "$PRETRAIN" 100 0 "{'loss.trajectory': 0}"
 # E2: pre-training on fewer attributes, each fine-tuned on the same 20 % (RGB + depth + semantics: ft-pre-20pct-s0).
-step train/pt-rgb pt_run pt-rgb "{'train.loss.silog': 0, 'train.loss.semantic': 0}"
-step train/pt-rgbd pt_run pt-rgbd "{'train.loss.semantic': 0}"
+step train/pt-rgb pt_run pt-rgb "{'loss.silog': 0, 'loss.semantic': 0}"
+step train/pt-rgbd pt_run pt-rgbd "{'loss.semantic': 0}"
 [ -f "$ABL/pt-rgb.ckpt" ] && ft ft-ptrgb-20pct-s0 "$ABL/pt-rgb.ckpt" 20 0
 [ -f "$ABL/pt-rgbd.ckpt" ] && ft ft-ptrgbd-20pct-s0 "$ABL/pt-rgbd.ckpt" 20 0
 
