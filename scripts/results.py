@@ -357,8 +357,22 @@ def findings(results):
     t5 = results["table5"]
     gains = [(label, t5[b]["miou"] - t5[a]["miou"]) for label, a, b in TABLE5 if t5.get(a) and t5.get(b)]
     if gains:
-        out.append("- Pre-training adds " + ", ".join(f"{g:+.2f} mIoU at {label}" for label, g in gains) +
-                   " (the paper: +6.36 at 150 of 700 scenes, +0.74 at 700).")
+        line = ("- Pre-training adds " + ", ".join(f"{g:+.2f} mIoU at {label}" for label, g in gains) +
+                " (the paper: +6.36 at 150 of 700 scenes, +0.74 at 700).")
+        seeds = [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+        if len(seeds) >= 2 and all(a and b for a, b in seeds):
+            spread = min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
+            largest = max(abs(g) for label, g in gains if label.startswith("20 %"))
+            if spread > largest:
+                line += (f" At 20 % the seed-to-seed spread of either arm (at least {spread:.2f} mIoU: other scenes, "
+                         f"another order) is larger than the gain: one pre-training epoch on simulated 2D labels does "
+                         f"not measurably help here.")
+        out.append(line)
+    pre = [(label, t5[b]["miou"]) for label, a, b in TABLE5 if t5.get(b) and "seed" not in label]
+    if len(pre) >= 2:
+        rising = all(y > x for (_, x), (_, y) in zip(pre, pre[1:]))
+        out.append("- **Data scale** (pre-trained arm): mIoU " + " -> ".join(f"{v:.2f} at {label}" for label, v in pre) +
+                   ("; more 3D labels help, as in the paper's Table 5." if rising else "."))
     out = [o for o in out if o]
     return (["## Findings", ""] + out + [""]) if out else []
 
