@@ -86,11 +86,11 @@ def open_tables(store, name):
     return e["tables"] if e else None
 
 
-def write_json(path, obj, indent=1):
+def write_json(path, obj):
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
-        json.dump(obj, f, indent=indent, sort_keys=True)
+        json.dump(obj, f, indent=1, sort_keys=True)
         f.write("\n")
     os.replace(tmp, path)
 
@@ -287,6 +287,11 @@ def svg_bars(path, title, labels, values, unit):
         f.write("\n".join(parts) + "\n")
 
 
+def seed_pairs(t5):
+    """The (from scratch, pre-trained) Table 5 entries of every 20 % seed."""
+    return [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+
+
 def pending_names(results):
     names = [r["run"] for r in results["closed_loop"] if r["metrics"] is None]
     for table in ("table5", "table4", "table6"):
@@ -359,7 +364,7 @@ def findings(results):
     if gains:
         line = ("- Pre-training adds " + ", ".join(f"{g:+.2f} mIoU at {label}" for label, g in gains) +
                 " (the paper: +6.36 at 150 of 700 scenes, +0.74 at 700).")
-        seeds = [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+        seeds = seed_pairs(t5)
         if len(seeds) >= 2 and all(a and b for a, b in seeds):
             spread = min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
             largest = max(abs(g) for label, g in gains if label.startswith("20 %"))
@@ -475,7 +480,7 @@ def markdown(results, md_path):
         cell = lambda v: f"{v['miou']:.2f} / {v['iou']:.2f} / {v['rayiou']:.2f}" if v else "pending"
         gain = f"{b['miou'] - a['miou']:+.2f}" if a and b else "—"
         L.append(f"| {label} | {cell(a)} | {cell(b)} | {gain} |")
-    seeds = [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+    seeds = seed_pairs(t5)
     if len(seeds) >= 2 and all(a and b for a, b in seeds):
         sc = [a["miou"] for a, _ in seeds]
         pr = [b["miou"] for _, b in seeds]
