@@ -79,6 +79,7 @@ void Fields(Archive& a, ForecastConfig* c) {
 template <class Archive>
 void Fields(Archive& a, TrajectoryConfig* c) {
   a.Optional("channels", &c->channels);
+  a.Optional("prior", &c->prior);
 }
 
 template <class Archive>
@@ -143,6 +144,8 @@ void Fields(Archive& a, TrainConfig* c) {
   a.Optional("batch_size", &c->batch_size);
   a.Optional("curriculum", &c->curriculum);
   a.Optional("ego_state_dropout", &c->ego_state_dropout);
+  a.Optional("trainable", &c->trainable);
+  a.Optional("reset_trajectory_output", &c->reset_trajectory_output);
 }
 
 template <class Archive>
@@ -294,6 +297,8 @@ void PreWorldConfig::Validate() const {
   for (int s : encoder3d.strides) Check(s == 1 || s == 2, "encoder3d.strides", "expected 1 or 2");
   Check(forecast.plan_hidden > 0, "forecast.plan_hidden", "expected > 0");
   Check(trajectory.channels.size() == 3, "trajectory.channels", "expected three conv widths");
+  Check(trajectory.prior == "none" || trajectory.prior == "constant-velocity", "trajectory.prior",
+        "expected none or constant-velocity, got '" + trajectory.prior + "'");
   Check(occ_head.kernel == 1 || occ_head.kernel == 3, "occ_head.kernel", "expected 1 or 3");
   Check(occ_head.hidden1 > 0 && occ_head.hidden2 > 0, "occ_head", "hidden1 and hidden2 must be > 0");
   Check(std::isfinite(occ_head.free_logit_margin), "occ_head.free_logit_margin", "expected a finite number");
@@ -319,6 +324,10 @@ void PreWorldConfig::Validate() const {
         "expected authors or stretched, got '" + train.curriculum + "'");
   Check(train.ego_state_dropout >= 0 && train.ego_state_dropout <= 1, "train.ego_state_dropout",
         "expected a probability in [0, 1], got " + std::to_string(train.ego_state_dropout));
+  Check(train.trainable == "all" || train.trainable == "trajectory", "train.trainable",
+        "expected all or trajectory, got '" + train.trainable + "'");
+  Check(train.trainable == "all" || loss.trajectory > 0, "train.trainable",
+        "training the trajectory branch alone needs loss.trajectory > 0");
 }
 
 PreWorldConfig ParsePreWorldConfig(const std::string& yaml_text, const std::string& file_label) {

@@ -85,6 +85,12 @@ struct ForecastConfig {
 
 struct TrajectoryConfig {
   std::vector<int> channels = {64, 128, 128};  ///< the three k2/s2 Conv3d
+  /// What each step's offset is learned over: "none" (the authors: the
+  /// branch outputs the offset) or "constant-velocity" (a departure: the
+  /// branch outputs a residual added to the ego's velocity at t, row 4 of
+  /// the ego state, times the 0.5 s step, so a branch that outputs 0 drives
+  /// the constant-velocity extrapolation; model/README.md "Differences").
+  std::string prior = "none";
 };
 
 /// Per voxel (output grid = volume grid): Conv3d kernel x kernel x kernel
@@ -179,6 +185,16 @@ struct TrainConfig {
   /// "Differences". Drawn per (seed, epoch, sample), so a resumed run draws
   /// the same. Training only; inference always reads the ego state.
   double ego_state_dropout = 0.0;
+  /// What trains: "all", or "trajectory" (the trajectory branch alone:
+  /// traj_convs, ego_fusion_head, traj_head; the encoder, the forecast step
+  /// and the heads are frozen in eval mode and run without gradients, only
+  /// the trajectory loss is computed, on every future waypoint of the sample,
+  /// not the curriculum's steps). Fine-tuning only.
+  std::string trainable = "all";
+  /// Zero the trajectory head's output layer after --init (not on --resume):
+  /// with trajectory.prior constant-velocity, training then starts from the
+  /// constant-velocity extrapolation.
+  bool reset_trajectory_output = false;
 };
 
 struct PreWorldConfig {

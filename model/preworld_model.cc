@@ -247,7 +247,7 @@ Status PredictWithNet(PreWorldNetImpl& net, OccupancySource source, const Observ
   std::vector<torch::Tensor> offsets;
   for (int s = 1; s <= kHorizonWaypoints; ++s) {
     volume = net.ForecastStep(volume, ego);
-    offsets.push_back(net.TrajectoryOffset(volume, ego)[0]);
+    offsets.push_back(net.TrajectoryOffset(volume, ego, in.ego_state)[0]);
     if (s % 2 == 0) emit(volume);
   }
   auto traj = torch::cumsum(torch::stack(offsets), 0).to(torch::kFloat64).contiguous();

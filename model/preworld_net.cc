@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/time_base.h"
+
 namespace occloop::model {
 namespace nn = torch::nn;
 namespace F = torch::nn::functional;
@@ -663,12 +665,35 @@ torch::Tensor PatchConv3d(const nn::Conv3d& conv, const torch::Tensor& x) {
 }
 }  // namespace
 
-torch::Tensor PreWorldNetImpl::TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature) {
+torch::Tensor PreWorldNetImpl::TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature,
+                                                const torch::Tensor& ego_state) {
   torch::Tensor y = volume;
   for (const auto& m : traj_convs->children()) y = PatchConv3d(nn::Conv3d(std::dynamic_pointer_cast<nn::Conv3dImpl>(m)), y);
   auto pooled = y.mean({2, 3, 4});
   auto fused = ego_feature + ego_fusion_head->forward(torch::cat({ego_feature, pooled}, 1));
-  return traj_head->forward(fused);
+  auto offset = traj_head->forward(fused);
+  if (config.trajectory.prior == "constant-velocity") offset = offset + TrajectoryPriorStep(ego_state);
+  return offset;
+}
+
+torch::Tensor PreWorldNetImpl::TrajectoryPriorStep(const torch::Tensor& ego_state) const {
+  if (config.trajectory.prior != "constant-velocity") return torch::zeros({ego_state.size(0), 2});
+  return ego_state.narrow(1, 12, 2) * kKeyframeDt_s;  // row 4 = (vx, vy, yaw rate) at t
+}
+
+std::vector<torch::Tensor> PreWorldNetImpl::TrajectoryParameters() const {
+  std::vector<torch::Tensor> p;
+  for (const auto* m : {&traj_convs, &ego_fusion_head, &traj_head}) {
+    for (const auto& t : (*m)->parameters()) p.push_back(t);
+  }
+  return p;
+}
+
+void PreWorldNetImpl::ZeroTrajectoryOutput() {
+  torch::NoGradGuard no_grad;
+  auto last = std::dynamic_pointer_cast<nn::LinearImpl>(traj_head->children().back());
+  last->weight.zero_();
+  last->bias.zero_();
 }
 
 torch::Tensor PreWorldNetImpl::OccupancyLogits(const torch::Tensor& volume) {

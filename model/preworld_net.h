@@ -179,8 +179,20 @@ struct PreWorldNetImpl : torch::nn::Module {
   torch::Tensor EgoFeature(const torch::Tensor& ego_state);
   /// One forecasting step: F + fusion_head([F, broadcast(ego)]).
   torch::Tensor ForecastStep(const torch::Tensor& volume, const torch::Tensor& ego_feature);
-  /// Trajectory branch: this step's (x, y) offset [B, 2] in metres.
-  torch::Tensor TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature);
+  /// Trajectory branch: this step's (x, y) offset [B, 2] in metres, in the
+  /// ego frame at t. With trajectory.prior constant-velocity the branch's
+  /// output is added to TrajectoryPriorStep(ego_state).
+  torch::Tensor TrajectoryOffset(const torch::Tensor& volume, const torch::Tensor& ego_feature,
+                                 const torch::Tensor& ego_state);
+  /// The prior's offset per 0.5 s step [B, 2]: the ego's velocity at t (ego
+  /// state entries 12, 13: vx, vy in m/s) times 0.5 s for constant-velocity;
+  /// zeros for none.
+  torch::Tensor TrajectoryPriorStep(const torch::Tensor& ego_state) const;
+  /// The trajectory branch's parameters (traj_convs, ego_fusion_head,
+  /// traj_head): what train.trainable "trajectory" trains.
+  std::vector<torch::Tensor> TrajectoryParameters() const;
+  /// Zeroes traj_head's output layer (weights and bias).
+  void ZeroTrajectoryOutput();
   /// Occupancy head: [B, 18, X', Y', Z'] logits (17 = free) on out_grid.
   torch::Tensor OccupancyLogits(const torch::Tensor& volume);
   /// The labels of one volume [1, C, X, Y, Z]: uint8 [X', Y', Z'] on out_grid,

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -207,6 +208,7 @@ void AddTerm(LossTerms* terms, const std::string& k, const torch::Tensor& v) {
 /// Where a call starts: after start_epoch whole epochs and, when samples > 0,
 /// that many samples into the next one (sums: their loss sums).
 struct StartPoint {
+  bool resumed = false;  ///< from opt.out_path (else from opt.init_path or fresh)
   int start_epoch = 0;
   int64_t samples = 0;
   std::map<std::string, double> sums;
@@ -224,6 +226,7 @@ StartPoint LoadStart(const TrainOptions& opt, const std::string& stage, PreWorld
       throw InputError(opt.out_path, "stage", "resuming a " + stage + " run from a " + meta.stage + " checkpoint");
     }
     LoadCheckpointWeights(opt.out_path, net, optimizer);
+    start.resumed = true;
     start.start_epoch = meta.epoch;
     start.samples = meta.epoch_samples;
     start.sums = meta.epoch_sums;
@@ -254,6 +257,14 @@ struct RunContext {
   Clock::time_point call_start;
   DataParallel& dp;
   bool rank0;  ///< writes the checkpoints
+  /// train.trainable "trajectory": the rest of the net frozen (eval mode, no gradients)
+  bool trajectory_only() const { return config.train.trainable == "trajectory"; }
+  /// Train mode, or with trajectory_only eval mode: the frozen batch norms
+  /// keep their running statistics (the trajectory branch has none).
+  void SetTrainMode() const {
+    if (trajectory_only()) net.eval();
+    else net.train();
+  }
 };
 
 /// Whether a mid-epoch checkpoint is due, and whether the time limit stops the call.
@@ -290,6 +301,7 @@ EpochRun StartEpoch(const RunContext& ctx, int epoch, const StartPoint& start) {
   e.epoch = epoch;
   const int curriculum = CurriculumSteps(config.train.curriculum, ctx.opt.stage, epoch, ctx.total_epochs);
   e.steps_cfg = ctx.opt.max_forecast_steps >= 0 ? std::min(curriculum, ctx.opt.max_forecast_steps) : curriculum;
+  if (ctx.trajectory_only()) e.steps_cfg = kHorizonWaypoints;  // SupervisedSteps: every future waypoint
   e.order.resize(ctx.train.size());
   std::iota(e.order.begin(), e.order.end(), 0);
   std::mt19937_64 shuffle_rng(static_cast<uint64_t>(config.train.seed) * 1000003ULL + epoch);
@@ -298,7 +310,7 @@ EpochRun StartEpoch(const RunContext& ctx, int epoch, const StartPoint& start) {
   e.stats.forecast_steps = e.steps_cfg;
   e.t0 = Clock::now();
   e.last_log = e.t0;
-  ctx.net.train();
+  ctx.SetTrainMode();
   if (epoch == start.start_epoch + 1 && start.samples > 0) {
     if (start.samples >= static_cast<int64_t>(e.order.size())) {
       throw InputError(ctx.opt.out_path, "epoch_samples", "a mid-epoch checkpoint after " + std::to_string(start.samples) +
@@ -356,14 +368,20 @@ Batch NextBatch(const RunContext& ctx, const EpochRun& e) {
   return LoadBatch(ctx, e, e.done, end, false);
 }
 
-/// Forecast steps supervised per sample: the curriculum's, capped by the
+/// Forecast steps supervised per sample (trajectory_only: its future
+/// waypoints, up to 6): the curriculum's, capped by the
 /// future keyframes; fine-tuning also by the future waypoints and the first
 /// future keyframe without 3D labels.
 /// @throws InputError when fine-tuning a sample without current 3D labels.
-std::vector<int> SupervisedSteps(const std::vector<TrainingSample>& samples, int steps_cfg, TrainStage stage) {
+std::vector<int> SupervisedSteps(const std::vector<TrainingSample>& samples, int steps_cfg, TrainStage stage,
+                                 bool trajectory_only) {
   std::vector<int> K(samples.size());
   for (size_t b = 0; b < samples.size(); ++b) {
     const TrainingSample& s = samples[b];
+    if (trajectory_only) {  // every future waypoint; the forecast needs no future images
+      K[b] = std::min(kHorizonWaypoints, s.num_future_waypoints);
+      continue;
+    }
     K[b] = std::min<int>(steps_cfg, static_cast<int>(s.future.size()));
     if (stage == TrainStage::kFinetune) {
       K[b] = std::min(K[b], s.num_future_waypoints);
@@ -384,6 +402,7 @@ struct ForwardPass {
   std::vector<int> K;                  ///< supervised forecast steps per sample
   torch::Tensor depth_probs;           ///< [B, N, D, h, w] of the current keyframes, with the LSS depth loss
   torch::Tensor ego;                   ///< the ego feature
+  torch::Tensor ego_state;             ///< [B, 21]
   std::vector<torch::Tensor> volumes;  ///< [B, C, X, Y, Z] per step
 };
 
@@ -395,9 +414,13 @@ ForwardPass RunForward(const RunContext& ctx, const Batch& batch, int steps_cfg,
     poses.push_back(in.X_hist_cur);
     states.push_back(in.ego_state);
   }
+  // The frozen part of trajectory_only runs without gradients.
+  std::optional<torch::NoGradGuard> frozen;
+  if (ctx.trajectory_only()) frozen.emplace();
   auto volume = ctx.net.EncodeVolume(torch::cat(ims), torch::cat(poses), lss_depth ? &f.depth_probs : nullptr);
-  f.ego = ctx.net.EgoFeature(torch::cat(states));
-  f.K = SupervisedSteps(batch.samples, steps_cfg, ctx.opt.stage);
+  f.ego_state = torch::cat(states);
+  f.ego = ctx.net.EgoFeature(f.ego_state);
+  f.K = SupervisedSteps(batch.samples, steps_cfg, ctx.opt.stage, ctx.trajectory_only());
   const int K_max = *std::max_element(f.K.begin(), f.K.end());
   f.volumes = {volume};
   for (int step = 1; step <= K_max; ++step) f.volumes.push_back(ctx.net.ForecastStep(f.volumes.back(), f.ego));
@@ -484,21 +507,22 @@ void AddTrajectoryLoss(const LossConfig& L, const TrainingSample& s, int step, c
 std::vector<LossTerms> StepLosses(const RunContext& ctx, Batch& batch, const ForwardPass& f) {
   const auto& L = ctx.config.loss;
   const bool pretrain = ctx.opt.stage == TrainStage::kPretrain;
+  const bool occupancy = !pretrain && !ctx.trajectory_only();
   const std::vector<std::vector<torch::Tensor>> logits =
-      pretrain ? std::vector<std::vector<torch::Tensor>>(f.K.size()) : FinetuneLogits(ctx.net, f);
+      occupancy ? FinetuneLogits(ctx.net, f) : std::vector<std::vector<torch::Tensor>>(f.K.size());
   const int64_t B = static_cast<int64_t>(batch.samples.size());
   const int K_max = *std::max_element(f.K.begin(), f.K.end());
   std::vector<LossTerms> per_sample(B);
   for (int step = 0; step <= K_max; ++step) {
     const torch::Tensor fields = pretrain ? ctx.net.Fields(f.volumes[step]) : torch::Tensor();
     const torch::Tensor offsets =
-        step > 0 && L.trajectory > 0 ? ctx.net.TrajectoryOffset(f.volumes[step], f.ego) : torch::Tensor();
+        step > 0 && L.trajectory > 0 ? ctx.net.TrajectoryOffset(f.volumes[step], f.ego, f.ego_state) : torch::Tensor();
     for (int64_t b = 0; b < B; ++b) {
       if (step > f.K[b]) continue;
       const TrainingSample& s = batch.samples[b];
       if (pretrain) {
         AddRenderingLosses(ctx, s, step, fields, b, batch.rngs[b], &per_sample[b]);
-      } else {
+      } else if (occupancy) {
         AddOccupancyLosses(ctx, logits[b][step], *FrameAt(s, step), &per_sample[b]);
       }
       AddTrajectoryLoss(L, s, step, offsets, b, &per_sample[b]);
@@ -751,7 +775,7 @@ void ValidateEpoch(const RunContext& ctx, const SampleSource& validation, EpochS
   }
   if (current.samples() > 0) stats->val_miou = current.MeanIoU();
   if (forecast.horizon(0).samples() > 0) stats->val_forecast_miou = forecast.AvgMeanIoU();
-  ctx.net.train();
+  ctx.SetTrainMode();
 }
 
 /// The epoch's means, its checkpoint, validation and summary line.
@@ -826,11 +850,16 @@ TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, c
   impl::SetIntraOpThreads(opt.threads > 0 ? opt.threads : config.train.threads);
   DataParallel dp(opt.distributed);
   torch::manual_seed(config.train.seed);
+  if (config.train.trainable == "trajectory" && opt.stage != TrainStage::kFinetune) {
+    throw std::invalid_argument("Train: train.trainable trajectory is a fine-tuning setting (--stage finetune)");
+  }
   PreWorldNet net(config);
-  torch::optim::AdamW optimizer(net->parameters(),
-                                torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
+  // What trains (and what AdamW, the gradient clipping and the all-reduce see).
+  auto params = config.train.trainable == "trajectory" ? net->TrajectoryParameters() : net->parameters();
+  torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
   const std::string stage = TrainStageName(opt.stage);
   const StartPoint start = LoadStart(opt, stage, *net, &optimizer);
+  if (config.train.reset_trajectory_output && !start.resumed) net->ZeroTrajectoryOutput();
   if (dp.enabled()) BroadcastWeights(dp, *net);
   const int total_epochs =
       opt.epochs >= 0 ? opt.epochs
@@ -838,7 +867,6 @@ TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, c
   const ClassWeights cw = ComputeClassWeights(config, train);
   TrainResult result;
   result.parameters = CountParameters(*net);
-  auto params = net->parameters();
   const RunContext ctx{config, opt, stage, *net, optimizer, params, cw, train, total_epochs, Clock::now(), dp,
                        dp.rank() == 0};
   auto last_save = ctx.call_start;

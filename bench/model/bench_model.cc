@@ -284,7 +284,7 @@ void Profile(const std::string& cfg) {
     std::printf("%-28s %s\n", "  softplus x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) sp = torch::nn::functional::softplus(h); }).c_str());
     std::printf("%-28s %s\n", "  out matmul x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) torch::matmul(net->fusion_out->weight, sp); }).c_str());
   }
-  std::printf("%-28s %s\n", "TrajectoryOffset x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) net->TrajectoryOffset(vol, ego); }).c_str());
+  std::printf("%-28s %s\n", "TrajectoryOffset x6", MedianMs(reps, [&] { for (int s = 0; s < 6; ++s) net->TrajectoryOffset(vol, ego, in.ego_state); }).c_str());
   std::printf("%-28s %s\n", "OccupancyLogits+argmax x4", MedianMs(reps, [&] { for (int s = 0; s < 4; ++s) net->OccupancyLogits(vol)[0].argmax(0); }).c_str());
   if (net->occ_bev) {  // the channel-to-height head's parts (x4)
     auto& hh = net->occ_bev;

@@ -669,6 +669,43 @@ TEST(ConfigTest, SmallEgoDropIsSmallWithEgoMotionDropout) {
   EXPECT_EQ(PreWorldConfigToYaml(drop), PreWorldConfigToYaml(small));
 }
 
+TEST(ConfigTest, SmallCvPriorIsSmallWithTheConstantVelocityPriorTrainingItsTrajectoryAlone) {
+  PreWorldConfig cv = LoadPreWorldConfig(ConfigPath("small-cvprior"));
+  const PreWorldConfig small = LoadPreWorldConfig(ConfigPath("small"));
+  EXPECT_EQ(cv.trajectory.prior, "constant-velocity");
+  EXPECT_EQ(small.trajectory.prior, "none");
+  EXPECT_EQ(cv.train.trainable, "trajectory");
+  EXPECT_TRUE(cv.train.reset_trajectory_output);
+  cv.trajectory.prior = small.trajectory.prior;
+  cv.train.trainable = small.train.trainable;
+  cv.train.reset_trajectory_output = small.train.reset_trajectory_output;
+  cv.train.lr = small.train.lr;
+  cv.train.finetune_epochs = small.train.finetune_epochs;
+  cv.name = small.name;
+  EXPECT_EQ(PreWorldConfigToYaml(cv), PreWorldConfigToYaml(small));
+}
+
+TEST(ConfigTest, TrajectoryPriorAndTrainableAreValidated) {
+  const std::string text = ReadFileToString(ConfigPath("tiny"));
+  auto expect_error = [&](const std::string& edited, const std::string& key) {
+    try {
+      ParsePreWorldConfig(edited, "x.yaml");
+      ADD_FAILURE() << "expected an InputError naming " << key;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  std::string prior = text;
+  prior.replace(prior.find("trajectory:\n"), 12, "trajectory:\n  prior: ctrv\n");
+  expect_error(prior, "trajectory.prior");
+  auto in_train = [&](const std::string& keys) {
+    std::string t = text;
+    return t.replace(t.find("\ntrain:\n"), 8, "\ntrain:\n" + keys);
+  };
+  expect_error(in_train("  trainable: heads\n"), "train.trainable");
+  expect_error(in_train("  trainable: trajectory\n") + "\nloss:\n  trajectory: 0\n", "loss.trajectory > 0");
+}
+
 // train.ego_state_dropout: a fixed draw per (seed, epoch, sample) at the
 // configured rate; zeroing keeps the route command.
 TEST(ConfigTest, EgoStateDropoutDrawsPerSampleAtItsRateAndKeepsTheCommand) {
@@ -771,6 +808,33 @@ TEST(ObservationTest, EgoStateLayout) {
   EXPECT_FLOAT_EQ(e[16], -1.0f);  // (0 - 0.5) / 0.5
   EXPECT_FLOAT_EQ(e[20], 1.0f);   // right
   EXPECT_FLOAT_EQ(e[18] + e[19], 0.0f);
+}
+
+// The prior's step is the velocity at t times 0.5 s; with the output layer
+// zeroed the trajectory is the constant-velocity extrapolation exactly.
+TEST(PreWorldModelTest, ConstantVelocityPriorWithAZeroedOutputDrivesTheVelocityAtT) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  c.trajectory.prior = "constant-velocity";
+  SetIntraOpThreads(1);
+  PreWorldNet net(c);
+  net->ZeroTrajectoryOutput();
+  Observation obs = TinyObservation();
+  obs.ego_state[12] = 4.0f;   // vx at t
+  obs.ego_state[13] = -1.0f;  // vy at t
+  obs.ego_state[9] = 9.0f;    // vx at t - 0.5 s: not the prior's
+  Prediction p;
+  ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, obs, &p).ok());
+  for (int k = 0; k < kHorizonWaypoints; ++k) {
+    EXPECT_NEAR(p.trajectory.p_E[k].x(), 2.0 * (k + 1), 1e-6) << k;
+    EXPECT_NEAR(p.trajectory.p_E[k].y(), -0.5 * (k + 1), 1e-6) << k;
+  }
+  const auto step = net->TrajectoryPriorStep(torch::tensor({0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 6, 2, 0, 0, 0, 0, 0, 1, 0},
+                                                           torch::kFloat32).view({1, 21}));
+  EXPECT_FLOAT_EQ(step[0][0].item<float>(), 3.0f);
+  EXPECT_FLOAT_EQ(step[0][1].item<float>(), 1.0f);
+  c.trajectory.prior = "none";
+  PreWorldNet plain(c);
+  EXPECT_EQ(plain->TrajectoryPriorStep(step).abs().sum().item<float>(), 0.0f);
 }
 
 TEST(PreWorldModelTest, UntrainedModelPredictsFourHorizonsOnTheOcc3dGrid) {

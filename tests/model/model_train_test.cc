@@ -235,6 +235,73 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   std::remove(fine.c_str());
 }
 
+// train.trainable "trajectory" over trajectory.prior "constant-velocity":
+// the two samples drive straight at constant speed but their future bends
+// left (y = 0.2 (k + 1)^2 m at waypoint k), what the prior cannot know. With
+// the output layer zeroed the start is the prior alone: per sample the step
+// errors are (0.2 (2k + 1))^2, summed over the 6 steps and divided by the
+// 7 volumes of the sample (t and its 6 steps): 0.04 * 286 / 7 = 1.634286.
+// Training then fits the bend, and only the trajectory branch changes: every
+// other parameter and every batch-norm statistic is the initial net's.
+TEST(ModelTrainTest, TrajectoryOnlyTrainsTheBranchAloneOverTheConstantVelocityPrior) {
+  PreWorldConfig c = TinyConfig();
+  c.trajectory.prior = "constant-velocity";
+  c.train.trainable = "trajectory";
+  c.train.reset_trajectory_output = true;
+  std::vector<TrainingSample> samples = TwoSamples();
+  for (auto& s : samples)
+    for (int k = 0; k < kHorizonWaypoints; ++k) s.future_trajectory.p_E[k].y() = 0.2 * (k + 1) * (k + 1);
+  InMemorySampleSource src(samples);
+  auto train = [&](double lr, int epochs, const std::string& out) {
+    PreWorldConfig cc = c;
+    cc.train.lr = lr;
+    TrainOptions o;
+    o.stage = TrainStage::kFinetune;
+    o.out_path = out;
+    o.epochs = epochs;
+    o.progress = false;
+    return Train(cc, o, src, nullptr);
+  };
+  const std::string still = TempPath("traj-still.ckpt"), fit = TempPath("traj-fit.ckpt");
+  const TrainResult r0 = train(1e-12, 1, still);
+  EXPECT_NEAR(r0.epochs[0].loss, 0.04 * 286 / 7, 1e-4);
+  EXPECT_EQ(r0.epochs[0].forecast_steps, kHorizonWaypoints);
+  const TrainResult r = train(3e-3, 40, fit);
+  std::printf("trajectory-only loss %.4f -> %.4f\n", r.epochs.front().loss, r.epochs.back().loss);
+  EXPECT_LT(r.epochs.back().loss, 0.1 * r.epochs.front().loss);
+
+  torch::manual_seed(c.train.seed);  // what Train builds before loading
+  PreWorldNet initial(c);
+  PreWorldNet trained(c);
+  LoadCheckpointWeights(fit, *trained, nullptr);
+  const auto before = initial->named_parameters(), after = trained->named_parameters();
+  int branch = 0, frozen = 0;
+  for (const auto& item : after) {
+    const bool in_branch = item.key().rfind("traj_", 0) == 0 || item.key().rfind("ego_fusion_head", 0) == 0;
+    const bool same = torch::equal(item.value(), before[item.key()]);
+    if (in_branch) branch += !same;
+    else {
+      EXPECT_TRUE(same) << item.key();
+      ++frozen;
+    }
+  }
+  EXPECT_GT(branch, 0);
+  EXPECT_GT(frozen, 0);
+  const auto stats_before = initial->named_buffers();
+  for (const auto& item : trained->named_buffers())
+    EXPECT_TRUE(torch::equal(item.value(), stats_before[item.key()])) << item.key();
+
+  auto model = LoadPreWorldModel(fit);
+  Prediction p;
+  ASSERT_TRUE(model->Predict(ObservationFromSample(samples[0]), &p).ok());
+  const Vec2 gt = samples[0].future_trajectory.p_E[5];
+  std::printf("waypoint at 3 s: (%.2f, %.2f) against (%.2f, %.2f)\n", p.trajectory.p_E[5].x(), p.trajectory.p_E[5].y(),
+              gt.x(), gt.y());
+  EXPECT_LT((p.trajectory.p_E[5] - gt).norm(), 0.5);
+  std::remove(still.c_str());
+  std::remove(fit.c_str());
+}
+
 // Issue 10, section 5 (not yet passing, run with
 // --gtest_also_run_disabled_tests): on the two samples, pre-training alone
 // renders the labelled depths within 10 % (median) and their semantics at
