@@ -146,6 +146,7 @@ void Fields(Archive& a, TrainConfig* c) {
   a.Optional("ego_state_dropout", &c->ego_state_dropout);
   a.Optional("trainable", &c->trainable);
   a.Optional("reset_trajectory_output", &c->reset_trajectory_output);
+  a.Optional("reset_forecast_output", &c->reset_forecast_output);
 }
 
 template <class Archive>
@@ -324,8 +325,8 @@ void PreWorldConfig::Validate() const {
         "expected authors or stretched, got '" + train.curriculum + "'");
   Check(train.ego_state_dropout >= 0 && train.ego_state_dropout <= 1, "train.ego_state_dropout",
         "expected a probability in [0, 1], got " + std::to_string(train.ego_state_dropout));
-  Check(train.trainable == "all" || train.trainable == "trajectory", "train.trainable",
-        "expected all or trajectory, got '" + train.trainable + "'");
+  Check(train.trainable == "all" || train.trainable == "trajectory" || train.trainable == "forecast", "train.trainable",
+        "expected all, trajectory or forecast, got '" + train.trainable + "'");
   Check(train.trainable == "all" || loss.trajectory > 0, "train.trainable",
         "training the trajectory branch alone needs loss.trajectory > 0");
 }

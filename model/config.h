@@ -185,16 +185,23 @@ struct TrainConfig {
   /// "Differences". Drawn per (seed, epoch, sample), so a resumed run draws
   /// the same. Training only; inference always reads the ego state.
   double ego_state_dropout = 0.0;
-  /// What trains: "all", or "trajectory" (the trajectory branch alone:
-  /// traj_convs, ego_fusion_head, traj_head; the encoder, the forecast step
-  /// and the heads are frozen in eval mode and run without gradients, only
-  /// the trajectory loss is computed, on every future waypoint of the sample,
-  /// not the curriculum's steps). Fine-tuning only.
+  /// What trains (fine-tuning only): "all"; "trajectory", the trajectory
+  /// branch alone (traj_convs, ego_fusion_head, traj_head); or "forecast",
+  /// the forecast step (fusion_volume, fusion_ego, fusion_out) and the
+  /// trajectory branch, which reads the forecast's volumes. The rest is
+  /// frozen: eval mode (batch norms keep their statistics), no gradients.
+  /// Every future waypoint of a sample is supervised (not the curriculum's
+  /// steps): the trajectory loss at each, with "forecast" the occupancy
+  /// losses at each forecast step with labels (not at t, which is frozen).
   std::string trainable = "all";
   /// Zero the trajectory head's output layer after --init (not on --resume):
   /// with trajectory.prior constant-velocity, training then starts from the
   /// constant-velocity extrapolation.
   bool reset_trajectory_output = false;
+  /// Zero the forecast step's output layer (fusion_out) after --init (not on
+  /// --resume): every forecast step is then the identity, training starts
+  /// from Copy&Paste.
+  bool reset_forecast_output = false;
 };
 
 struct PreWorldConfig {

@@ -689,6 +689,20 @@ std::vector<torch::Tensor> PreWorldNetImpl::TrajectoryParameters() const {
   return p;
 }
 
+std::vector<torch::Tensor> PreWorldNetImpl::ForecastParameters() const {
+  std::vector<torch::Tensor> p;
+  for (const auto* m : {&fusion_volume, &fusion_ego, &fusion_out}) {
+    for (const auto& t : (*m)->parameters()) p.push_back(t);
+  }
+  return p;
+}
+
+void PreWorldNetImpl::ZeroForecastOutput() {
+  torch::NoGradGuard no_grad;
+  fusion_out->weight.zero_();
+  fusion_out->bias.zero_();
+}
+
 void PreWorldNetImpl::ZeroTrajectoryOutput() {
   torch::NoGradGuard no_grad;
   auto last = std::dynamic_pointer_cast<nn::LinearImpl>(traj_head->children().back());

@@ -191,8 +191,12 @@ struct PreWorldNetImpl : torch::nn::Module {
   /// The trajectory branch's parameters (traj_convs, ego_fusion_head,
   /// traj_head): what train.trainable "trajectory" trains.
   std::vector<torch::Tensor> TrajectoryParameters() const;
+  /// The forecast step's (fusion_volume, fusion_ego, fusion_out).
+  std::vector<torch::Tensor> ForecastParameters() const;
   /// Zeroes traj_head's output layer (weights and bias).
   void ZeroTrajectoryOutput();
+  /// Zeroes fusion_out (weights and bias): ForecastStep becomes the identity.
+  void ZeroForecastOutput();
   /// Occupancy head: [B, 18, X', Y', Z'] logits (17 = free) on out_grid.
   torch::Tensor OccupancyLogits(const torch::Tensor& volume);
   /// The labels of one volume [1, C, X, Y, Z]: uint8 [X', Y', Z'] on out_grid,

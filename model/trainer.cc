@@ -257,12 +257,15 @@ struct RunContext {
   Clock::time_point call_start;
   DataParallel& dp;
   bool rank0;  ///< writes the checkpoints
-  /// train.trainable "trajectory": the rest of the net frozen (eval mode, no gradients)
-  bool trajectory_only() const { return config.train.trainable == "trajectory"; }
-  /// Train mode, or with trajectory_only eval mode: the frozen batch norms
-  /// keep their running statistics (the trajectory branch has none).
+  /// train.trainable other than "all": part of the net frozen (eval mode, no gradients)
+  bool partial() const { return config.train.trainable != "all"; }
+  /// train.trainable "forecast": the forecast step trains (with the trajectory branch)
+  bool trains_forecast() const { return config.train.trainable == "forecast"; }
+  /// Train mode, or when partial eval mode: the frozen batch norms keep
+  /// their running statistics (the forecast step and the trajectory branch
+  /// have none).
   void SetTrainMode() const {
-    if (trajectory_only()) net.eval();
+    if (partial()) net.eval();
     else net.train();
   }
 };
@@ -301,7 +304,7 @@ EpochRun StartEpoch(const RunContext& ctx, int epoch, const StartPoint& start) {
   e.epoch = epoch;
   const int curriculum = CurriculumSteps(config.train.curriculum, ctx.opt.stage, epoch, ctx.total_epochs);
   e.steps_cfg = ctx.opt.max_forecast_steps >= 0 ? std::min(curriculum, ctx.opt.max_forecast_steps) : curriculum;
-  if (ctx.trajectory_only()) e.steps_cfg = kHorizonWaypoints;  // SupervisedSteps: every future waypoint
+  if (ctx.partial()) e.steps_cfg = kHorizonWaypoints;  // SupervisedSteps: every future waypoint
   e.order.resize(ctx.train.size());
   std::iota(e.order.begin(), e.order.end(), 0);
   std::mt19937_64 shuffle_rng(static_cast<uint64_t>(config.train.seed) * 1000003ULL + epoch);
@@ -368,17 +371,17 @@ Batch NextBatch(const RunContext& ctx, const EpochRun& e) {
   return LoadBatch(ctx, e, e.done, end, false);
 }
 
-/// Forecast steps supervised per sample (trajectory_only: its future
+/// Forecast steps supervised per sample (every_waypoint: its future
 /// waypoints, up to 6): the curriculum's, capped by the
 /// future keyframes; fine-tuning also by the future waypoints and the first
 /// future keyframe without 3D labels.
 /// @throws InputError when fine-tuning a sample without current 3D labels.
 std::vector<int> SupervisedSteps(const std::vector<TrainingSample>& samples, int steps_cfg, TrainStage stage,
-                                 bool trajectory_only) {
+                                 bool every_waypoint) {
   std::vector<int> K(samples.size());
   for (size_t b = 0; b < samples.size(); ++b) {
     const TrainingSample& s = samples[b];
-    if (trajectory_only) {  // every future waypoint; the forecast needs no future images
+    if (every_waypoint) {  // the forecast needs no future images; labels are checked per step
       K[b] = std::min(kHorizonWaypoints, s.num_future_waypoints);
       continue;
     }
@@ -414,14 +417,15 @@ ForwardPass RunForward(const RunContext& ctx, const Batch& batch, int steps_cfg,
     poses.push_back(in.X_hist_cur);
     states.push_back(in.ego_state);
   }
-  // The frozen part of trajectory_only runs without gradients.
+  // The frozen part of a partial run runs without gradients.
   std::optional<torch::NoGradGuard> frozen;
-  if (ctx.trajectory_only()) frozen.emplace();
+  if (ctx.partial()) frozen.emplace();
   auto volume = ctx.net.EncodeVolume(torch::cat(ims), torch::cat(poses), lss_depth ? &f.depth_probs : nullptr);
   f.ego_state = torch::cat(states);
   f.ego = ctx.net.EgoFeature(f.ego_state);
-  f.K = SupervisedSteps(batch.samples, steps_cfg, ctx.opt.stage, ctx.trajectory_only());
+  f.K = SupervisedSteps(batch.samples, steps_cfg, ctx.opt.stage, ctx.partial());
   const int K_max = *std::max_element(f.K.begin(), f.K.end());
+  if (ctx.trains_forecast()) frozen.reset();
   f.volumes = {volume};
   for (int step = 1; step <= K_max; ++step) f.volumes.push_back(ctx.net.ForecastStep(f.volumes.back(), f.ego));
   return f;
@@ -507,7 +511,8 @@ void AddTrajectoryLoss(const LossConfig& L, const TrainingSample& s, int step, c
 std::vector<LossTerms> StepLosses(const RunContext& ctx, Batch& batch, const ForwardPass& f) {
   const auto& L = ctx.config.loss;
   const bool pretrain = ctx.opt.stage == TrainStage::kPretrain;
-  const bool occupancy = !pretrain && !ctx.trajectory_only();
+  // Occupancy losses: every step of a full fine-tuning; the labelled forecast steps of "forecast".
+  const bool occupancy = !pretrain && (!ctx.partial() || ctx.trains_forecast());
   const std::vector<std::vector<torch::Tensor>> logits =
       occupancy ? FinetuneLogits(ctx.net, f) : std::vector<std::vector<torch::Tensor>>(f.K.size());
   const int64_t B = static_cast<int64_t>(batch.samples.size());
@@ -522,8 +527,11 @@ std::vector<LossTerms> StepLosses(const RunContext& ctx, Batch& batch, const For
       const TrainingSample& s = batch.samples[b];
       if (pretrain) {
         AddRenderingLosses(ctx, s, step, fields, b, batch.rngs[b], &per_sample[b]);
-      } else if (occupancy) {
+      } else if (occupancy && !ctx.partial()) {
         AddOccupancyLosses(ctx, logits[b][step], *FrameAt(s, step), &per_sample[b]);
+      } else if (occupancy && step > 0) {
+        const TrainingFrame* frame = FrameAt(s, step);
+        if (frame && frame->has_occupancy) AddOccupancyLosses(ctx, logits[b][step], *frame, &per_sample[b]);
       }
       AddTrajectoryLoss(L, s, step, offsets, b, &per_sample[b]);
     }
@@ -850,16 +858,27 @@ TrainResult impl::Train(const PreWorldConfig& config, const TrainOptions& opt, c
   impl::SetIntraOpThreads(opt.threads > 0 ? opt.threads : config.train.threads);
   DataParallel dp(opt.distributed);
   torch::manual_seed(config.train.seed);
-  if (config.train.trainable == "trajectory" && opt.stage != TrainStage::kFinetune) {
-    throw std::invalid_argument("Train: train.trainable trajectory is a fine-tuning setting (--stage finetune)");
+  if (config.train.trainable != "all" && opt.stage != TrainStage::kFinetune) {
+    throw std::invalid_argument("Train: train.trainable " + config.train.trainable +
+                                " is a fine-tuning setting (--stage finetune)");
   }
   PreWorldNet net(config);
-  // What trains (and what AdamW, the gradient clipping and the all-reduce see).
-  auto params = config.train.trainable == "trajectory" ? net->TrajectoryParameters() : net->parameters();
+  // What trains (and what AdamW, the gradient clipping and the all-reduce
+  // see); the rest of a partial run takes no gradients.
+  auto params = net->parameters();
+  if (config.train.trainable != "all") {
+    params = net->TrajectoryParameters();
+    if (config.train.trainable == "forecast") {
+      for (const auto& p : net->ForecastParameters()) params.push_back(p);
+    }
+    for (auto& p : net->parameters()) p.requires_grad_(false);
+    for (auto& p : params) p.requires_grad_(true);
+  }
   torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(config.train.lr).weight_decay(config.train.weight_decay));
   const std::string stage = TrainStageName(opt.stage);
   const StartPoint start = LoadStart(opt, stage, *net, &optimizer);
   if (config.train.reset_trajectory_output && !start.resumed) net->ZeroTrajectoryOutput();
+  if (config.train.reset_forecast_output && !start.resumed) net->ZeroForecastOutput();
   if (dp.enabled()) BroadcastWeights(dp, *net);
   const int total_epochs =
       opt.epochs >= 0 ? opt.epochs

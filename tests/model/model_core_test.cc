@@ -837,6 +837,23 @@ TEST(PreWorldModelTest, ConstantVelocityPriorWithAZeroedOutputDrivesTheVelocityA
   EXPECT_EQ(plain->TrajectoryPriorStep(step).abs().sum().item<float>(), 0.0f);
 }
 
+// With fusion_out zeroed every forecast step is the identity: each horizon's
+// labels are the current grid's (Copy&Paste), on the pose the trajectory reaches.
+TEST(PreWorldModelTest, ZeroedForecastOutputForecastsTheCurrentGrid) {
+  PreWorldConfig c = LoadPreWorldConfig(ConfigPath("tiny"));
+  SetIntraOpThreads(1);
+  torch::manual_seed(5);
+  PreWorldNet net(c);
+  const Observation obs = TinyObservation();
+  Prediction before, after;
+  ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, obs, &before).ok());
+  net->ZeroForecastOutput();
+  ASSERT_TRUE(PredictWithNet(*net, OccupancySource::kHead, obs, &after).ok());
+  EXPECT_EQ(after.occupancy.grids[0].labels, before.occupancy.grids[0].labels);
+  EXPECT_NE(before.occupancy.grids[3].labels, before.occupancy.grids[0].labels);  // an untrained step changes it
+  for (int h = 1; h <= 3; ++h) EXPECT_EQ(after.occupancy.grids[h].labels, after.occupancy.grids[0].labels) << h;
+}
+
 TEST(PreWorldModelTest, UntrainedModelPredictsFourHorizonsOnTheOcc3dGrid) {
   Observation obs = TinyObservation();
   obs.want_probabilities = true;

@@ -235,6 +235,36 @@ TEST(ModelTrainTest, FineTunedEvalModeMatchesTrainMode) {
   std::remove(fine.c_str());
 }
 
+// The parameters of checkpoint `trained` against the net Train started from
+// (checkpoint `init`, or without one the net built from `c`'s seed): those
+// under `prefixes` changed, every other parameter and every batch-norm
+// statistic is the same.
+void ExpectOnlyTheseChanged(const PreWorldConfig& c, const std::string& trained_path,
+                            const std::vector<std::string>& prefixes, const std::string& init = "") {
+  torch::manual_seed(c.train.seed);  // what Train builds before loading
+  PreWorldNet initial(c);
+  if (!init.empty()) LoadCheckpointWeights(init, *initial, nullptr);
+  PreWorldNet trained(c);
+  LoadCheckpointWeights(trained_path, *trained, nullptr);
+  const auto before = initial->named_parameters();
+  int changed = 0, frozen = 0;
+  for (const auto& item : trained->named_parameters()) {
+    const bool trains = std::any_of(prefixes.begin(), prefixes.end(),
+                                    [&](const std::string& p) { return item.key().rfind(p, 0) == 0; });
+    const bool same = torch::equal(item.value(), before[item.key()]);
+    if (trains) changed += !same;
+    else {
+      EXPECT_TRUE(same) << item.key();
+      ++frozen;
+    }
+  }
+  EXPECT_GT(changed, 0);
+  EXPECT_GT(frozen, 0);
+  const auto stats_before = initial->named_buffers();
+  for (const auto& item : trained->named_buffers())
+    EXPECT_TRUE(torch::equal(item.value(), stats_before[item.key()])) << item.key();
+}
+
 // train.trainable "trajectory" over trajectory.prior "constant-velocity":
 // the two samples drive straight at constant speed but their future bends
 // left (y = 0.2 (k + 1)^2 m at waypoint k), what the prior cannot know. With
@@ -270,26 +300,7 @@ TEST(ModelTrainTest, TrajectoryOnlyTrainsTheBranchAloneOverTheConstantVelocityPr
   std::printf("trajectory-only loss %.4f -> %.4f\n", r.epochs.front().loss, r.epochs.back().loss);
   EXPECT_LT(r.epochs.back().loss, 0.1 * r.epochs.front().loss);
 
-  torch::manual_seed(c.train.seed);  // what Train builds before loading
-  PreWorldNet initial(c);
-  PreWorldNet trained(c);
-  LoadCheckpointWeights(fit, *trained, nullptr);
-  const auto before = initial->named_parameters(), after = trained->named_parameters();
-  int branch = 0, frozen = 0;
-  for (const auto& item : after) {
-    const bool in_branch = item.key().rfind("traj_", 0) == 0 || item.key().rfind("ego_fusion_head", 0) == 0;
-    const bool same = torch::equal(item.value(), before[item.key()]);
-    if (in_branch) branch += !same;
-    else {
-      EXPECT_TRUE(same) << item.key();
-      ++frozen;
-    }
-  }
-  EXPECT_GT(branch, 0);
-  EXPECT_GT(frozen, 0);
-  const auto stats_before = initial->named_buffers();
-  for (const auto& item : trained->named_buffers())
-    EXPECT_TRUE(torch::equal(item.value(), stats_before[item.key()])) << item.key();
+  ExpectOnlyTheseChanged(c, fit, {"traj_", "ego_fusion_head"});
 
   auto model = LoadPreWorldModel(fit);
   Prediction p;
@@ -299,6 +310,45 @@ TEST(ModelTrainTest, TrajectoryOnlyTrainsTheBranchAloneOverTheConstantVelocityPr
               gt.x(), gt.y());
   EXPECT_LT((p.trajectory.p_E[5] - gt).norm(), 0.5);
   std::remove(still.c_str());
+  std::remove(fit.c_str());
+}
+
+// train.trainable "forecast" from Copy&Paste (reset_forecast_output), after
+// a full fine-tuning has fitted the head: the forecast step and the
+// trajectory branch train, on the occupancy of every labelled forecast step
+// and every waypoint; the rest stays as the fine-tuning left it. The samples'
+// ego drives on, so each future keyframe's labels (in its own ego frame)
+// differ from the current one's: the identity forecast has a loss to lose
+// (measured 2026-12-22: 15.50 -> 10.16, focal 6.01 -> 0.93 in 30 epochs).
+TEST(ModelTrainTest, ForecastTrainsTheForecastStepAndTheBranchFromCopyAndPaste) {
+  PreWorldConfig c = TinyConfig();
+  c.train.lr = 3e-3;
+  InMemorySampleSource src(TwoSamples());
+  TrainOptions o;
+  o.stage = TrainStage::kFinetune;
+  o.progress = false;
+  // A fitted head first (all of the net, 60 epochs; the eval-mode test's recipe).
+  const std::string base = TempPath("forecast-base.ckpt"), fit = TempPath("forecast-fit.ckpt");
+  o.out_path = base;
+  o.epochs = 60;
+  Train(c, o, src, nullptr);
+  c.trajectory.prior = "constant-velocity";
+  c.train.trainable = "forecast";
+  c.train.reset_trajectory_output = true;
+  c.train.reset_forecast_output = true;
+  o.out_path = fit;
+  o.init_path = base;
+  o.epochs = 30;
+  const TrainResult r = Train(c, o, src, nullptr);
+  const auto& first = r.epochs.front().terms;
+  const auto& last = r.epochs.back().terms;
+  std::printf("forecast loss %.4f -> %.4f (focal %.4f -> %.4f, lovasz %.4f -> %.4f)\n", r.epochs.front().loss,
+              r.epochs.back().loss, first.at("focal"), last.at("focal"), first.at("lovasz"), last.at("lovasz"));
+  EXPECT_EQ(r.epochs.front().forecast_steps, kHorizonWaypoints);
+  EXPECT_TRUE(first.count("traj"));
+  EXPECT_LT(r.epochs.back().loss, 0.8 * r.epochs.front().loss);
+  ExpectOnlyTheseChanged(c, fit, {"traj_", "ego_fusion_head", "fusion_"}, base);
+  std::remove(base.c_str());
   std::remove(fit.c_str());
 }
 
