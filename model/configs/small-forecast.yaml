@@ -1,6 +1,6 @@
 # PreWorld "small" whose forecast step and trajectory branch are trained on
 # every forecast step (train.trainable forecast), from small-cvprior's
-# checkpoint (models/preworld-small/cvprior-finetune.ckpt: the shipped
+# checkpoint (models/preworld-small/cvprior.ckpt: the shipped
 # encoder and occupancy head, its trajectory over constant velocity). The
 # forecast step's output layer is zeroed first, so that training starts from
 # Copy&Paste (model/README.md "Ablations"; MODEL_CARD.md).
