@@ -12,7 +12,7 @@
 #       of ego state, trajectory supervision and pre-training;
 #   E4  closed loop on scenarios/suites/default-3seeds.yaml: PreWorld raw, +
 #       gate, + gate on ground-truth occupancy, + kinematic projection and
-#       gate, idm, idm+gate,
+#       gate, its trajectory over constant velocity + gate, idm, idm+gate,
 #       constant-velocity, constant-velocity+gate, the expert;
 #   E5  open loop against closed loop: the rank correlation of open-loop L2
 #       and collisions with the closed-loop driving score.
@@ -145,6 +145,8 @@ step open/ceiling ceiling --dataroot "$DATA/default" --version v1.0-default --sp
 evaluate noego "models/preworld-small/noego-finetune.ckpt,free_logit_margin=$MARGIN"
 evaluate shipped-margin0 "$SHIPPED,free_logit_margin=0"
 evaluate finetune-4ep "models/preworld-small/finetune.ckpt,free_logit_margin=$MARGIN"
+# E4 / E5: the shipped model's trajectory branch retrained over the constant-velocity prior (MODEL_CARD).
+evaluate cvprior models/preworld-small/cvprior.ckpt
 
 # --- trainings (E1, E2, E3) --------------------------------------------------
 # The scene subsets: a seeded shuffle of the training tree's scenes.

@@ -44,6 +44,7 @@ CLOSED_ROWS = [  # folder under REPRO/closed, label
     ("model-shipped", "PreWorld-small + gate"),
     ("model-shipped-oracle-occupancy", "PreWorld-small + gate on ground-truth occupancy"),
     ("model-shipped-projected", "PreWorld-small re-timed onto the kinematic limits + gate"),
+    ("model-cvprior", "PreWorld-small, trajectory over constant velocity (cvprior) + gate"),
     ("idm", "idm"), ("idm+gate", "idm + gate"),
     ("constant-velocity", "constant-velocity"), ("constant-velocity+gate", "constant-velocity + gate"),
     ("expert", "expert (SUMO)"),
@@ -330,6 +331,14 @@ def findings(results):
                    f"{mean(gated, 'collision_rate'):.0%} -> {mean(proj, 'collision_rate'):.0%}, route completion "
                    f"{mean(gated, 'route_completion'):.0%} -> {mean(proj, 'route_completion'):.0%}, driving score "
                    f"{mean(gated, 'driving_score'):.3f} -> {mean(proj, 'driving_score'):.3f}.")
+    cv = cl.get("model-cvprior")
+    if gated and cv:
+        out.append(f"- **The trajectory as a residual over constant velocity** (`cvprior`: the trajectory branch alone "
+                   f"retrained, the occupancy the shipped model's) takes the rejections from "
+                   f"{mean(gated, 'gate_rejection_rate'):.0%} to {mean(cv, 'gate_rejection_rate'):.0%}; collision rate "
+                   f"{mean(gated, 'collision_rate'):.0%} -> {mean(cv, 'collision_rate'):.0%}, route completion "
+                   f"{mean(gated, 'route_completion'):.0%} -> {mean(cv, 'route_completion'):.0%}, driving score "
+                   f"{mean(gated, 'driving_score'):.3f} -> {mean(cv, 'driving_score'):.3f}.")
     if cl.get("idm+gate") and gated:
         out.append(f"- idm behind the same gate scores {mean(cl['idm+gate'], 'driving_score'):.3f} (collision rate "
                    f"{mean(cl['idm+gate'], 'collision_rate'):.0%}) against PreWorld-small's {mean(gated, 'driving_score'):.3f}"
