@@ -323,22 +323,17 @@ def findings(results):
                    f"{mean(oracle, 'gate_rejection_rate'):.0%} of the decisions ({mean(gated, 'gate_rejection_rate'):.0%})"
                    + (": the model's occupancy lets collisions through, and its trajectories, not its occupancy, are what the "
                       "gate refuses." if more else "."))
-    proj = cl.get("model-shipped-projected")
-    if gated and proj:
-        out.append(f"- **Re-timing the model's trajectory onto the gate's kinematic limits** (`gate.project_candidate`) "
-                   f"takes the rejections from {mean(gated, 'gate_rejection_rate'):.0%} to "
-                   f"{mean(proj, 'gate_rejection_rate'):.0%} of the decisions; collision rate "
-                   f"{mean(gated, 'collision_rate'):.0%} -> {mean(proj, 'collision_rate'):.0%}, route completion "
-                   f"{mean(gated, 'route_completion'):.0%} -> {mean(proj, 'route_completion'):.0%}, driving score "
-                   f"{mean(gated, 'driving_score'):.3f} -> {mean(proj, 'driving_score'):.3f}.")
-    cv = cl.get("model-cvprior")
-    if gated and cv:
-        out.append(f"- **The trajectory as a residual over constant velocity** (`cvprior`: the trajectory branch alone "
-                   f"retrained, the occupancy the shipped model's) takes the rejections from "
-                   f"{mean(gated, 'gate_rejection_rate'):.0%} to {mean(cv, 'gate_rejection_rate'):.0%}; collision rate "
-                   f"{mean(gated, 'collision_rate'):.0%} -> {mean(cv, 'collision_rate'):.0%}, route completion "
-                   f"{mean(gated, 'route_completion'):.0%} -> {mean(cv, 'route_completion'):.0%}, driving score "
-                   f"{mean(gated, 'driving_score'):.3f} -> {mean(cv, 'driving_score'):.3f}.")
+    for row, headline in [("model-shipped-projected", "Re-timing the model's trajectory onto the gate's kinematic limits** "
+                                                     "(`gate.project_candidate`)"),
+                          ("model-cvprior", "The trajectory as a residual over constant velocity** (`cvprior`: the "
+                                            "trajectory branch alone retrained, the occupancy the shipped model's)")]:
+        m = cl.get(row)
+        if gated and m:
+            out.append(f"- **{headline} takes the rejections from {mean(gated, 'gate_rejection_rate'):.0%} to "
+                       f"{mean(m, 'gate_rejection_rate'):.0%} of the decisions; collision rate "
+                       f"{mean(gated, 'collision_rate'):.0%} -> {mean(m, 'collision_rate'):.0%}, route completion "
+                       f"{mean(gated, 'route_completion'):.0%} -> {mean(m, 'route_completion'):.0%}, driving score "
+                       f"{mean(gated, 'driving_score'):.3f} -> {mean(m, 'driving_score'):.3f}.")
     if cl.get("idm+gate") and gated:
         out.append(f"- idm behind the same gate scores {mean(cl['idm+gate'], 'driving_score'):.3f} (collision rate "
                    f"{mean(cl['idm+gate'], 'collision_rate'):.0%}) against PreWorld-small's {mean(gated, 'driving_score'):.3f}"
