@@ -363,6 +363,15 @@ def findings(results):
                    f"forecast steps) the forecast minus its own Copy&Paste is "
                    f"{' / '.join(f'{d:+.2f}' for d in margins)} mIoU at 1 / 2 / 3 s"
                    + (": with the full curriculum it forecasts, if barely beyond 1 s." if min(margins) > 0 else "."))
+    t6_pre, t6_scratch = results["table6"].get("shipped"), results["table6"].get("ft-scratch-100pct-s0")
+    if t6_pre and t6_scratch:
+        pre, scratch = t6_pre["forecast_miou"][:3], t6_scratch["forecast_miou"][:3]
+        out.append(f"- **Pre-training carries the forecasts** (100 % of the scenes, one fine-tuning epoch each): forecast "
+                   f"mIoU at 1 / 2 / 3 s {' / '.join(f'{x:.2f}' for x in pre)} pre-trained against "
+                   f"{' / '.join(f'{x:.2f}' for x in scratch)} from scratch"
+                   + (": beyond the 1 s that both stages supervised (two forecast steps each), the pre-trained "
+                      "model's forecasts hold up and the other's fall away, the paper's Table 6 ordering (ego + SSP "
+                      "above ego)." if all(a > b for a, b in zip(pre[1:], scratch[1:])) else "."))
     t5 = results["table5"]
     gains = [(label, t5[b]["miou"] - t5[a]["miou"]) for label, a, b in TABLE5 if t5.get(a) and t5.get(b)]
     if gains:
@@ -374,8 +383,8 @@ def findings(results):
             largest = max(abs(g) for label, g in gains if label.startswith("20 %"))
             if spread > largest:
                 line += (f" At 20 % the seed-to-seed spread of either arm (at least {spread:.2f} mIoU: other scenes, "
-                         f"another order) is larger than the gain: one pre-training epoch on simulated 2D labels does "
-                         f"not measurably help here.")
+                         f"another order) is larger than the gain: at 20 % one pre-training epoch on simulated 2D "
+                         f"labels does not measurably help the occupancy here.")
         out.append(line)
     pre = [(label, t5[b]["miou"]) for label, a, b in TABLE5 if t5.get(b) and "seed" not in label]
     if len(pre) >= 2:
