@@ -391,6 +391,16 @@ def findings(results):
         rising = all(y > x for (_, x), (_, y) in zip(pre, pre[1:]))
         out.append("- **Data scale** (pre-trained arm): mIoU " + " -> ".join(f"{v:.2f} at {label}" for label, v in pre) +
                    ("; more 3D labels help, as in the paper's Table 5." if rising else "."))
+    t4 = results["table4"]
+    attrs = [(label, t4[name]["miou"]) for label, name in TABLE4 if t4.get(name)]
+    seeds = seed_pairs(t5)
+    if len(attrs) == len(TABLE4) and len(seeds) >= 2 and all(a and b for a, b in seeds):
+        spread = min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
+        values = [v for _, v in attrs]
+        out.append("- **Attribute projections** (20 %, seed 0): mIoU " + ", ".join(f"{v:.2f} with {label}" for label, v in attrs)
+                   + (f"; all within {max(values) - min(values):.2f} mIoU of each other, less than the 20 % seed-to-seed "
+                      f"spread ({spread:.2f}): the paper's ordering (each attribute adds, 33.95 -> 34.69) is not resolved "
+                      f"at this scale." if max(values) - min(values) < spread else "."))
     out = [o for o in out if o]
     return (["## Findings", ""] + out + [""]) if out else []
 
