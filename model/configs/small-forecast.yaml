@@ -57,7 +57,7 @@ train:
   weight_decay: 1.0e-2
   grad_clip: 5.0
   pretrain_epochs: 1       # the authors: 9 + 18 epochs (8 GPUs); on 2 CPU cores an epoch of the
-  finetune_epochs: 1       # one pass over the train export (the branch alone: ~X min on one core)
+  finetune_epochs: 1       # one pass (20 % of the train export: 50 min on one core; MODEL_CARD.md)
   curriculum: stretched    # the authors' forecast-step curriculum laid over those epochs: 2, 2, 5, 6 steps
   seed: 0
   trainable: forecast          # the forecast step and the trajectory branch; the rest frozen
