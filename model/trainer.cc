@@ -438,17 +438,21 @@ ForwardPass RunForward(const RunContext& ctx, const Batch& batch, int steps_cfg,
 /// Predict at every horizon) estimate. Per-step calls normalise each step by
 /// its own statistics, which the recursion learns to exploit: the step
 /// volumes drift in scale, and eval-mode predictions (running statistics)
-/// part from train-mode ones.
-std::vector<std::vector<torch::Tensor>> FinetuneLogits(PreWorldNetImpl& net, const ForwardPass& f) {
+/// part from train-mode ones. Steps before first_step are left undefined (a
+/// partial run's frozen step 0 has no loss to give).
+std::vector<std::vector<torch::Tensor>> FinetuneLogits(PreWorldNetImpl& net, const ForwardPass& f, int first_step) {
   const int64_t B = static_cast<int64_t>(f.K.size());
   std::vector<std::vector<torch::Tensor>> logits(B);
   std::vector<torch::Tensor> parts;
   for (int64_t b = 0; b < B; ++b)
-    for (int step = 0; step <= f.K[b]; ++step) parts.push_back(f.volumes[step].narrow(0, b, 1));
+    for (int step = first_step; step <= f.K[b]; ++step) parts.push_back(f.volumes[step].narrow(0, b, 1));
+  if (parts.empty()) return logits;
   auto all = net.OccupancyLogits(torch::cat(parts)).split(1, 0);
   size_t i = 0;
-  for (int64_t b = 0; b < B; ++b)
-    for (int step = 0; step <= f.K[b]; ++step) logits[b].push_back(all[i++]);
+  for (int64_t b = 0; b < B; ++b) {
+    logits[b].resize(static_cast<size_t>(f.K[b] + 1));
+    for (int step = first_step; step <= f.K[b]; ++step) logits[b][static_cast<size_t>(step)] = all[i++];
+  }
   return logits;
 }
 
@@ -511,10 +515,12 @@ void AddTrajectoryLoss(const LossConfig& L, const TrainingSample& s, int step, c
 std::vector<LossTerms> StepLosses(const RunContext& ctx, Batch& batch, const ForwardPass& f) {
   const auto& L = ctx.config.loss;
   const bool pretrain = ctx.opt.stage == TrainStage::kPretrain;
-  // Occupancy losses: every step of a full fine-tuning; the labelled forecast steps of "forecast".
+  // Occupancy losses: every step of a full fine-tuning (SupervisedSteps
+  // keeps only labelled ones); the labelled forecast steps of "forecast".
   const bool occupancy = !pretrain && (!ctx.partial() || ctx.trains_forecast());
+  const int first_occupancy_step = ctx.partial() ? 1 : 0;
   const std::vector<std::vector<torch::Tensor>> logits =
-      occupancy ? FinetuneLogits(ctx.net, f) : std::vector<std::vector<torch::Tensor>>(f.K.size());
+      occupancy ? FinetuneLogits(ctx.net, f, first_occupancy_step) : std::vector<std::vector<torch::Tensor>>(f.K.size());
   const int64_t B = static_cast<int64_t>(batch.samples.size());
   const int K_max = *std::max_element(f.K.begin(), f.K.end());
   std::vector<LossTerms> per_sample(B);
@@ -527,9 +533,7 @@ std::vector<LossTerms> StepLosses(const RunContext& ctx, Batch& batch, const For
       const TrainingSample& s = batch.samples[b];
       if (pretrain) {
         AddRenderingLosses(ctx, s, step, fields, b, batch.rngs[b], &per_sample[b]);
-      } else if (occupancy && !ctx.partial()) {
-        AddOccupancyLosses(ctx, logits[b][step], *FrameAt(s, step), &per_sample[b]);
-      } else if (occupancy && step > 0) {
+      } else if (occupancy && step >= first_occupancy_step) {
         const TrainingFrame* frame = FrameAt(s, step);
         if (frame && frame->has_occupancy) AddOccupancyLosses(ctx, logits[b][step], *frame, &per_sample[b]);
       }

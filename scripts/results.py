@@ -300,6 +300,11 @@ def pending_names(results):
     return sorted(set(names))
 
 
+def seed_spread(seeds):
+    """The smaller of the two arms' seed-to-seed mIoU ranges over seed_pairs() (from scratch, pre-trained)."""
+    return min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
+
+
 def findings(results):
     """The headline statements, each computed from the tables below (none where its inputs are pending)."""
     out = []
@@ -379,7 +384,7 @@ def findings(results):
                 " (the paper: +6.36 at 150 of 700 scenes, +0.74 at 700).")
         seeds = seed_pairs(t5)
         if len(seeds) >= 2 and all(a and b for a, b in seeds):
-            spread = min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
+            spread = seed_spread(seeds)
             largest = max(abs(g) for label, g in gains if label.startswith("20 %"))
             if spread > largest:
                 line += (f" At 20 % the seed-to-seed spread of either arm (at least {spread:.2f} mIoU: other scenes, "
@@ -395,7 +400,7 @@ def findings(results):
     attrs = [(label, t4[name]["miou"]) for label, name in TABLE4 if t4.get(name)]
     seeds = seed_pairs(t5)
     if len(attrs) == len(TABLE4) and len(seeds) >= 2 and all(a and b for a, b in seeds):
-        spread = min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
+        spread = seed_spread(seeds)
         values = [v for _, v in attrs]
         out.append("- **Attribute projections** (20 %, seed 0): mIoU " + ", ".join(f"{v:.2f} with {label}" for label, v in attrs)
                    + (f"; all within {max(values) - min(values):.2f} mIoU of each other, less than the 20 % seed-to-seed "
