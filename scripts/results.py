@@ -60,6 +60,10 @@ TABLE4 = [("rgb", "ft-ptrgb-20pct-s0"), ("rgb+depth", "ft-ptrgbd-20pct-s0"), ("r
 TABLE6 = [("without ego state", "noego"), ("without trajectory supervision", "ft-notraj-100pct-s0"),
           ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (shipped)", "shipped"),
           ("ego + SSP + TS, 4 epochs (all six forecast steps supervised)", "finetune-4ep")]
+# Table 6's leave-one-out rows: (what is left out, variant).
+LEAVE_ONE_OUT_TS = "ft-notraj-100pct-s0"
+LEAVE_ONE_OUT = [("ego state", "noego"), ("trajectory supervision", LEAVE_ONE_OUT_TS),
+                 ("pre-training", "ft-scratch-100pct-s0")]
 
 
 def read_json(path):
@@ -368,15 +372,26 @@ def findings(results):
                    f"forecast steps) the forecast minus its own Copy&Paste is "
                    f"{' / '.join(f'{d:+.2f}' for d in margins)} mIoU at 1 / 2 / 3 s"
                    + (": with the full curriculum it forecasts, if barely beyond 1 s." if min(margins) > 0 else "."))
-    t6_pre, t6_scratch = results["table6"].get("shipped"), results["table6"].get("ft-scratch-100pct-s0")
-    if t6_pre and t6_scratch:
-        pre, scratch = t6_pre["forecast_miou"][:3], t6_scratch["forecast_miou"][:3]
-        out.append(f"- **Pre-training carries the forecasts** (100 % of the scenes, one fine-tuning epoch each): forecast "
-                   f"mIoU at 1 / 2 / 3 s {' / '.join(f'{x:.2f}' for x in pre)} pre-trained against "
-                   f"{' / '.join(f'{x:.2f}' for x in scratch)} from scratch"
-                   + (": beyond the 1 s that both stages supervised (two forecast steps each), the pre-trained "
-                      "model's forecasts hold up and the other's fall away, the paper's Table 6 ordering (ego + SSP "
-                      "above ego)." if all(a > b for a, b in zip(pre[1:], scratch[1:])) else "."))
+    t6_all = results["table6"].get("shipped")
+    left_out = [(what, results["table6"][name]) for what, name in LEAVE_ONE_OUT if results["table6"].get(name)]
+    if t6_all and left_out:
+        full = t6_all["forecast_miou"][1:3]
+        falls = all(b < a for _, v in left_out for a, b in zip(full, v["forecast_miou"][1:3]))
+        line = (f"- **{'Each component carries the forecasts beyond 1 s' if falls and len(left_out) == len(LEAVE_ONE_OUT) else 'Forecasts beyond 1 s, component by component'}** (leave-one-out from the shipped recipe: 100 % of the scenes, one fine-tuning "
+                f"epoch each, two forecast steps supervised): forecast mIoU at 2 / 3 s "
+                f"{' / '.join(f'{x:.2f}' for x in full)} with all three, against "
+                + "; ".join(f"{' / '.join(f'{x:.2f}' for x in v['forecast_miou'][1:3])} without {what}" for what, v in left_out))
+        if falls:
+            line += (". Without any one of them the forecasts beyond the supervised 1 s fall away, the paper's Table 6 "
+                     "ordering (each component adds), by a wider margin than the paper's")
+        notraj = results["table6"].get(LEAVE_ONE_OUT_TS)
+        if notraj and notraj["miou"] > t6_all["miou"]:
+            seeds = seed_pairs(results["table5"])
+            line += (f". Without trajectory supervision the current occupancy scores higher ({notraj['miou']:.2f} "
+                     f"against {t6_all['miou']:.2f} mIoU, one seed each"
+                     + (f"; seeds at 20 % differ by up to {seed_spread(seeds):.2f}" if len(seeds) >= 2 and
+                        all(a and b for a, b in seeds) else "") + ")")
+        out.append(line + ".")
     t5 = results["table5"]
     gains = [(label, t5[b]["miou"] - t5[a]["miou"]) for label, a, b in TABLE5 if t5.get(a) and t5.get(b)]
     if gains:

@@ -82,3 +82,23 @@ def test_tables_come_from_the_store_and_name_what_is_missing_as_pending(tmp_path
     assert rows["expert"]["metrics"] is None
     assert "expert" in results.pending_names(out)
     assert out["open_vs_closed"] is None  # fewer than three entries evaluated both ways
+
+
+def variant(forecast, miou):
+    return {"forecast_miou": forecast, "copy_paste_forecast_miou": None, "miou": miou}
+
+
+def test_the_leave_one_out_finding_says_each_component_carries_the_forecasts_only_when_each_does():
+    table6 = {"shipped": variant([13.0, 11.0, 9.0], 13.3), "noego": variant([12.6, 5.4, 4.7], 11.8),
+              "ft-notraj-100pct-s0": variant([13.3, 4.2, 3.7], 14.4), "ft-scratch-100pct-s0": variant([12.9, 5.8, 4.8], 12.7)}
+    base = {"closed_loop": [], "open_vs_closed": None, "table5": {}, "table4": {}}
+    line = [f for f in results.findings(dict(base, table6=table6)) if "1 s" in f and "component" in f]
+    assert len(line) == 1
+    assert line[0].startswith("- **Each component carries the forecasts beyond 1 s**")
+    assert "4.20 / 3.70 without trajectory supervision" in line[0]
+    assert "current occupancy scores higher (14.40 against 13.30 mIoU" in line[0]
+    # One component whose forecasts hold up at 3 s: the claim is not made.
+    table6["noego"] = variant([12.6, 5.4, 9.5], 11.8)
+    line = [f for f in results.findings(dict(base, table6=table6)) if "1 s" in f and "component" in f]
+    assert line[0].startswith("- **Forecasts beyond 1 s, component by component**")
+    assert "fall away" not in line[0]
