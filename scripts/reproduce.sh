@@ -8,12 +8,14 @@
 #       scratch, two seeds at 20 %;
 #   E2  attribute projections (Table 4): pre-training on RGB; RGB + depth;
 #       RGB + depth + semantics; each fine-tuned on the same 20 %;
-#   E3  components (Table 6): Copy&Paste, and the shipped model without each
-#       of ego state, trajectory supervision and pre-training;
-#   E4  closed loop on scenarios/suites/default-3seeds.yaml: PreWorld raw, +
-#       gate, + gate on ground-truth occupancy, + kinematic projection and
-#       gate, its trajectory over constant velocity + gate, idm, idm+gate,
-#       constant-velocity, constant-velocity+gate, the expert;
+#   E3  components (Table 6): Copy&Paste, and small's first fine-tuning epoch
+#       (epoch1) without each of ego state, trajectory supervision and
+#       pre-training;
+#   E4  closed loop on scenarios/suites/default-3seeds.yaml: the shipped
+#       PreWorld raw, + gate, + gate on ground-truth occupancy; epoch1 + gate,
+#       + kinematic projection and gate; epoch1's trajectory over constant
+#       velocity at margin 3 + gate; idm, idm+gate, constant-velocity,
+#       constant-velocity+gate, the expert;
 #   E5  open loop against closed loop: the rank correlation of open-loop L2
 #       and collisions with the closed-loop driving score.
 #
@@ -46,11 +48,12 @@ JOBS=${JOBS:-2}
 PY=/usr/bin/python3
 SUITE=scenarios/suites/default-3seeds.yaml
 SMALL=model/configs/small.yaml
-SHIPPED=models/preworld-small/preworld-small.ckpt
+SHIPPED=models/preworld-small/preworld-small.ckpt  # epoch1's trajectory over constant velocity, margin 5 (MODEL_CARD.md)
+EPOCH1=models/preworld-small/epoch1.ckpt            # small's first fine-tuning epoch, margin 3: the recipe of E1-E3
 PRETRAIN=models/preworld-small/pretrain.ckpt
 ABL=models/ablations
 STORE=docs/results  # the committed extracts of the finished evaluations
-MARGIN=3  # the shipped model's occupancy decision margin (MODEL_CARD.md), for every trained variant
+MARGIN=3  # epoch1's occupancy decision margin (MODEL_CARD.md), for every trained variant
 
 CHECK=0; LIST=0; ONLY=()
 while [ $# -gt 0 ]; do
@@ -135,17 +138,19 @@ evaluate shipped "$SHIPPED"
 step closed/model-shipped-nogate closed closed/model-shipped-nogate --model "preworld:$SHIPPED" --no-gate
 step closed/model-shipped-oracle-occupancy closed closed/model-shipped-oracle-occupancy --model "preworld:$SHIPPED" \
   --perception oracle-occupancy
-step closed/model-shipped-projected closed closed/model-shipped-projected --model "preworld:$SHIPPED" \
+# E1, E3, E4: small's first fine-tuning epoch; behind the gate, and re-timed onto the gate's kinematic limits.
+evaluate epoch1 "$EPOCH1"
+step closed/model-epoch1-projected closed closed/model-epoch1-projected --model "preworld:$EPOCH1" \
   --planner-config models/preworld-small/project-candidate.yaml
 GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$SMALL")
 ceiling() { export_of default && "$B" openloop "$@"; }
 step open/ceiling ceiling --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
   -j "$JOBS" --out "$REPRO/open/ceiling" --resume
-# E3 / E5: the committed variants of the shipped model.
+# E3 / E5: the committed variants of epoch1.
 evaluate noego "models/preworld-small/noego-finetune.ckpt,free_logit_margin=$MARGIN"
-evaluate shipped-margin0 "$SHIPPED,free_logit_margin=0"
+evaluate epoch1-margin0 "$EPOCH1,free_logit_margin=0"
 evaluate finetune-4ep "models/preworld-small/finetune.ckpt,free_logit_margin=$MARGIN"
-# E4 / E5: the shipped model's trajectory branch retrained over the constant-velocity prior (MODEL_CARD).
+# E4 / E5: epoch1's trajectory branch retrained over the constant-velocity prior, at epoch1's margin (MODEL_CARD).
 evaluate cvprior models/preworld-small/cvprior.ckpt
 
 # --- trainings (E1, E2, E3) --------------------------------------------------
@@ -161,8 +166,8 @@ print("\n".join(sorted(names[: max(1, round(len(names) * int(sys.argv[2]) / 100)
 EOF
   echo "$f"
 }
-# train_variant NAME STAGE CONFIG INIT SPLIT SEED: trains one epoch (the shipped
-# model's schedule: epoch 1 of small's, the same forecast steps) into
+# train_variant NAME STAGE CONFIG INIT SPLIT SEED: trains one epoch (epoch1's
+# schedule: epoch 1 of small's, the same forecast steps) into
 # $REPRO/train/NAME.ckpt, then writes the inference copy $ABL/NAME.ckpt.
 train_variant() {
   local name=$1 stage=$2 config=$3 init=$4 split=$5 seed=$6
@@ -223,7 +228,7 @@ ft() {  # trains, then evaluates as soon as the training is done
   if [ -f "$ABL/$1.ckpt" ]; then evaluate "$1" "$ABL/$1.ckpt"; fi
 }
 pt_run() { train_variant "$1" pretrain "$(variant_config "$1" "$2")" "" "" 0; }  # pt_run NAME OVERRIDES
-# E1: data scale, with and without the pre-training (100 % with it is the shipped model).
+# E1: data scale, with and without the pre-training (100 % with it is epoch1).
 ft ft-pre-20pct-s0 "$PRETRAIN" 20 0
 ft ft-scratch-20pct-s0 "" 20 0
 ft ft-pre-20pct-s1 "$PRETRAIN" 20 1

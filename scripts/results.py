@@ -40,11 +40,12 @@ HELD_OUT = "data/default (the default suite's export, 24 scenes, 1,419 keyframes
 BOOT_RESAMPLES, BOOT_SEED = 2000, 20240601
 
 CLOSED_ROWS = [  # folder under REPRO/closed, label
-    ("model-shipped-nogate", "PreWorld-small raw (--no-gate)"),
-    ("model-shipped", "PreWorld-small + gate"),
-    ("model-shipped-oracle-occupancy", "PreWorld-small + gate on ground-truth occupancy"),
-    ("model-shipped-projected", "PreWorld-small re-timed onto the kinematic limits + gate"),
-    ("model-cvprior", "PreWorld-small, trajectory over constant velocity (cvprior) + gate"),
+    ("model-shipped-nogate", "PreWorld-small (shipped) raw (--no-gate)"),
+    ("model-shipped", "PreWorld-small (shipped) + gate"),
+    ("model-shipped-oracle-occupancy", "PreWorld-small (shipped) + gate on ground-truth occupancy"),
+    ("model-epoch1", "PreWorld-small epoch 1 (no trajectory prior, margin 3) + gate"),
+    ("model-epoch1-projected", "PreWorld-small epoch 1 re-timed onto the kinematic limits + gate"),
+    ("model-cvprior", "PreWorld-small epoch 1, trajectory over constant velocity (cvprior, margin 3) + gate"),
     ("idm", "idm"), ("idm+gate", "idm + gate"),
     ("constant-velocity", "constant-velocity"), ("constant-velocity+gate", "constant-velocity + gate"),
     ("expert", "expert (SUMO)"),
@@ -52,13 +53,14 @@ CLOSED_ROWS = [  # folder under REPRO/closed, label
 CHECKED = ["idm", "idm+gate", "constant-velocity", "constant-velocity+gate", "expert"]
 CLOSED_METRICS = ["collision_rate", "at_fault_collisions_per_100km", "route_completion", "driving_score",
                   "gate_rejection_rate", "fallback_success_rate", "progress_m"]
-# E1-E3: name of the trained variant under REPRO/open (shipped: the committed model).
+# E1-E3: name of the trained variant under REPRO/open (epoch1: small's first fine-tuning epoch, the recipe
+# every variant changes one thing of; the shipped model is epoch1 with its trajectory over constant velocity).
 TABLE5 = [("20 %", "ft-scratch-20pct-s0", "ft-pre-20pct-s0"), ("20 % (seed 1)", "ft-scratch-20pct-s1", "ft-pre-20pct-s1"),
-          ("50 %", "ft-scratch-50pct-s0", "ft-pre-50pct-s0"), ("100 %", "ft-scratch-100pct-s0", "shipped")]
+          ("50 %", "ft-scratch-50pct-s0", "ft-pre-50pct-s0"), ("100 %", "ft-scratch-100pct-s0", "epoch1")]
 TABLE4 = [("rgb", "ft-ptrgb-20pct-s0"), ("rgb+depth", "ft-ptrgbd-20pct-s0"), ("rgb+depth+semantic", "ft-pre-20pct-s0"),
           ("none (from scratch)", "ft-scratch-20pct-s0")]
 TABLE6 = [("without ego state", "noego"), ("without trajectory supervision", "ft-notraj-100pct-s0"),
-          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (shipped)", "shipped"),
+          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (epoch 1)", "epoch1"),
           ("ego + SSP + TS, 4 epochs (all six forecast steps supervised)", "finetune-4ep")]
 # Table 6's leave-one-out rows: (what is left out, variant).
 LEAVE_ONE_OUT_TS = "ft-notraj-100pct-s0"
@@ -332,17 +334,20 @@ def findings(results):
                    f"{mean(oracle, 'gate_rejection_rate'):.0%} of the decisions ({mean(gated, 'gate_rejection_rate'):.0%})"
                    + (": the model's occupancy lets collisions through, and its trajectories, not its occupancy, are what the "
                       "gate refuses." if more else "."))
-    for row, headline in [("model-shipped-projected", "Re-timing the model's trajectory onto the gate's kinematic limits** "
-                                                     "(`gate.project_candidate`)"),
-                          ("model-cvprior", "The trajectory as a residual over constant velocity** (`cvprior`: the "
-                                            "trajectory branch alone retrained, the occupancy the shipped model's)")]:
-        m = cl.get(row)
-        if gated and m:
-            out.append(f"- **{headline} takes the rejections from {mean(gated, 'gate_rejection_rate'):.0%} to "
+    for row, base, headline in [
+            ("model-epoch1-projected", "model-epoch1", "Re-timing epoch 1's trajectory onto the gate's kinematic "
+                                                       "limits** (`gate.project_candidate`)"),
+            ("model-cvprior", "model-epoch1", "Epoch 1's trajectory as a residual over constant velocity** (`cvprior`: "
+                                              "the trajectory branch alone retrained, the occupancy epoch 1's)"),
+            ("model-shipped", "model-cvprior", "The occupancy decision margin 3 -> 5** (cvprior -> the shipped model, "
+                                               "the margin chosen on the validation suite)")]:
+        m, b = cl.get(row), cl.get(base)
+        if b and m:
+            out.append(f"- **{headline} takes the rejections from {mean(b, 'gate_rejection_rate'):.0%} to "
                        f"{mean(m, 'gate_rejection_rate'):.0%} of the decisions; collision rate "
-                       f"{mean(gated, 'collision_rate'):.0%} -> {mean(m, 'collision_rate'):.0%}, route completion "
-                       f"{mean(gated, 'route_completion'):.0%} -> {mean(m, 'route_completion'):.0%}, driving score "
-                       f"{mean(gated, 'driving_score'):.3f} -> {mean(m, 'driving_score'):.3f}.")
+                       f"{mean(b, 'collision_rate'):.0%} -> {mean(m, 'collision_rate'):.0%}, route completion "
+                       f"{mean(b, 'route_completion'):.0%} -> {mean(m, 'route_completion'):.0%}, driving score "
+                       f"{mean(b, 'driving_score'):.3f} -> {mean(m, 'driving_score'):.3f}.")
     if cl.get("idm+gate") and gated:
         out.append(f"- idm behind the same gate scores {mean(cl['idm+gate'], 'driving_score'):.3f} (collision rate "
                    f"{mean(cl['idm+gate'], 'collision_rate'):.0%}) against PreWorld-small's {mean(gated, 'driving_score'):.3f}"
@@ -357,11 +362,11 @@ def findings(results):
                    f"(`{best_open['name']}`, {best_open['l2_at_m_3s']:.2f} m) is number {place} of {len(by_closed)} by "
                    f"closed-loop driving score; Spearman's rho {e5['spearman_l2_3s_vs_driving_score']:.2f}"
                    + (f" (95 % interval {ci[0]:.2f} to {ci[1]:.2f})" if ci else "") + ".")
-    t6 = results["table6"].get("shipped")
+    t6 = results["table6"].get("epoch1")
     if t6 and t6["copy_paste_forecast_miou"]:
         wins = [h for h, m, c in zip(("1 s", "2 s", "3 s"), t6["forecast_miou"], t6["copy_paste_forecast_miou"]) if m > c]
         out.append(f"- **Forecasting beats Copy&Paste {('only at ' + ', '.join(wins)) if wins and len(wins) < 3 else ('at every horizon' if wins else 'at no horizon')}** "
-                   f"(the paper: at every horizon): the shipped model's forecast mIoU "
+                   f"(the paper: at every horizon): epoch 1's forecast mIoU "
                    f"{' / '.join(f'{x:.2f}' for x in t6['forecast_miou'][:3])} against Copy&Paste "
                    f"{' / '.join(f'{x:.2f}' for x in t6['copy_paste_forecast_miou'][:3])} at 1 / 2 / 3 s, after one "
                    f"fine-tuning epoch that supervises forecasts up to 1 s.")
@@ -372,12 +377,12 @@ def findings(results):
                    f"forecast steps) the forecast minus its own Copy&Paste is "
                    f"{' / '.join(f'{d:+.2f}' for d in margins)} mIoU at 1 / 2 / 3 s"
                    + (": with the full curriculum it forecasts, if barely beyond 1 s." if min(margins) > 0 else "."))
-    t6_all = results["table6"].get("shipped")
+    t6_all = results["table6"].get("epoch1")
     left_out = [(what, results["table6"][name]) for what, name in LEAVE_ONE_OUT if results["table6"].get(name)]
     if t6_all and left_out:
         full = t6_all["forecast_miou"][1:3]
         falls = all(b < a for _, v in left_out for a, b in zip(full, v["forecast_miou"][1:3]))
-        line = (f"- **{'Each component carries the forecasts beyond 1 s' if falls and len(left_out) == len(LEAVE_ONE_OUT) else 'Forecasts beyond 1 s, component by component'}** (leave-one-out from the shipped recipe: 100 % of the scenes, one fine-tuning "
+        line = (f"- **{'Each component carries the forecasts beyond 1 s' if falls and len(left_out) == len(LEAVE_ONE_OUT) else 'Forecasts beyond 1 s, component by component'}** (leave-one-out from epoch 1's recipe: 100 % of the scenes, one fine-tuning "
                 f"epoch each, two forecast steps supervised): forecast mIoU at 2 / 3 s "
                 f"{' / '.join(f'{x:.2f}' for x in full)} with all three, against "
                 + "; ".join(f"{' / '.join(f'{x:.2f}' for x in v['forecast_miou'][1:3])} without {what}" for what, v in left_out))
@@ -443,10 +448,11 @@ def markdown(results, md_path):
           "- **Model.** PreWorld-small (468 k parameters, BEV volume encoder, 100 x 100 x 16 output upsampled to",
           "  Occ3D's 200 x 200 x 16; `model/README.md`), not the authors' ResNet-50 at 1408 x 512 (`model/configs/paper.yaml`); its grid's ceiling",
           "  (labels pooled onto it and back) is the `ceiling` row below: no model of this grid can score above it.",
-          "- **Schedule.** One pre-training epoch and one fine-tuning epoch per variant (the shipped model's first",
-          "  fine-tuning epoch; on 2 CPU cores an epoch of the full set takes about an hour), against the paper's",
-          "  9 + 18 epochs on 8 GPUs. Equal epochs means fewer optimiser steps on smaller shares, as in the paper's",
-          "  Table 5 setting (it gave the small shares more epochs, 24 and 18, than the full set, 12).",
+          "- **Schedule.** One pre-training epoch and one fine-tuning epoch per variant (small's first fine-tuning",
+          "  epoch, `epoch1`, of which the shipped model is made; on 2 CPU cores an epoch of the full set takes",
+          "  about an hour), against the paper's 9 + 18 epochs on 8 GPUs. Equal epochs means fewer optimiser steps",
+          "  on smaller shares, as in the paper's Table 5 setting (it gave the small shares more epochs, 24 and 18,",
+          "  than the full set, 12).",
           "- **Closed loop** has no counterpart in the paper: its claims are open-loop numbers on nuScenes.", ""]
     L += findings(results)
     ceiling = results.get("ceiling")
@@ -497,13 +503,13 @@ def markdown(results, md_path):
     # E3 components
     L += ["## Components (experiment 3, paper Table 6)", "",
           "Forecast mIoU (%) at 1 / 2 / 3 s and their average on the held-out export; the paper's rows beside. The",
-          "paper adds components one at a time; here each is left out of the shipped recipe (leave-one-out), which",
+          "paper adds components one at a time; here each is left out of epoch 1's recipe (leave-one-out), which",
           "costs one training per row instead of five.", "",
           "| variant | 1 s | 2 s | 3 s | avg | current mIoU | L2 stp3 avg (m) |", "|---|---|---|---|---|---|---|"]
     t6 = results["table6"]
-    cp = t6["shipped"]["copy_paste_forecast_miou"] if t6.get("shipped") else None
+    cp = t6["epoch1"]["copy_paste_forecast_miou"] if t6.get("epoch1") else None
     if cp:
-        L.append("| Copy&Paste (the shipped model's current prediction) | " + " | ".join(fmt(x, 2) for x in cp) + " | | |")
+        L.append("| Copy&Paste (epoch 1's current prediction) | " + " | ".join(fmt(x, 2) for x in cp) + " | | |")
     for label, name in TABLE6:
         v = t6.get(name)
         L.append(f"| {label} (`{name}`) | " + (" | ".join(fmt(x, 2) for x in v["forecast_miou"]) +

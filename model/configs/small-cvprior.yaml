@@ -1,10 +1,12 @@
 # PreWorld "small" whose trajectory is a residual over the constant-velocity
 # extrapolation: small.yaml with trajectory.prior constant-velocity. Only the
-# trajectory branch is trained (train.trainable trajectory), from the shipped
-# checkpoint (models/preworld-small/preworld-small.ckpt: its encoder,
+# trajectory branch is trained (train.trainable trajectory), from small's
+# first fine-tuning epoch (models/preworld-small/epoch1.ckpt: its encoder,
 # forecast and occupancy head unchanged), the branch's output layer zeroed
 # first so that training starts from the constant-velocity extrapolation
-# (model/README.md "Differences"; models/preworld-small/MODEL_CARD.md).
+# (model/README.md "Differences"). The shipped preworld-small.ckpt is this
+# training's one epoch with its occupancy decision margin calibrated
+# (models/preworld-small/MODEL_CARD.md, scripts/train-default.sh).
 name: small-cvprior
 image_width: 352
 image_height: 128

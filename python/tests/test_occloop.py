@@ -59,7 +59,9 @@ def cli_check(baseline, candidate, metrics, report):
 @pytest.mark.parametrize("baseline,exit_code", [("idm", 0), ("expert", 1)])
 def test_check_as_the_cli(tmp_path, baseline, exit_code):
     base = str(BASELINES / baseline / "summary.json")
-    cand = str(BASELINES / "preworld-small" / "summary.json")
+    # The smoke summary of models/preworld-small/epoch1.ckpt (the shipped baseline until 2026-12-22): driving score
+    # 0.194 [0.151, 0.232], collision rate 0.667, against idm's 0.206 and the expert's 0.282, both collision-free.
+    cand = str(ROOT / "tests" / "data" / "check" / "smoke-epoch1-summary.json")
     metrics = ["driving_score", "collision_rate"]
     r = occloop.check(base, cand, tolerance=0.02, metric=metrics, report=str(tmp_path / "py"))
     cli = cli_check(base, cand, metrics, str(tmp_path / "cli"))

@@ -89,7 +89,7 @@ def variant(forecast, miou):
 
 
 def test_the_leave_one_out_finding_says_each_component_carries_the_forecasts_only_when_each_does():
-    table6 = {"shipped": variant([13.0, 11.0, 9.0], 13.3), "noego": variant([12.6, 5.4, 4.7], 11.8),
+    table6 = {"epoch1": variant([13.0, 11.0, 9.0], 13.3), "noego": variant([12.6, 5.4, 4.7], 11.8),
               "ft-notraj-100pct-s0": variant([13.3, 4.2, 3.7], 14.4), "ft-scratch-100pct-s0": variant([12.9, 5.8, 4.8], 12.7)}
     base = {"closed_loop": [], "open_vs_closed": None, "table5": {}, "table4": {}}
     line = [f for f in results.findings(dict(base, table6=table6)) if "1 s" in f and "component" in f]
