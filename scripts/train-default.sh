@@ -94,7 +94,10 @@ if [ "$STAGE" = calibrate ] || [ "$STAGE" = all ]; then
   calibrate "$OUT/cvprior-finetune.ckpt" "$OUT/preworld-small.ckpt"
 fi
 if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
-  GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$CONFIG")
+  # The output grid: output's nx x ny x nz, or the volume's where output sets none (model/config.h OutputConfig).
+  GRID=$(awk '/^[a-z0-9_]+:/{sec=$1} {k=sec $1} k=="volume:nx:"{vx=$2} k=="volume:ny:"{vy=$2} k=="volume:nz:"{vz=$2}
+              k=="output:nx:"{ox=$2} k=="output:ny:"{oy=$2} k=="output:nz:"{oz=$2}
+              END{if (ox > 0) print ox "x" oy "x" oz; else print vx "x" vy "x" vz}' "$CONFIG")
   M="preworld:$OUT/preworld-small.ckpt"
   run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
     --out "$RUNS/openloop-ceiling" -j "$JOBS"
