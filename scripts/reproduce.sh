@@ -103,7 +103,8 @@ step() {
 }
 
 # --- data: the exports at the model's resolution, made when a step needs them --
-RES=$(awk '/^image_width:/{w=$2} /^image_height:/{h=$2} END{print w "x" h}' "$SMALL")
+. scripts/config-sizes.sh
+RES=$(config_resolution "$SMALL")
 export_of() {  # export_of SUITE: makes $DATA/SUITE (scenarios/suites/SUITE.yaml) unless it is there
   [ -f "$DATA/$1/v1.0-$1/sample.json" ] ||
     "$B" gen "scenarios/suites/$1.yaml" --out "$DATA/$1" --resolution "$RES" -j "$JOBS"
@@ -142,7 +143,7 @@ step closed/model-shipped-oracle-occupancy closed closed/model-shipped-oracle-oc
 evaluate epoch1 "$EPOCH1"
 step closed/model-epoch1-projected closed closed/model-epoch1-projected --model "preworld:$EPOCH1" \
   --planner-config models/preworld-small/project-candidate.yaml
-GRID=$(awk '/^output:/{o=1} o&&/nx:/{x=$2} o&&/ny:/{y=$2} o&&/nz:/{z=$2; print x "x" y "x" z; exit}' "$SMALL")
+GRID=$(config_output_grid "$SMALL")
 ceiling() { export_of default && "$B" openloop "$@"; }
 step open/ceiling ceiling --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
   -j "$JOBS" --out "$REPRO/open/ceiling" --resume

@@ -53,19 +53,18 @@ CLOSED_ROWS = [  # folder under REPRO/closed, label
 CHECKED = ["idm", "idm+gate", "constant-velocity", "constant-velocity+gate", "expert"]
 CLOSED_METRICS = ["collision_rate", "at_fault_collisions_per_100km", "route_completion", "driving_score",
                   "gate_rejection_rate", "fallback_success_rate", "progress_m"]
-# E1-E3: name of the trained variant under REPRO/open (epoch1: small's first fine-tuning epoch, the recipe
-# every variant changes one thing of; the shipped model is epoch1 with its trajectory over constant velocity).
+# E1-E3: name of the trained variant under REPRO/open. RECIPE is small's first fine-tuning epoch, the recipe
+# every variant changes one thing of (the shipped model is it with its trajectory over constant velocity).
+RECIPE = "epoch1"
 TABLE5 = [("20 %", "ft-scratch-20pct-s0", "ft-pre-20pct-s0"), ("20 % (seed 1)", "ft-scratch-20pct-s1", "ft-pre-20pct-s1"),
-          ("50 %", "ft-scratch-50pct-s0", "ft-pre-50pct-s0"), ("100 %", "ft-scratch-100pct-s0", "epoch1")]
+          ("50 %", "ft-scratch-50pct-s0", "ft-pre-50pct-s0"), ("100 %", "ft-scratch-100pct-s0", RECIPE)]
 TABLE4 = [("rgb", "ft-ptrgb-20pct-s0"), ("rgb+depth", "ft-ptrgbd-20pct-s0"), ("rgb+depth+semantic", "ft-pre-20pct-s0"),
           ("none (from scratch)", "ft-scratch-20pct-s0")]
 TABLE6 = [("without ego state", "noego"), ("without trajectory supervision", "ft-notraj-100pct-s0"),
-          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (epoch 1)", "epoch1"),
+          ("without pre-training", "ft-scratch-100pct-s0"), ("ego + SSP + TS (epoch 1)", RECIPE),
           ("ego + SSP + TS, 4 epochs (all six forecast steps supervised)", "finetune-4ep")]
-# Table 6's leave-one-out rows: (what is left out, variant).
-LEAVE_ONE_OUT_TS = "ft-notraj-100pct-s0"
-LEAVE_ONE_OUT = [("ego state", "noego"), ("trajectory supervision", LEAVE_ONE_OUT_TS),
-                 ("pre-training", "ft-scratch-100pct-s0")]
+# Table 6's leave-one-out rows: (what is left out, variant), from the "without ..." rows.
+LEAVE_ONE_OUT = [(label[len("without "):], name) for label, name in TABLE6 if label.startswith("without ")]
 
 
 def read_json(path):
@@ -295,8 +294,9 @@ def svg_bars(path, title, labels, values, unit):
 
 
 def seed_pairs(t5):
-    """The (from scratch, pre-trained) Table 5 entries of every 20 % seed."""
-    return [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+    """The (from scratch, pre-trained) Table 5 entries of every 20 % seed; [] until at least two seeds have both."""
+    pairs = [(t5.get(a), t5.get(b)) for label, a, b in TABLE5 if label.startswith("20 %")]
+    return pairs if len(pairs) >= 2 and all(a and b for a, b in pairs) else []
 
 
 def pending_names(results):
@@ -306,8 +306,12 @@ def pending_names(results):
     return sorted(set(names))
 
 
-def seed_spread(seeds):
-    """The smaller of the two arms' seed-to-seed mIoU ranges over seed_pairs() (from scratch, pre-trained)."""
+def seed_spread(t5):
+    """The smaller of the two arms' seed-to-seed mIoU ranges over seed_pairs() (from scratch, pre-trained); None
+    while seed_pairs() is empty."""
+    seeds = seed_pairs(t5)
+    if not seeds:
+        return None
     return min(max(v[i]["miou"] for v in seeds) - min(v[i]["miou"] for v in seeds) for i in (0, 1))
 
 
@@ -362,7 +366,7 @@ def findings(results):
                    f"(`{best_open['name']}`, {best_open['l2_at_m_3s']:.2f} m) is number {place} of {len(by_closed)} by "
                    f"closed-loop driving score; Spearman's rho {e5['spearman_l2_3s_vs_driving_score']:.2f}"
                    + (f" (95 % interval {ci[0]:.2f} to {ci[1]:.2f})" if ci else "") + ".")
-    t6 = results["table6"].get("epoch1")
+    t6 = results["table6"].get(RECIPE)
     if t6 and t6["copy_paste_forecast_miou"]:
         wins = [h for h, m, c in zip(("1 s", "2 s", "3 s"), t6["forecast_miou"], t6["copy_paste_forecast_miou"]) if m > c]
         out.append(f"- **Forecasting beats Copy&Paste {('only at ' + ', '.join(wins)) if wins and len(wins) < 3 else ('at every horizon' if wins else 'at no horizon')}** "
@@ -377,7 +381,7 @@ def findings(results):
                    f"forecast steps) the forecast minus its own Copy&Paste is "
                    f"{' / '.join(f'{d:+.2f}' for d in margins)} mIoU at 1 / 2 / 3 s"
                    + (": with the full curriculum it forecasts, if barely beyond 1 s." if min(margins) > 0 else "."))
-    t6_all = results["table6"].get("epoch1")
+    t6_all = results["table6"].get(RECIPE)
     left_out = [(what, results["table6"][name]) for what, name in LEAVE_ONE_OUT if results["table6"].get(name)]
     if t6_all and left_out:
         full = t6_all["forecast_miou"][1:3]
@@ -389,22 +393,20 @@ def findings(results):
         if falls:
             line += (". Without any one of them the forecasts beyond the supervised 1 s fall away, the paper's Table 6 "
                      "ordering (each component adds), by a wider margin than the paper's")
-        notraj = results["table6"].get(LEAVE_ONE_OUT_TS)
+        notraj = dict(left_out).get("trajectory supervision")
         if notraj and notraj["miou"] > t6_all["miou"]:
-            seeds = seed_pairs(results["table5"])
+            spread = seed_spread(results["table5"])
             line += (f". Without trajectory supervision the current occupancy scores higher ({notraj['miou']:.2f} "
                      f"against {t6_all['miou']:.2f} mIoU, one seed each"
-                     + (f"; seeds at 20 % differ by up to {seed_spread(seeds):.2f}" if len(seeds) >= 2 and
-                        all(a and b for a, b in seeds) else "") + ")")
+                     + (f"; seeds at 20 % differ by up to {spread:.2f}" if spread is not None else "") + ")")
         out.append(line + ".")
     t5 = results["table5"]
     gains = [(label, t5[b]["miou"] - t5[a]["miou"]) for label, a, b in TABLE5 if t5.get(a) and t5.get(b)]
     if gains:
         line = ("- Pre-training adds " + ", ".join(f"{g:+.2f} mIoU at {label}" for label, g in gains) +
                 " (the paper: +6.36 at 150 of 700 scenes, +0.74 at 700).")
-        seeds = seed_pairs(t5)
-        if len(seeds) >= 2 and all(a and b for a, b in seeds):
-            spread = seed_spread(seeds)
+        spread = seed_spread(t5)
+        if spread is not None:
             largest = max(abs(g) for label, g in gains if label.startswith("20 %"))
             if spread > largest:
                 line += (f" At 20 % the seed-to-seed spread of either arm (at least {spread:.2f} mIoU: other scenes, "
@@ -418,9 +420,8 @@ def findings(results):
                    ("; more 3D labels help, as in the paper's Table 5." if rising else "."))
     t4 = results["table4"]
     attrs = [(label, t4[name]["miou"]) for label, name in TABLE4 if t4.get(name)]
-    seeds = seed_pairs(t5)
-    if len(attrs) == len(TABLE4) and len(seeds) >= 2 and all(a and b for a, b in seeds):
-        spread = seed_spread(seeds)
+    spread = seed_spread(t5)
+    if len(attrs) == len(TABLE4) and spread is not None:
         values = [v for _, v in attrs]
         out.append("- **Attribute projections** (20 %, seed 0): mIoU " + ", ".join(f"{v:.2f} with {label}" for label, v in attrs)
                    + (f"; all within {max(values) - min(values):.2f} mIoU of each other, less than the 20 % seed-to-seed "
@@ -507,7 +508,7 @@ def markdown(results, md_path):
           "costs one training per row instead of five.", "",
           "| variant | 1 s | 2 s | 3 s | avg | current mIoU | L2 stp3 avg (m) |", "|---|---|---|---|---|---|---|"]
     t6 = results["table6"]
-    cp = t6["epoch1"]["copy_paste_forecast_miou"] if t6.get("epoch1") else None
+    cp = t6[RECIPE]["copy_paste_forecast_miou"] if t6.get(RECIPE) else None
     if cp:
         L.append("| Copy&Paste (epoch 1's current prediction) | " + " | ".join(fmt(x, 2) for x in cp) + " | | |")
     for label, name in TABLE6:
@@ -530,7 +531,7 @@ def markdown(results, md_path):
         gain = f"{b['miou'] - a['miou']:+.2f}" if a and b else "—"
         L.append(f"| {label} | {cell(a)} | {cell(b)} | {gain} |")
     seeds = seed_pairs(t5)
-    if len(seeds) >= 2 and all(a and b for a, b in seeds):
+    if seeds:
         sc = [a["miou"] for a, _ in seeds]
         pr = [b["miou"] for _, b in seeds]
         gain = [y - x for x, y in zip(sc, pr)]

@@ -39,7 +39,8 @@ if [ "${1:-}" = "--stage" ]; then STAGE=${2:?--stage needs a value}; fi
 case "$STAGE" in gen|pretrain|finetune|trajectory|calibrate|eval|all) ;; *) echo "train-default: unknown stage '$STAGE'" >&2; exit 2 ;; esac
 [ -x "$B" ] || { echo "train-default: $B not built (make build)" >&2; exit 2; }
 mkdir -p "$OUT" "$RUNS"
-RES=$(awk '/^image_width:/{w=$2} /^image_height:/{h=$2} END{print w "x" h}' "$CONFIG")
+. scripts/config-sizes.sh
+RES=$(config_resolution "$CONFIG")
 run() { echo "+ $*" >&2; /usr/bin/time -f "  wall %e s, max RSS %M KiB" "$@"; }
 
 if [ "$STAGE" = gen ] || [ "$STAGE" = all ]; then
@@ -94,10 +95,7 @@ if [ "$STAGE" = calibrate ] || [ "$STAGE" = all ]; then
   calibrate "$OUT/cvprior-finetune.ckpt" "$OUT/preworld-small.ckpt"
 fi
 if [ "$STAGE" = eval ] || [ "$STAGE" = all ]; then
-  # The output grid: output's nx x ny x nz, or the volume's where output sets none (model/config.h OutputConfig).
-  GRID=$(awk '/^[a-z0-9_]+:/{sec=$1} {k=sec $1} k=="volume:nx:"{vx=$2} k=="volume:ny:"{vy=$2} k=="volume:nz:"{vz=$2}
-              k=="output:nx:"{ox=$2} k=="output:ny:"{oy=$2} k=="output:nz:"{oz=$2}
-              END{if (ox > 0) print ox "x" oy "x" oz; else print vx "x" vy "x" vz}' "$CONFIG")
+  GRID=$(config_output_grid "$CONFIG")
   M="preworld:$OUT/preworld-small.ckpt"
   run "$B" openloop --dataroot "$DATA/default" --version v1.0-default --split all --model "oracle:$GRID" \
     --out "$RUNS/openloop-ceiling" -j "$JOBS"
